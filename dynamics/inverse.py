@@ -46,30 +46,31 @@ class InverseDynamicsResult:
     rigid: bool
 
 
-def outboard(model: ChainModel, q: np.ndarray) -> tuple[list, list, list, list]:
+def outboard(model: ChainModel, q: np.ndarray) -> tuple[list, list, list]:
     """Outboard sweep (eq. 12, 17-21): link velocities V_i and gravity in link coordinates.
 
     ``q`` is a Taylor array ``(K+1, T, N)``.  Returns per link the Taylor arrays of
-    ``cos q_i``, ``sin q_i`` (K+1), ``V_i`` (K, T, 6) and the base acceleration -g seen from link i
-    (K, T, 6; the paper's accelerated-base treatment of gravity).
+    ``exp(i q_i)`` (K+1), ``V_i`` (K, T, 6) and the base acceleration -g seen from link i
+    (K, T, 3: a free linear vector; the paper's accelerated-base treatment of gravity).
     """
     K1, T, n = q.shape
     qdot = taylor.derivative(q)
-    cos, sin, V, Vg = [], [], [], []
+    rot, V, Vg = [], [], []
     base_V = np.zeros((K1 - 1, T, 6))
-    base_g = np.zeros((K1 - 1, T, 6))
-    base_g[0, :, 3:] = model.base_acceleration
+    base_g = np.zeros((K1 - 1, T, 3))
+    base_g[0] = model.base_acceleration
     for i in range(n):
-        s, c = taylor.sincos(q[:, :, i])
+        z = taylor.expi(q[:, :, i])
         p = model.parent[i]
         Vp, gp = (base_V, base_g) if p < 0 else (V[p], Vg[p])
-        Vi = rotz_motion(c, s, fixed_motion(model.E[i], model.r[i], Vp))
-        Vi[..., 2] += qdot[:, :, i]  # + H_i qdot_i
-        cos.append(c)
-        sin.append(s)
+        # eq. 12: V_i = phi_{i,p} V_p + H_i qdot_i; the gravity vector rides along in the same rotation
+        moved = rotz_motion(z, np.concatenate([fixed_motion(model.E[i], model.r[i], Vp), gp @ model.E[i].T], -1))
+        Vi = moved[..., :6]
+        Vi[..., 2] += qdot[:, :, i]
+        rot.append(z)
         V.append(Vi)
-        Vg.append(rotz_motion(c, s, fixed_motion(model.E[i], model.r[i], gp)))
-    return cos, sin, V, Vg
+        Vg.append(moved[..., 6:])
+    return rot, V, Vg
 
 
 def _pad(x: np.ndarray, length: int) -> np.ndarray:
@@ -101,7 +102,7 @@ def inverse_dynamics(robot: "ElasticRobot", qd: np.ndarray, rigid: bool = False)
     qd = robot.check_derivatives(qd, order)
     model = robot.model
     q = taylor.from_derivatives(qd[:, : order + 1, :])
-    cos, sin, V, Vg = outboard(model, q)
+    rot, V, Vg = outboard(model, q)
 
     n = model.num_joints
     joint_order = np.zeros(n, dtype=int) if rigid else robot.joint_orders
@@ -112,7 +113,8 @@ def inverse_dynamics(robot: "ElasticRobot", qd: np.ndarray, rigid: bool = False)
     for i in reversed(range(n)):  # inboard sweep, eq. 14-15, 23-25
         L = force_order[i] + 1
         Vi = V[i][: L + 1]
-        a = taylor.derivative(Vi) + Vg[i][:L]  # local derivative of V plus the base's -g
+        a = taylor.derivative(Vi)  # local derivative of V (eq. 17) ...
+        a[..., 3:] += Vg[i][:L]  # ... plus the base's fictitious -g
         M = model.inertia[i]
         f = a @ M.T + crf(Vi[:L], Vi[:L] @ M.T) + f_in[i]
         for j in model.children(i):  # rotors carried by link i (eq. 22)
@@ -125,7 +127,7 @@ def inverse_dynamics(robot: "ElasticRobot", qd: np.ndarray, rigid: bool = False)
             theta[i] = model.reduction[i] * (q[:o, :, i] + u[i][:o] / model.stiffness[i])
         p = model.parent[i]
         if p >= 0:
-            f_p = fixed_force_transpose(model.E[i], model.r[i], rotz_force(cos[i], sin[i], f))
+            f_p = fixed_force_transpose(model.E[i], model.r[i], rotz_force(rot[i], f))
             f_in[p] += f_p[: force_order[p] + 1]
 
     tau = np.empty((q.shape[1], n))

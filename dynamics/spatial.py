@@ -2,7 +2,7 @@
 
 Spatial vectors are ``[angular; linear]`` (6 components on the last axis), as in the seed paper
 and Featherstone's spatial_v2.  Every link frame has its joint axis along z, so the joint part
-of a transform is a rotation about z whose sine and cosine are Taylor arrays; the fixed part
+of a transform is a rotation about z, a product with the Taylor array of exp(i q); the fixed part
 (the paper's offsets inside phi_{i,i-1}) is constant.  ``crf`` is spatial_v2's force cross
 product ``v x*``.
 """
@@ -11,32 +11,33 @@ from __future__ import annotations
 
 import numpy as np
 
-from .taylor import cross, mul
+from . import taylor
+from .taylor import cross
 
 __all__ = ["rotz_motion", "rotz_force", "fixed_motion", "fixed_force_transpose", "crf"]
 
 
-def _rotz(c: np.ndarray, s: np.ndarray, w: np.ndarray, sign: float) -> np.ndarray:
-    """Rotate the x-y parts of every 3-vector in ``w`` (last axis 3 or 6) by the angle q,
-    ``sign=-1`` giving coordinates in the rotated frame (R_z(q)^T w), ``+1`` back (R_z(q) w)."""
-    n = min(len(c), len(w))
-    xy = w[:n].reshape(w[:n].shape[:-1] + (-1, 3))[..., :2]  # (..., m, 2)
-    c, s = c[:n, ..., None, None], s[:n, ..., None, None]
-    cx, sx = mul(c, xy), mul(s, xy)
-    out = np.array(w[:n].reshape(xy.shape[:-1] + (3,)))
-    out[..., 0] = cx[..., 0] - sign * sx[..., 1]
-    out[..., 1] = cx[..., 1] + sign * sx[..., 0]
+def _rotz(z: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """Multiply the x-y part of every 3-vector in ``w`` (last axis 3 m), read as x + i y, by the
+    Taylor array ``z`` (L, T) of a unit complex number: a rotation about z."""
+    n = min(len(z), len(w))
+    triples = w[:n].reshape(w[:n].shape[:-1] + (-1, 3))
+    xy = taylor.mul(z[:n, ..., None], triples[..., 0] + 1j * triples[..., 1])
+    out = triples.copy()
+    out[..., 0], out[..., 1] = xy.real, xy.imag
     return out.reshape(w[:n].shape)
 
 
-def rotz_motion(c: np.ndarray, s: np.ndarray, w: np.ndarray) -> np.ndarray:
-    """Coordinates in link frame i of a vector given in its joint frame J_i (rotated by -q_i)."""
-    return _rotz(c, s, w, -1.0)
+def rotz_motion(z: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """Coordinates in link frame i of vectors given in its joint frame J_i: R_z(q_i)^T w.
+
+    ``z`` is the Taylor array of exp(i q_i); the rotation multiplies x + i y by exp(-i q_i)."""
+    return _rotz(np.conj(z), w)
 
 
-def rotz_force(c: np.ndarray, s: np.ndarray, w: np.ndarray) -> np.ndarray:
-    """Coordinates in joint frame J_i of a vector given in link frame i: R_z(q_i) w."""
-    return _rotz(c, s, w, +1.0)
+def rotz_force(z: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """Coordinates in joint frame J_i of vectors given in link frame i: R_z(q_i) w."""
+    return _rotz(z, w)
 
 
 def fixed_motion(E: np.ndarray, r: np.ndarray, m: np.ndarray) -> np.ndarray:

@@ -37,7 +37,7 @@ def couplings(model: ChainModel, q: np.ndarray, qdot: np.ndarray) -> tuple[np.nd
     theta_dot_j in u_i (eq. 29, 30); q, qdot are (T, N) [rad, rad/s]."""
     q, qdot = np.atleast_2d(q), np.atleast_2d(qdot)
     T, n = q.shape
-    cos, sin, V, _ = outboard(model, np.stack([q, qdot]))
+    rot, V, _ = outboard(model, np.stack([q, qdot]))
     S, C = np.zeros((T, n, n)), np.zeros((T, n, n))
     for j in range(n):
         carrier = model.parent[j]
@@ -48,7 +48,7 @@ def couplings(model: ChainModel, q: np.ndarray, qdot: np.ndarray) -> tuple[np.nd
         for i in model.path_to_base(carrier):
             S[:, i, j] = model.rotor_inertia[j] * torques[0, :, 2]
             C[:, i, j] = model.rotor_inertia[j] * torques[0, :, 5]
-            torques = rotz_force(cos[i][:1], sin[i][:1], torques)  # to joint frame J_i
+            torques = rotz_force(rot[i][:1], torques)  # to joint frame J_i
             torques = np.concatenate([torques[..., :3] @ model.E[i], torques[..., 3:] @ model.E[i]], axis=-1)
     return S, C
 

@@ -18,7 +18,7 @@ __all__ = [
     "to_derivatives",
     "mul",
     "derivative",
-    "sincos",
+    "expi",
     "cross",
 ]
 
@@ -43,9 +43,9 @@ def to_derivatives(x: np.ndarray) -> np.ndarray:
 def mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Cauchy product ``(a b)[n] = sum_k a[k] b[n-k]``; free axes broadcast elementwise."""
     n = min(len(a), len(b))
-    out = np.zeros((n,) + np.broadcast_shapes(a.shape[1:], b.shape[1:]))
-    for k in range(n):
-        out[k:] += a[k] * b[: n - k]
+    out = np.empty((n,) + np.broadcast_shapes(a.shape[1:], b.shape[1:]), np.result_type(a, b))
+    for j in range(n):
+        out[j] = np.einsum("k...,k...->...", a[: j + 1], b[j::-1])
     return out
 
 
@@ -55,16 +55,14 @@ def derivative(x: np.ndarray) -> np.ndarray:
     return k * x[1:]
 
 
-def sincos(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Taylor arrays of ``sin x`` and ``cos x`` from ``s' = c x'``, ``c' = -s x'``."""
-    s = np.zeros_like(x)
-    c = np.zeros_like(x)
-    s[0], c[0] = np.sin(x[0]), np.cos(x[0])
+def expi(x: np.ndarray) -> np.ndarray:
+    """Taylor array of ``exp(i x)`` = cos x + i sin x, from ``z' = i x' z``."""
+    z = np.zeros(x.shape, dtype=complex)
+    z[0] = np.exp(1j * x[0])
     kx = derivative(x)  # kx[k-1] = k x[k]
     for n in range(1, len(x)):
-        s[n] = np.einsum("k...,k...->...", kx[:n], c[n - 1 :: -1]) / n
-        c[n] = -np.einsum("k...,k...->...", kx[:n], s[n - 1 :: -1]) / n
-    return s, c
+        z[n] = 1j * np.einsum("k...,k...->...", kx[:n], z[n - 1 :: -1]) / n
+    return z
 
 
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
