@@ -27,19 +27,29 @@ _OPTIONAL = ("rotor_axis", "max_joint_torque", "max_deflection")
 _TOP_LEVEL = ("description", "gravity", "joints")
 
 
+def _number(value) -> float | None:
+    """A finite float, or None.  Accepts numeric strings: YAML 1.1 reads ``1e-4`` (no dot) as text."""
+    if isinstance(value, bool):
+        return None
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        return None
+    return x if math.isfinite(x) else None
+
+
 def _positive(where: str, key: str, value) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
+    x = _number(value)
+    if x is None or x <= 0:
         raise ValueError(f"{where}: '{key}' must be a positive number, got {value!r}")
-    return float(value)
+    return x
 
 
 def _vector3(where: str, key: str, value) -> np.ndarray:
-    ok = isinstance(value, (list, tuple)) and len(value) == 3 and all(
-        isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in value
-    )
-    if not ok:
+    xs = [_number(x) for x in value] if isinstance(value, (list, tuple)) and len(value) == 3 else [None]
+    if None in xs:
         raise ValueError(f"{where}: '{key}' must be a list of 3 finite numbers, got {value!r}")
-    return np.asarray(value, dtype=float)
+    return np.asarray(xs, dtype=float)
 
 
 def _read_yaml(path: Path) -> dict:

@@ -76,8 +76,13 @@ class RotorPlant:
             X_CR = frame.GetFixedPoseInBodyFrame()
             M_R_C = M_rotor.ReExpress(X_CR.rotation()).Shift(-X_CR.translation())
             M_C = carrier.CalcSpatialInertiaInBodyFrame(self.context)
-            carrier.SetSpatialInertiaInBodyFrame(
-                self.context, _spatial_inertia(M_C.CopyToFullMatrix6() - M_R_C.CopyToFullMatrix6()))
+            try:
+                rest = _spatial_inertia(M_C.CopyToFullMatrix6() - M_R_C.CopyToFullMatrix6())
+            except RuntimeError:
+                raise ValueError(f"{robot.source}: the carrier '{carrier.name()}' is lighter than the rotor "
+                                 f"lumped into it (rotor mass {M_rotor.get_mass()} kg, axial inertia "
+                                 f"{M_rotor.CalcRotationalInertia().get_moments()[2]:.3g} kg m^2)") from None
+            carrier.SetSpatialInertiaInBodyFrame(self.context, rest)
         self.q_index = np.array([j.position_start() for j in joints])
         self.theta_index = np.array([r.position_start() for r in rotors])
 
