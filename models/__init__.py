@@ -1,0 +1,39 @@
+"""Bundled elastic-joint robot models and a random-arm generator.
+
+A bundled robot ``<name>`` is ``models/<name>/<name>.yaml`` (drivetrain data) plus the URDF/SDF
+that the YAML's ``description`` names, relative to the YAML file.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from .random_arm import random_arm
+
+if TYPE_CHECKING:
+    from dynamics import ElasticRobot
+
+__all__ = ["names", "path", "load", "random_arm"]
+
+_ROOT = Path(__file__).resolve().parent
+
+
+def names() -> list[str]:
+    """Sorted names of the bundled robots (``models/<name>/<name>.yaml``)."""
+    return sorted(p.stem for p in _ROOT.glob("*/*.yaml") if p.stem == p.parent.name)
+
+
+def path(name: str) -> Path:
+    """Path of the bundled robot's YAML file; ValueError for an unknown name."""
+    bundled = names()
+    if name not in bundled:
+        raise ValueError(f"unknown robot {name!r}; bundled robots: {', '.join(bundled)}")
+    return _ROOT / name / f"{name}.yaml"
+
+
+def load(name: str) -> ElasticRobot:
+    """The bundled robot as a ``dynamics.ElasticRobot``."""
+    import dynamics  # lazily: the model data does not need the dynamics code
+
+    return dynamics.ElasticRobot.from_file(path(name))
