@@ -9,8 +9,8 @@ the distance from the centre c of the admissible range in units of its half widt
 |u| <= u_max, |q - theta/N| <= delta_max; c, h from [joint_lower, joint_upper] for q).
 A check passes when max_t rho <= 1 - margin (joint ranges are hard geometric limits and
 take no margin). The maximum is found on a uniform grid (default 1 kHz) and then refined:
-the dynamics is re-evaluated on a fine local grid around each candidate maximum and a
-parabola through the best three local samples gives the peak.
+the dynamics is re-evaluated on a fine local grid between the grid neighbours of each
+candidate maximum and a parabola through the best three local samples gives the peak.
 """
 
 from __future__ import annotations
@@ -37,8 +37,11 @@ _LIMIT_ATTRIBUTE = {
     "deflection": "max_deflection",
 }
 _REFINE_POINTS = 21  # local samples per candidate peak, spanning +-1 grid step
-_CANDIDATE_BAND = 0.02  # refine local maxima within 2 % of the sampled maximum ...
-_MAX_CANDIDATES = 3  # ... at most this many per joint and quantity
+_CANDIDATE_BAND = 0.05  # refine local maxima within 5 % of the sampled maximum ...
+_MAX_CANDIDATES = 4  # ... at most this many per joint and quantity
+_PIECE_INTERVALS = 6  # a trajectory piece narrower than this many grid steps is sampled
+                      # at this many equal intervals (features are about a piece wide)
+_JUMP = 1e-9  # [s] a sample this long before a breakpoint gives the left-hand limit
 
 
 class Trajectory(Protocol):
@@ -149,8 +152,8 @@ class LimitReport:
             w = self.worst
             return (f"FEASIBLE: smallest headroom {w.margin_percent:.1f} % "
                     f"({w.joint} {QUANTITIES[w.quantity][1]})")
-        parts = [f"{c.joint} {QUANTITIES[c.quantity][1]} {_format_intervals(c.violations)}"
-                 for c in self.violated]
+        parts = [f"{c.joint} {QUANTITIES[c.quantity][1]} {100 - c.margin_percent:.1f} % of limit "
+                 f"at {c.time:.4f} s" for c in self.violated]
         return f"VIOLATED ({len(parts)} of {len(self.checks)} checks): " + "; ".join(parts)
 
     def table(self) -> str:
@@ -282,7 +285,6 @@ def _refined_peaks(evaluate: Callable[[np.ndarray], dict], t: np.ndarray,
     Returns {(quantity, joint): (rho_peak, t_peak, signed_value)} and the number of
     locally evaluated samples.
     """
-    step = t[1] - t[0] if len(t) > 1 else 0.0
     windows = []  # (quantity index, joint, grid index)
     for r_index, r in enumerate(ranges):
         rho = r.utilization(grid[r.quantity])
@@ -291,8 +293,10 @@ def _refined_peaks(evaluate: Callable[[np.ndarray], dict], t: np.ndarray,
     if not windows:
         return {}, 0
     w_range, w_joint, w_index = (np.array(a) for a in zip(*windows))
-    lo = np.maximum(t[w_index] - step, t[0])
-    hi = np.minimum(t[w_index] + step, t[-1])
+    lo = t[np.maximum(w_index - 1, 0)]  # the neighbouring grid points, but not across
+    hi = t[np.minimum(w_index + 1, len(t) - 1)]  # a jump at a breakpoint (b - _JUMP, b)
+    lo = np.where(t[w_index] - lo <= 2 * _JUMP, t[w_index], lo)
+    hi = np.where(hi - t[w_index] <= 2 * _JUMP, t[w_index], hi)
     local_t = lo[:, None] + (hi - lo)[:, None] * np.linspace(0.0, 1.0, _REFINE_POINTS)
     local = evaluate(local_t.ravel())
     peaks: dict[tuple[str, int], tuple[float, float, float]] = {}
@@ -358,14 +362,39 @@ def time_grid(duration: float, rate: float) -> np.ndarray:
     return np.linspace(0.0, duration, max(int(np.ceil(duration * rate - 1e-9)) + 1, 3))
 
 
+def _grid(robot: Any, trajectory: Trajectory, end: float, rate: float) -> tuple[np.ndarray, list[str]]:
+    """The uniform grid joined by the trajectory's breakpoints and, in pieces narrower than
+    _PIECE_INTERVALS grid steps, by equally spaced interior points.
+
+    A trajectory only C^(K-1) for the K = robot.required_order derivatives the dynamics
+    needs has motor torques that jump at its breakpoints b: then b - _JUMP is sampled too.
+    """
+    t = time_grid(end, rate)
+    breaks = np.asarray(getattr(trajectory, "breakpoints", []), dtype=float)
+    breaks = np.unique(np.clip(breaks, 0.0, end))
+    if breaks.size < 2:
+        return t, []
+    width = np.diff(breaks)
+    narrow = width * rate < _PIECE_INTERVALS
+    fractions = np.arange(1, _PIECE_INTERVALS) / _PIECE_INTERVALS
+    interior = (breaks[:-1][narrow, None] + width[narrow, None] * fractions).ravel()
+    notes = []
+    if getattr(trajectory, "smoothness", np.inf) <= robot.required_order:
+        notes.append(f"the trajectory is only C^{trajectory.smoothness - 1}; robot {robot.name} "
+                     f"needs derivatives up to order {robot.required_order}: motor torques jump "
+                     f"at its {breaks.size} breakpoints (both sides checked)")
+        breaks = np.union1d(breaks, breaks[breaks > 0] - _JUMP)
+    return np.union1d(np.union1d(t, breaks), interior), notes
+
+
 def check_limits(robot: Any, trajectory: Trajectory, *, margin: float = 0.0,
                  rate: float = 1000.0, tail: float | None = None,
                  refine: bool = True) -> LimitReport:
     """Check the motor, spring and joint limits of ``robot`` along ``trajectory``.
 
     The elastic inverse dynamics is evaluated on a grid of ``rate`` [Hz] over
-    [0, duration + tail] (tail [s], default :func:`default_tail`) and refined locally
-    around every peak; the rigid model (theta = N q) is evaluated beside it.
+    [0, duration + tail] (tail [s], default :func:`default_tail`), joined by the
+    trajectory's ``breakpoints`` if it has any, and refined locally around every peak; the rigid model (theta = N q) is evaluated beside it.
     ``margin`` is a fraction: 0.1 allows 90 % of each motor/spring limit.
     """
     if trajectory.num_joints != robot.num_joints:
@@ -375,7 +404,7 @@ def check_limits(robot: Any, trajectory: Trajectory, *, margin: float = 0.0,
     tail = default_tail(trajectory) if tail is None else float(tail)
     if tail < 0:
         raise ValueError(f"tail must be non-negative, got {tail}")
-    t = time_grid(float(trajectory.duration) + tail, rate)
+    t, notes = _grid(robot, trajectory, float(trajectory.duration) + tail, rate)
     elastic_eval = _evaluator(robot, trajectory, rigid=False)
     rigid_eval = _evaluator(robot, trajectory, rigid=True)
     elastic, rigid = elastic_eval(t), rigid_eval(t)
@@ -408,4 +437,4 @@ def check_limits(robot: Any, trajectory: Trajectory, *, margin: float = 0.0,
         robot=robot.name, joints=list(robot.joint_names), duration=float(trajectory.duration),
         tail=tail, rate=float(rate), margin=float(margin), checks=checks, t=t,
         q=elastic["position"], elastic=elastic["result"], rigid=rigid["result"],
-        evaluations=2 if refine else 1, samples=samples)
+        evaluations=2 if refine else 1, samples=samples, notes=notes)

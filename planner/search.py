@@ -7,6 +7,9 @@ With rho(x) the largest utilisation of any limit relative to its allowed value, 
 search finds the smallest x with rho(x) <= 1: it brackets the boundary, then narrows
 the bracket with safeguarded secant steps on log rho(log x) until the feasible end is
 within ``tolerance`` (1 %) of the infeasible one, i.e. of the shortest feasible duration.
+Ruckig and TOPP-RA members are smoothed to robot.required_order + 1 (filtered steps need
+an order above it): the motor torque depends on q^(K), K = required_order, so q^(K) must
+be continuous for continuous motor torques.
 """
 
 from __future__ import annotations
@@ -128,6 +131,11 @@ def link_side_limits(robot: Any, configurations: np.ndarray) -> dict[str, np.nda
 def _filtered_step_family(robot, start, goal, order: int, base: dict) -> Family:
     import planner
 
+    if order <= robot.required_order:
+        raise ValueError(f"filter order {order} is too low: robot {robot.name} needs derivatives up "
+                         f"to order {robot.required_order}, so the order must be at least "
+                         f"{robot.required_order + 1} for continuous motor torques")
+
     def build(duration: float):
         return (planner.filtered_step(start, goal, order=order, duration=duration),
                 {"order": order, "duration": duration})
@@ -147,11 +155,11 @@ def _ruckig_family(robot, start, goal, base: dict, smoothing_time: float | None)
     import planner
 
     def build(x: float):
-        parameters = _scaled(base, x, ("max_velocity", "max_acceleration", "max_jerk"))
+        parameters = {"time_stretch": x, **_scaled(base, x, ("max_velocity", "max_acceleration", "max_jerk"))}
         if smoothing_time is not None:
             parameters["smoothing_time"] = smoothing_time * x
-        traj = planner.ruckig_trajectory(start, goal, smoothness=robot.required_order,
-                                         **parameters)
+        traj = planner.ruckig_trajectory(start, goal, smoothness=robot.required_order + 1,
+                                         **{k: v for k, v in parameters.items() if k != "time_stretch"})
         return traj, parameters
 
     return Family("ruckig", build, 1.0)
@@ -161,9 +169,9 @@ def _toppra_family(robot, path: np.ndarray, base: dict) -> Family:
     import planner
 
     def build(x: float):
-        parameters = _scaled(base, x, ("max_velocity", "max_acceleration"))
-        traj = planner.toppra_trajectory(path, smoothness=robot.required_order, **parameters)
-        return traj, parameters
+        limits = _scaled(base, x, ("max_velocity", "max_acceleration"))
+        traj = planner.toppra_trajectory(path, smoothness=robot.required_order + 1, **limits)
+        return traj, {"time_stretch": x, **limits}
 
     return Family("toppra", build, 1.0)
 
@@ -246,6 +254,9 @@ def _bracket(history: list[Candidate]) -> tuple[Candidate | None, Candidate | No
             min(feasible, key=lambda c: c.slowness) if feasible else None)
 
 
+_SECANT_BUDGET = 10  # evaluations after which plain bisection takes over
+
+
 def _next_slowness(history: list[Candidate], tolerance: float,
                    misses: int) -> tuple[float, bool | None]:
     """Next slowness to try and whether it is expected to be feasible (None: unknown)."""
@@ -255,7 +266,7 @@ def _next_slowness(history: list[Candidate], tolerance: float,
         return lo.slowness * float(np.clip(lo.utilization ** (1 / p) * 1.1, 1.2, 10.0)), None
     if lo is None:  # speed up; p = 1 underestimates the torque growth, so this overshoots
         return hi.slowness * float(np.clip(max(hi.utilization, 1e-3) / 1.05, 0.1, 0.9)), None
-    if misses >= 2:  # the secant keeps landing on the wrong side: bisect
+    if misses >= 2 or len(history) >= _SECANT_BUDGET:  # the secant is not converging: bisect
         return float(np.sqrt(lo.slowness * hi.slowness)), None
     ratio = hi.slowness / lo.slowness
     x = _log_interpolate(lo, hi)
