@@ -159,7 +159,9 @@ class LimitReport:
     def table(self) -> str:
         """Readable table: one row per joint and quantity."""
         head = (f"robot {self.robot}: trajectory {self.duration:.4g} s (+{self.tail:.3g} s tail), "
-                f"grid {self.rate:.0f} Hz + peak refinement, margin {100 * self.margin:.3g} %")
+                f"grid {self.rate:.0f} Hz + peak refinement, margin {100 * self.margin:.3g} %"
+                + (f" (violation: above {100 * (1 - self.margin):.3g} % of a motor/spring limit)"
+                   if self.margin else ""))
         columns = ("joint", "quantity", "peak", "at [s]", "limit", "headroom", "rigid peak",
                    "violations")
         rows = [columns] + [
