@@ -188,7 +188,7 @@ def _format_intervals(intervals: list[tuple[float, float]], shown: int = 3) -> s
 
 
 @dataclass(frozen=True)
-class _Range:
+class AdmissibleRange:
     """Admissible range of one quantity for all joints: centre c, half width h (N,)."""
 
     quantity: str
@@ -209,7 +209,7 @@ class _Range:
         return float(self.centre[joint] + np.copysign(rho * self.half[joint], sign))
 
 
-def admissible_ranges(robot: Any, margin: float = 0.0) -> list[_Range]:
+def admissible_ranges(robot: Any, margin: float = 0.0) -> list[AdmissibleRange]:
     """The ranges the check compares against; joints without a limit get h = inf."""
     if not 0.0 <= margin < 1.0:
         raise ValueError(f"margin must be a fraction in [0, 1), got {margin}")
@@ -218,13 +218,13 @@ def admissible_ranges(robot: Any, margin: float = 0.0) -> list[_Range]:
     for quantity, attribute in _LIMIT_ATTRIBUTE.items():
         limit = np.asarray(getattr(robot, attribute), dtype=float).reshape(n)
         half = np.where(np.isfinite(limit) & (limit > 0), limit, np.inf)
-        ranges.append(_Range(quantity, np.zeros(n), half, 1.0 - margin))
+        ranges.append(AdmissibleRange(quantity, np.zeros(n), half, 1.0 - margin))
     lower = np.asarray(robot.joint_lower, dtype=float).reshape(n)
     upper = np.asarray(robot.joint_upper, dtype=float).reshape(n)
     bounded = np.isfinite(lower) & np.isfinite(upper) & (upper > lower)
     centre = np.where(bounded, 0.5 * (lower + upper), 0.0)
     half = np.where(bounded, 0.5 * (upper - lower), np.inf)
-    ranges.append(_Range("position", centre, half, 1.0))
+    ranges.append(AdmissibleRange("position", centre, half, 1.0))
     return ranges
 
 
@@ -281,7 +281,7 @@ def _parabolic_peak(y: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarra
 
 
 def _refined_peaks(evaluate: Callable[[np.ndarray], dict], t: np.ndarray,
-                   grid: dict[str, np.ndarray], ranges: list[_Range]):
+                   grid: dict[str, np.ndarray], ranges: list[AdmissibleRange]):
     """Refine every (quantity, joint) peak with one batched local evaluation.
 
     Returns {(quantity, joint): (rho_peak, t_peak, signed_value)} and the number of
