@@ -1,0 +1,6 @@
+"""Trajectory generators for robots with elastic joints: exact derivatives up to high order."""
+
+from .trajectory import Trajectory
+from .filtered_step import filtered_step
+from .ruckig_profile import ruckig_trajectory
+from .toppra_path import toppra_trajectory

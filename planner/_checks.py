@@ -1,0 +1,65 @@
+"""Input validation shared by the trajectory generators (clear ValueErrors)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def joint_vector(name: str, value, num_joints: int | None = None) -> np.ndarray:
+    """A finite 1-D float vector [rad], optionally of a given length."""
+    try:
+        array = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as error:
+        raise ValueError(f"{name} must be a vector of joint values, got {value!r}") from error
+    if array.ndim != 1 or array.size == 0:
+        raise ValueError(f"{name} must be a non-empty 1-D vector of joint values, "
+                         f"got shape {array.shape}")
+    if num_joints is not None and array.size != num_joints:
+        raise ValueError(f"{name} has {array.size} entries, expected {num_joints} (one per joint)")
+    bad = np.flatnonzero(~np.isfinite(array))
+    if bad.size:
+        raise ValueError(f"{name}[{bad[0]}] = {array[bad[0]]} is not finite")
+    return array
+
+
+def positive_limit(name: str, value, num_joints: int) -> np.ndarray:
+    """A scalar or per-joint limit, broadcast to (num_joints,), finite and > 0."""
+    if value is None:
+        raise ValueError(f"{name} is required (scalar or one value per joint)")
+    array = np.asarray(value, dtype=float)
+    if array.ndim == 0:
+        array = np.full(num_joints, float(array))
+    array = joint_vector(name, array, num_joints)
+    bad = np.flatnonzero(array <= 0)
+    if bad.size:
+        raise ValueError(f"{name}[{bad[0]}] = {array[bad[0]]} must be positive")
+    return array
+
+
+def positive_scalar(name: str, value) -> float:
+    """A finite number > 0."""
+    try:
+        number = float(value)
+    except (TypeError, ValueError) as error:
+        raise ValueError(f"{name} must be a positive number, got {value!r}") from error
+    if not np.isfinite(number) or number <= 0:
+        raise ValueError(f"{name} must be a positive finite number, got {value!r}")
+    return number
+
+
+def integer(name: str, value, minimum: int) -> int:
+    """An integer >= minimum."""
+    try:
+        ok = not isinstance(value, bool) and int(value) == value and value >= minimum
+    except (TypeError, ValueError, OverflowError):
+        ok = False
+    if not ok:
+        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+    return int(value)
+
+
+def robot_velocity_limit(max_velocity, robot):
+    """Link-side velocity limit: given, or robot.max_motor_velocity / robot.reduction."""
+    if max_velocity is None and robot is not None:
+        return np.asarray(robot.max_motor_velocity, float) / np.asarray(robot.reduction, float)
+    return max_velocity

@@ -1,0 +1,156 @@
+"""Time-optimal jerk-limited point-to-point motion (Ruckig), smoothed exactly.
+
+Ruckig's profile is, per joint, a sequence of phases with constant jerk:
+position is piecewise cubic and C2, so its smoothness is 3. A cascade of
+r - 3 equal boxes applied to the jerk (hence to every derivative) makes it
+C^(r-1) with a bounded r-th derivative, without raising the peak velocity,
+acceleration or jerk, and keeps the exact start and goal at rest.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import ruckig
+
+from . import _checks
+from .smoothing import smooth_rest_to_rest
+from .trajectory import PiecewisePolynomial, PiecewiseTrajectory, merge_breakpoints
+
+#: Ruckig's own smoothness: piecewise-constant jerk.
+PROFILE_SMOOTHNESS = 3
+#: Jerk phases shorter than this fraction of the duration are not "significant".
+SIGNIFICANT_PHASE = 0.02
+#: Cap of that phase, as a fraction of the duration.
+MAX_PHASE = 0.1
+#: Default boxes per shortest significant jerk phase (lbr2's r - 3).
+BOXES_PER_PHASE = 7
+
+
+class RuckigTrajectory(PiecewiseTrajectory):
+    """Smoothed Ruckig motion.
+
+    Attributes (besides those of :class:`Trajectory`):
+    ``profile`` the unsmoothed Ruckig profile (a :class:`PiecewiseTrajectory`
+    with smoothness 3), ``profile_duration`` its duration [s],
+    ``smoothing_time`` the added duration = sum of the box widths [s],
+    ``box_widths`` [s], ``ruckig`` the ``ruckig.Trajectory``, and the
+    limits ``max_velocity``, ``max_acceleration``, ``max_jerk`` (N,).
+    """
+
+
+def _phase_table(profile) -> tuple[np.ndarray, np.ndarray]:
+    """Phase start times (7+3,) and jerks (7+2,) of one joint (brake phases first)."""
+    durations = np.r_[np.asarray(profile.brake.t, float), np.asarray(profile.t, float)]
+    jerks = np.r_[np.asarray(profile.brake.j, float), np.asarray(profile.j, float)]
+    return np.r_[0.0, np.cumsum(durations)], jerks
+
+
+def jerk_profile(trajectory: ruckig.Trajectory) -> PiecewisePolynomial:
+    """The jerk of a one-section Ruckig trajectory as piecewise constants [rad/s^3]."""
+    tables = [_phase_table(p) for p in trajectory.profiles[0]]
+    duration = trajectory.duration
+    tolerance = 1e-12 * duration
+    edges = merge_breakpoints(np.concatenate([e for e, _ in tables] + [[0.0]]), tolerance)
+    edges = np.r_[edges[edges < duration - tolerance], duration]   # phases may end 1 ulp late
+    middles = 0.5 * (edges[:-1] + edges[1:])
+    values = np.zeros((middles.size, len(tables)))
+    for joint, (starts, jerks) in enumerate(tables):
+        phase = np.searchsorted(starts, middles, side="right") - 1
+        valid = (phase >= 0) & (phase < jerks.size)
+        values[valid, joint] = jerks[phase[valid]]
+    return PiecewisePolynomial.piecewise_constant(edges, values)
+
+
+def default_box_width(trajectory: ruckig.Trajectory) -> float:
+    """Default width of one box [s]: 1/7 of the shortest significant jerk phase.
+
+    The phase is the shortest constant-jerk (j != 0) phase of any joint that
+    lasts at least 2 % of the duration (shorter ones are Ruckig slivers),
+    capped at 10 % of the duration. For lbr2 (r = 10, 7 boxes) the kernel
+    then just spans that phase: every smoothed jerk pulse still reaches its
+    Ruckig value, so the profile keeps its shape and peaks, at a cost of at
+    most one such phase. The width per box is kept for other orders rather
+    than the total: the r-th derivative grows like (1 / width)^(r-3), and
+    with it the elastic motor torques, so the boxes must not get tiny when
+    r is large; the added time grows with the number of boxes instead.
+    """
+    duration = trajectory.duration
+    candidates = [MAX_PHASE * duration]
+    for profile in trajectory.profiles[0]:
+        starts, jerks = _phase_table(profile)
+        lengths = np.diff(starts)
+        significant = (jerks != 0) & (lengths >= SIGNIFICANT_PHASE * duration)
+        candidates.extend(lengths[significant])
+    return float(min(candidates)) / BOXES_PER_PHASE
+
+
+def _solve(q_start, q_goal, v, a, j) -> ruckig.Trajectory:
+    dofs = q_start.size
+    request = ruckig.InputParameter(dofs)
+    request.current_position = q_start.tolist()
+    request.current_velocity = [0.0] * dofs
+    request.current_acceleration = [0.0] * dofs
+    request.target_position = q_goal.tolist()
+    request.target_velocity = [0.0] * dofs
+    request.target_acceleration = [0.0] * dofs
+    request.max_velocity = v.tolist()
+    request.max_acceleration = a.tolist()
+    request.max_jerk = j.tolist()
+    trajectory = ruckig.Trajectory(dofs)
+    result = ruckig.Ruckig(dofs).calculate(request, trajectory)
+    if result not in (ruckig.Result.Working, ruckig.Result.Finished):
+        raise RuntimeError(f"Ruckig failed: {result}")
+    return trajectory
+
+
+def ruckig_trajectory(q_start, q_goal, max_velocity=None, max_acceleration=None, max_jerk=None,
+                      smoothness: int = 10, smoothing_time: float | None = None,
+                      robot=None) -> RuckigTrajectory:
+    """Time-optimal synchronized rest-to-rest motion, smoothed to ``smoothness``.
+
+    q_start, q_goal: (N,) [rad]. Limits: scalar or (N,) [rad/s, rad/s^2,
+    rad/s^3]; if ``robot`` is given and ``max_velocity`` is None the velocity
+    limit is robot.max_motor_velocity / robot.reduction. ``smoothness`` r:
+    the result is C^(r-1) with bounded r-th derivative (r <= 3 returns the
+    Ruckig profile itself, smoothness 3). ``smoothing_time`` [s]: total width
+    of the r-3 equal boxes (the added duration); None -> r-3 boxes of
+    default_box_width each, 0 -> no smoothing (smoothness 3).
+    """
+    q_start = _checks.joint_vector("q_start", q_start)
+    q_goal = _checks.joint_vector("q_goal", q_goal, q_start.size)
+    n = q_start.size
+    v = _checks.positive_limit("max_velocity", _checks.robot_velocity_limit(max_velocity, robot), n)
+    a = _checks.positive_limit("max_acceleration", max_acceleration, n)
+    j = _checks.positive_limit("max_jerk", max_jerk, n)
+    smoothness = _checks.integer("smoothness", smoothness, 1)
+    if smoothing_time is not None and smoothing_time != 0:
+        smoothing_time = _checks.positive_scalar("smoothing_time", smoothing_time)
+
+    if np.array_equal(q_start, q_goal):
+        raise ValueError("q_goal equals q_start: there is no motion to plan")
+    solution = _solve(q_start, q_goal, v, a, j)
+    jerk = jerk_profile(solution)
+    zero = np.zeros(n)
+    profile = smooth_rest_to_rest(jerk, [], [zero, zero, q_start])
+    end = profile.taylor([profile.breakpoints[-1]], 0, side="left")[0, 0]
+    if np.max(np.abs(end - q_goal)) > 1e-9 * (1.0 + np.max(np.abs(q_goal - q_start))):
+        raise RuntimeError(f"Ruckig profile read back inconsistently: ends at {end}, goal {q_goal}")
+
+    boxes = max(smoothness - PROFILE_SMOOTHNESS, 0)
+    if smoothing_time is None:
+        width = default_box_width(solution)
+    elif smoothing_time == 0:
+        boxes, width = 0, 0.0
+    else:
+        width = smoothing_time / max(boxes, 1)
+    widths = np.full(boxes, width)
+    position = smooth_rest_to_rest(jerk, widths, [zero, zero, q_start])
+
+    trajectory = RuckigTrajectory(q_start, q_goal, position, PROFILE_SMOOTHNESS + boxes)
+    trajectory.profile = PiecewiseTrajectory(q_start, q_goal, profile, PROFILE_SMOOTHNESS)
+    trajectory.profile_duration = solution.duration
+    trajectory.smoothing_time = float(widths.sum())
+    trajectory.box_widths = widths
+    trajectory.ruckig = solution
+    trajectory.max_velocity, trajectory.max_acceleration, trajectory.max_jerk = v, a, j
+    return trajectory

@@ -1,0 +1,186 @@
+"""Time-optimal motion along a waypoint path (TOPP-RA), smoothed exactly.
+
+TOPP-RA returns squared path velocities x_i = sdot_i^2 on gridpoints s_i;
+with constant sddot_i = (x_{i+1} - x_i) / (2 (s_{i+1} - s_i)) per interval
+(dt_i = 2 (s_{i+1} - s_i) / (sdot_i + sdot_{i+1})) this is an exact piecewise
+quadratic s(t): C1, smoothness 2. Smoothing sddot with r - 2 equal boxes
+makes s(t) C^(r-1) with a bounded r-th derivative; sdot stays >= 0 (s is
+monotone), the motion starts and ends at rest and q(t) = path(s(t)) stays
+exactly on the geometric path. Derivatives of the composition come from
+Taylor arithmetic (Faa di Bruno), vectorized over time.
+
+Smoothing delays and averages sdot, so a limit that is active along a
+varying path can be exceeded; the limits handed to TOPP-RA are then tightened
+by the measured overshoot and the problem is solved again.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import toppra
+import toppra.algorithm
+import toppra.constraint
+
+from . import _checks
+from .smoothing import smooth_rest_to_rest
+from .spline_path import SplinePath, waypoint_array
+from .taylor import compose, factorials
+from .trajectory import PiecewisePolynomial, Trajectory
+
+#: TOPP-RA's own smoothness (piecewise-constant sddot).
+PROFILE_SMOOTHNESS = 2
+#: Default width of one box as a fraction of the TOPP-RA duration (8 boxes, r = 10: 10 %).
+DEFAULT_BOX_WIDTH = 0.0125
+#: Samples per check of the smoothed trajectory against the limits.
+CHECK_SAMPLES = 4000
+
+
+
+class PathTrajectory(Trajectory):
+    """q(t) = path(s(t)) with a piecewise-polynomial path parameter s(t).
+
+    Attributes: ``path`` (:class:`SplinePath`), ``path_parameter`` s(t)
+    (:class:`PiecewisePolynomial`, one column), ``toppra_duration`` [s],
+    ``smoothing_time`` [s], ``box_widths`` [s], ``gridpoints``,
+    ``path_velocity`` (sdot at the gridpoints [1/s]), ``limit_scale`` (the
+    factors applied to the velocity / acceleration / torque limits handed to
+    TOPP-RA), ``iterations``, ``peak_ratio`` (peak |value| / limit of the
+    returned trajectory, per kind), and the limits.
+    """
+
+    def __init__(self, path: SplinePath, path_parameter: PiecewisePolynomial,
+                 smoothness: int) -> None:
+        super().__init__(path.points[0], path.points[-1], path_parameter.breakpoints[-1],
+                         smoothness)
+        self.path = path
+        self.path_parameter = path_parameter
+
+    @property
+    def breakpoints(self) -> np.ndarray:
+        return self.path_parameter.breakpoints.copy()
+
+    def _evaluate(self, t: np.ndarray, order: int, side: str) -> np.ndarray:
+        inner = self.path_parameter.taylor(t, order, side)[:, :, 0]      # s^(k)/k!
+        outer = self.path.taylor(inner[:, 0], order)                      # q^(k)(s)/k!
+        return compose(outer, inner) * factorials(order)[None, :, None]
+
+
+def path_parameter_profile(gridpoints: np.ndarray, path_velocity: np.ndarray) -> PiecewisePolynomial:
+    """sddot(t) (piecewise constant) of the exact piecewise-quadratic s(t)."""
+    sd = np.clip(np.asarray(path_velocity, dtype=float), 0.0, None)
+    ds = np.diff(gridpoints)
+    dt = 2.0 * ds / (sd[:-1] + sd[1:])
+    sdd = (sd[1:] ** 2 - sd[:-1] ** 2) / (2.0 * ds)
+    return PiecewisePolynomial.piecewise_constant(np.r_[0.0, np.cumsum(dt)], sdd[:, None])
+
+
+def _parametrize(path: SplinePath, v, a, torque, robot, gridpoints) -> tuple[np.ndarray, np.ndarray]:
+    """TOPP-RA rest-to-rest: gridpoints and sdot there."""
+    constraints = [toppra.constraint.JointVelocityConstraint(v),
+                   toppra.constraint.JointAccelerationConstraint(a)]
+    if torque is not None:
+        def inverse_dynamics(q, qd, qdd):
+            return robot.rigid_joint_torque(q[None], qd[None], qdd[None])[0]
+        constraints.append(toppra.constraint.JointTorqueConstraint(
+            inverse_dynamics, np.c_[-torque, torque], np.zeros(path.dof)))
+    instance = toppra.algorithm.TOPPRA(constraints, path, gridpoints=gridpoints,
+                                       solver_wrapper="seidel")
+    _, sd, _ = instance.compute_parameterization(0.0, 0.0)
+    if sd is None or not np.all(np.isfinite(sd)):
+        raise RuntimeError(f"TOPP-RA failed: {instance.problem_data.return_code}")
+    return np.asarray(instance.problem_data.gridpoints, float), np.asarray(sd, float)
+
+
+def _box_widths(duration: float, boxes: int, smoothing_time: float | None) -> np.ndarray:
+    """Equal box widths [s]: the given total, or DEFAULT_BOX_WIDTH * duration each."""
+    if smoothing_time is None:
+        return np.full(boxes, DEFAULT_BOX_WIDTH * duration)
+    return np.full(boxes, smoothing_time / max(boxes, 1))
+
+
+def _peak_ratios(trajectory: PathTrajectory, v, a, torque, robot) -> dict[str, float]:
+    """Peak |qdot|/v, |qddot|/a (and |tau|/torque) over a dense sample."""
+    t = np.union1d(np.linspace(0.0, trajectory.duration, CHECK_SAMPLES), trajectory.breakpoints)
+    d = trajectory.derivatives(t, 2)
+    ratios = {"velocity": float(np.max(np.abs(d[:, 1]) / v)),
+              "acceleration": float(np.max(np.abs(d[:, 2]) / a))}
+    if torque is not None:
+        tau = robot.rigid_joint_torque(d[:, 0], d[:, 1], d[:, 2])
+        ratios["torque"] = float(np.max(np.abs(tau) / torque))
+    return ratios
+
+
+def toppra_trajectory(waypoints, max_velocity=None, max_acceleration=None, smoothness: int = 10,
+                      robot=None, max_joint_torque=None, smoothing_time: float | None = None,
+                      num_gridpoints: int | None = None, max_iterations: int = 8,
+                      limit_tolerance: float = 0.01) -> PathTrajectory:
+    """Time-optimal rest-to-rest motion through ``waypoints`` (M, N) [rad], smoothed.
+
+    Limits: scalar or (N,) [rad/s, rad/s^2]; if ``robot`` is given and
+    ``max_velocity`` is None: robot.max_motor_velocity / robot.reduction.
+    ``max_joint_torque`` (N,) [Nm] adds rigid-model torque limits
+    (robot.rigid_joint_torque). ``smoothness`` r: C^(r-1), bounded r-th
+    derivative (path spline of odd degree >= r+1). ``smoothing_time`` [s]:
+    total width of the r-2 equal boxes (the added duration); default: boxes
+    of 1.25 % of the TOPP-RA duration each (10 % in all for r = 10). There is
+    no phase structure to size them by; the width per box, not the total, is
+    kept across orders because the r-th derivative grows like
+    (1 / width)^(r-2). ``num_gridpoints``: TOPP-RA grid
+    (default: toppra's proposal). If the smoothed motion exceeds a limit by
+    more than ``limit_tolerance``, that limit is tightened by the overshoot
+    and TOPP-RA rerun, at most ``max_iterations`` times (a warning reports
+    failure to converge).
+    """
+    points = waypoint_array(waypoints)
+    n = points.shape[1]
+    v = _checks.positive_limit("max_velocity", _checks.robot_velocity_limit(max_velocity, robot), n)
+    a = _checks.positive_limit("max_acceleration", max_acceleration, n)
+    torque = None
+    if max_joint_torque is not None:
+        if robot is None:
+            raise ValueError("max_joint_torque needs a robot (robot.rigid_joint_torque)")
+        torque = _checks.positive_limit("max_joint_torque", max_joint_torque, n)
+    smoothness = _checks.integer("smoothness", smoothness, 1)
+    max_iterations = _checks.integer("max_iterations", max_iterations, 1)
+    limit_tolerance = _checks.positive_scalar("limit_tolerance", limit_tolerance)
+    if smoothing_time is not None and smoothing_time != 0:
+        smoothing_time = _checks.positive_scalar("smoothing_time", smoothing_time)
+    degree = max(smoothness + 1, 3) | 1                  # odd, >= r + 1
+    path = SplinePath(points, degree)
+    gridpoints = None
+    if num_gridpoints is not None:
+        gridpoints = np.linspace(0.0, 1.0, _checks.integer("num_gridpoints", num_gridpoints, 2))
+
+    boxes = max(smoothness - PROFILE_SMOOTHNESS, 0) if smoothing_time != 0 else 0
+    scale = {"velocity": 1.0, "acceleration": 1.0, "torque": 1.0}
+    for iteration in range(1, max_iterations + 1):
+        used = dict(scale)
+        grid, sd = _parametrize(path, v * scale["velocity"], a * scale["acceleration"],
+                                None if torque is None else torque * scale["torque"], robot,
+                                gridpoints)
+        sdd = path_parameter_profile(grid, sd)
+        widths = _box_widths(sdd.breakpoints[-1], boxes, smoothing_time)
+        s = smooth_rest_to_rest(sdd, widths, [np.zeros(1), np.zeros(1)])
+        trajectory = PathTrajectory(path, s, PROFILE_SMOOTHNESS + boxes)
+        ratios = _peak_ratios(trajectory, v, a, torque, robot)
+        if max(ratios.values()) <= 1.0 + limit_tolerance:
+            break
+        for kind, ratio in ratios.items():      # tighten what the smoothing overshot
+            if ratio > 1.0:
+                scale[kind] /= ratio
+    else:
+        warnings.warn(f"smoothed TOPP-RA motion still exceeds its limits after {max_iterations} "
+                      f"iterations: peak/limit = {ratios}", RuntimeWarning, stacklevel=2)
+
+    trajectory.toppra_duration = float(sdd.breakpoints[-1])
+    trajectory.smoothing_time = float(widths.sum())
+    trajectory.box_widths = widths
+    trajectory.gridpoints, trajectory.path_velocity = grid, sd
+    trajectory.limit_scale = {kind: used[kind] for kind in ratios}
+    trajectory.iterations = iteration
+    trajectory.peak_ratio = ratios
+    trajectory.max_velocity, trajectory.max_acceleration = v, a
+    trajectory.max_joint_torque = torque
+    return trajectory
