@@ -20,6 +20,8 @@ __all__ = [
     "derivative",
     "expi",
     "cross",
+    "shift",
+    "compose",
 ]
 
 
@@ -69,3 +71,33 @@ def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Taylor array of the 3-vector cross product ``a x b`` (last axis of length 3)."""
     i, j = [1, 2, 0], [2, 0, 1]
     return mul(a[..., i], b[..., j]) - mul(a[..., j], b[..., i])
+
+
+def shift(coeffs: np.ndarray, delta: np.ndarray, order: int) -> np.ndarray:
+    """Taylor array at ``t0 + delta`` of polynomials given by their coefficients at ``t0``.
+
+    ``coeffs`` (D+1, T, ...) holds p(t0 + h) = sum_i coeffs[i] h^i per sample; ``delta`` (T,).
+    Returns (order+1, T, ...): e_k = sum_{i>=k} binom(i, k) c_i delta^(i-k); zero above degree D.
+    """
+    degree = len(coeffs) - 1
+    k, i = np.arange(order + 1)[:, None], np.arange(degree + 1)[None, :]
+    binom = np.array([[math.comb(b, a) if b >= a else 0 for b in range(degree + 1)] for a in range(order + 1)], float)
+    powers = np.asarray(delta, float)[None, :] ** np.arange(degree + 1)[:, None]  # (D+1, T)
+    weights = binom[:, :, None] * powers[np.clip(i - k, 0, None)]  # (order+1, D+1, T)
+    return np.einsum("kit,it...->kt...", weights, coeffs)
+
+
+def compose(outer: np.ndarray, inner: np.ndarray) -> np.ndarray:
+    """Taylor array of f(g(t)) (Faa di Bruno in series form, by Horner's rule).
+
+    ``inner`` (K+1, T) is the Taylor array of g at t; ``outer`` (K+1, T, ...) holds
+    f^(k)(g(t)) / k!, the Taylor coefficients of f about g(t)."""
+    step = inner.copy()
+    step[0] = 0.0  # g(t + h) - g(t)
+    step = step.reshape(step.shape + (1,) * (outer.ndim - inner.ndim))
+    result = np.zeros(np.broadcast_shapes(outer.shape, step.shape))
+    result[0] = outer[-1]
+    for k in range(len(outer) - 2, -1, -1):
+        result = mul(result, step)
+        result[0] += outer[k]
+    return result

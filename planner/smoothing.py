@@ -18,7 +18,7 @@ from typing import Sequence
 
 import numpy as np
 
-from .taylor import shift
+from dynamics import taylor
 from .trajectory import PiecewisePolynomial, merge_breakpoints
 
 
@@ -27,7 +27,8 @@ def _local_integral(f: PiecewisePolynomial, piece: np.ndarray, valid: np.ndarray
     """Coefficients in h of integral_{b_p}^{origin + h} f_p for piece p (0 where not valid)."""
     series = np.zeros((origins.size, order + 1, f.coeffs.shape[2]))
     p = piece[valid]
-    series[valid] = shift(f.local_antiderivatives()[p], origins[valid] - f.breakpoints[p], order)
+    local = np.moveaxis(f.local_antiderivatives()[p], 1, 0)  # (D+1, T, N)
+    series[valid] = np.moveaxis(taylor.shift(local, origins[valid] - f.breakpoints[p], order), 0, 1)
     return series
 
 

@@ -26,7 +26,7 @@ import toppra.constraint
 from . import _checks
 from .smoothing import smooth_rest_to_rest
 from .spline_path import SplinePath, waypoint_array
-from .taylor import compose, factorials
+from dynamics import taylor
 from .trajectory import PiecewisePolynomial, Trajectory
 
 #: TOPP-RA's own smoothness (piecewise-constant sddot).
@@ -64,7 +64,8 @@ class PathTrajectory(Trajectory):
     def _evaluate(self, t: np.ndarray, order: int, side: str) -> np.ndarray:
         inner = self.path_parameter.taylor(t, order, side)[:, :, 0]      # s^(k)/k!
         outer = self.path.taylor(inner[:, 0], order)                      # q^(k)(s)/k!
-        return compose(outer, inner) * factorials(order)[None, :, None]
+        q = taylor.compose(np.moveaxis(outer, 1, 0), inner.T)  # Taylor array of q(s(t))
+        return taylor.to_derivatives(q)
 
 
 def path_parameter_profile(gridpoints: np.ndarray, path_velocity: np.ndarray) -> PiecewisePolynomial:

@@ -13,7 +13,7 @@ from abc import ABC, abstractmethod
 import numpy as np
 
 from . import _checks
-from .taylor import factorials, shift
+from dynamics import taylor
 
 
 class Trajectory(ABC):
@@ -149,11 +149,12 @@ class PiecewisePolynomial:
         """Taylor coefficients f^(k)(t)/k!, shape (len(t), order+1, N)."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
         index = self.piece_index(t, side)
-        return shift(self.coeffs[index], t - self.breakpoints[index], order)
+        local = np.moveaxis(self.coeffs[index], 1, 0)  # (D+1, T, N)
+        return np.moveaxis(taylor.shift(local, t - self.breakpoints[index], order), 0, 1)
 
     def derivatives(self, t, order: int, side: str = "right") -> np.ndarray:
         """f^(k)(t) for k = 0..order, shape (len(t), order+1, N)."""
-        return self.taylor(t, order, side) * factorials(order)[None, :, None]
+        return self.taylor(t, order, side) * taylor.factorials(order + 1)[None, :, None]
 
     def piece_integrals(self) -> np.ndarray:
         """Integral of f over each piece, (P, N)."""

@@ -72,6 +72,17 @@ def rel_err(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.max(np.abs(a - b)) / max(np.max(np.abs(b)), 1e-300))
 
 
+def assert_rotor_plant_balance(robot, qd, res) -> None:
+    """Drake's inverse dynamics of the rotor plant at (q, theta) and their derivatives gives u on
+    the joints and tau - u/N on the rotors (relative error <= 1e-10)."""
+    plant = RotorPlant(robot)
+    for t in range(len(qd)):
+        f_q, f_theta = plant.generalized_forces(qd[t, 0], res.theta[t], qd[t, 1], res.theta_dot[t],
+                                                qd[t, 2], res.theta_ddot[t])
+        assert rel_err(res.u[t], f_q) <= 1e-10, robot.name
+        assert rel_err(res.tau[t] - res.u[t] / robot.reduction, f_theta) <= 1e-10, robot.name
+
+
 def test_rigid_variant_equals_drake_inverse_dynamics(random_arms):
     """u of the rigid variant = Drake's CalcInverseDynamics (gravity included) of the robot's
     plant plus the rotor terms S theta_ddot + C theta_dot (eq. 26-28); both u and the motor
@@ -84,12 +95,7 @@ def test_rigid_variant_equals_drake_inverse_dynamics(random_arms):
         rotor_terms = np.einsum("tij,tj->ti", S, res.theta_ddot) + np.einsum("tij,tj->ti", C, res.theta_dot)
         drake = robot.rigid_joint_torque(qd[:, 0], qd[:, 1], qd[:, 2])
         assert rel_err(res.u - rotor_terms, drake) <= 1e-10, robot.name
-        plant = RotorPlant(robot)
-        for t in range(len(qd)):
-            f_q, f_theta = plant.generalized_forces(qd[t, 0], res.theta[t], qd[t, 1], res.theta_dot[t],
-                                                    qd[t, 2], res.theta_ddot[t])
-            assert rel_err(res.u[t], f_q) <= 1e-10, robot.name
-            assert rel_err(res.tau[t] - res.u[t] / robot.reduction, f_theta) <= 1e-10, robot.name
+        assert_rotor_plant_balance(robot, qd, res)
 
 
 def test_elastic_solution_satisfies_drake_equations_of_motion(random_arms):
@@ -100,12 +106,7 @@ def test_elastic_solution_satisfies_drake_equations_of_motion(random_arms):
         res = dynamics.inverse_dynamics(robot, qd)
         np.testing.assert_allclose(res.u, robot.stiffness * (res.theta / robot.reduction - qd[:, 0]), rtol=1e-9,
                                    atol=1e-9 * np.abs(res.u).max())
-        plant = RotorPlant(robot)
-        for t in range(len(qd)):
-            f_q, f_theta = plant.generalized_forces(qd[t, 0], res.theta[t], qd[t, 1], res.theta_dot[t],
-                                                    qd[t, 2], res.theta_ddot[t])
-            assert rel_err(res.u[t], f_q) <= 1e-10, robot.name
-            assert rel_err(res.tau[t] - res.u[t] / robot.reduction, f_theta) <= 1e-10, robot.name
+        assert_rotor_plant_balance(robot, qd, res)
 
 
 def test_coupling_matrix_is_the_link_rotor_block_of_the_mass_matrix(random_arms):
