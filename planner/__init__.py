@@ -4,3 +4,5 @@ from .trajectory import Trajectory
 from .filtered_step import filtered_step
 from .ruckig_profile import ruckig_trajectory
 from .toppra_path import toppra_trajectory
+from .limits import LimitReport, check_limits
+from .search import InfeasibleError, Plan, plan

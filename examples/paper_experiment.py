@@ -1,0 +1,71 @@
+"""The seed paper's experiment (Fig. 4 and 5) on the lbr2 model, and its fastest version.
+
+Every joint of lbr2 steps by 2 rad through a 16th-order critically damped filter that
+settles in 2.5 s. The script checks the motion against the motor limits with the elastic
+inverse dynamics, plots tau_1..tau_3 (Fig. 4) and elastic minus rigid motor torques
+(Fig. 5), and searches the shortest filter duration that keeps every limit.
+
+    .venv/bin/python examples/paper_experiment.py      (or: make demo)
+
+Writes out/paper_fig4_motor_torques.png, out/paper_fig5_elastic_minus_rigid.png,
+out/paper_limits.png and out/paper_fastest_limits.png.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))  # run from a plain checkout
+
+import models
+import planner
+from planner.plotting import plot_curves, plot_report
+
+OUT = Path(__file__).resolve().parent.parent / "out"
+STEP, ORDER, DURATION = 2.0, 16, 2.5  # rad, filter order, settling time [s]
+
+
+def main() -> None:
+    OUT.mkdir(exist_ok=True)
+    robot = models.load("lbr2")
+    start, goal = np.zeros(robot.num_joints), np.full(robot.num_joints, STEP)
+    step = planner.filtered_step(start, goal, order=ORDER, duration=DURATION)
+    report = planner.check_limits(robot, step)
+
+    shown = report.t <= DURATION  # the paper plots t in [0, 2.5 s]
+    t, tau, rigid = report.t[shown], report.elastic.tau[shown, :3], report.rigid.tau[shown, :3]
+    labels = [f"tau_{j + 1} ({robot.joint_names[j]})" for j in range(3)]
+    plot_curves(OUT / "paper_fig4_motor_torques.png", t, tau, labels, "motor torque [Nm]",
+                "Fig. 4: elastic-joint inverse dynamics, 2 rad step, 16th-order filter",
+                inset=(t, report.q[shown, 0]))
+    plot_curves(OUT / "paper_fig5_elastic_minus_rigid.png", t, tau - rigid,
+                [f"elastic - rigid, {label}" for label in labels], "motor torque difference [Nm]",
+                "Fig. 5: difference between elastic and rigid model")
+    plot_report(report, OUT / "paper_limits.png")
+
+    began = time.perf_counter()
+    fastest = planner.plan(robot, goal, start, method="filtered_step", order=ORDER)
+    seconds = time.perf_counter() - began
+    plot_report(fastest.report, OUT / "paper_fastest_limits.png")
+
+    print(f"lbr2, {STEP:g} rad step on all joints, order-{ORDER} filter over {DURATION:g} s")
+    print("joint  peak |tau| elastic  rigid     difference   peak motor speed / limit")
+    for j, joint in enumerate(robot.joint_names):
+        c, v = report.check(joint, "motor_torque"), report.check(joint, "motor_velocity")
+        difference = np.abs(report.elastic.tau[:, j] - report.rigid.tau[:, j]).max()
+        print(f"{joint:5}  {abs(c.peak):9.4f} Nm      {abs(c.rigid_peak):7.4f}   {difference:8.4f} Nm"
+              f"    {abs(v.peak):6.1f} / {v.limit:g} rad/s")
+    print(report.summary())
+    print(f"fastest feasible {ORDER}th-order step: {fastest.duration:.3f} s "
+          f"(vs {DURATION:g} s; within 1 %), {fastest.evaluations} inverse-dynamics evaluations, "
+          f"{seconds:.1f} s; binding: {fastest.report.worst.joint} "
+          f"{planner.limits.QUANTITIES[fastest.report.worst.quantity][1]}")
+    print(f"figures in {OUT}/")
+
+
+if __name__ == "__main__":
+    main()
