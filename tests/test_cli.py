@@ -176,6 +176,7 @@ def test_plan_infeasible_goal():
     ("t,j1,j2\n" + "".join(f"{(k * 7) % 20 / 100},0,0\n" for k in range(20)), ["increase"]),
     ("t,j1,j2\n0,0,0\n0.1,1,1\n0.2,2,2\n", ["samples"]),           # too few for the spline
     ("t,j1,j2\n0,0,x\n", ["number"]),
+    ("t,j1,j2\n" + "".join(f"{k / 10},{float(k > 6)},0\n" for k in range(14)), ["too coarse"]),  # rings
 ])
 def test_malformed_csv(tmp_path, content, words):
     path = tmp_path / "bad.csv"
