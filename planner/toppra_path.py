@@ -123,7 +123,8 @@ def toppra_trajectory(waypoints, max_velocity=None, max_acceleration=None, smoot
     ``max_velocity`` is None: robot.max_motor_velocity / robot.reduction.
     ``max_joint_torque`` (N,) [Nm] adds rigid-model torque limits
     (robot.rigid_joint_torque). ``smoothness`` r: C^(r-1), bounded r-th
-    derivative (path spline of odd degree >= r+1). ``smoothing_time`` [s]:
+    derivative (path: C^r local blend of parabolas inside the waypoints' box,
+    :mod:`planner.spline_path`). ``smoothing_time`` [s]:
     total width of the r-2 equal boxes (the added duration); default: boxes
     of 1.25 % of the TOPP-RA duration each (10 % in all for r = 10). There is
     no phase structure to size them by; the width per box, not the total, is
@@ -148,8 +149,7 @@ def toppra_trajectory(waypoints, max_velocity=None, max_acceleration=None, smoot
     limit_tolerance = _checks.positive_scalar("limit_tolerance", limit_tolerance)
     if smoothing_time is not None and smoothing_time != 0:
         smoothing_time = _checks.positive_scalar("smoothing_time", smoothing_time)
-    degree = max(smoothness + 1, 3) | 1                  # odd, >= r + 1
-    path = SplinePath(points, degree)
+    path = SplinePath(points, max(smoothness, 2))        # C^r, local, no overshoot
     gridpoints = None
     if num_gridpoints is not None:
         gridpoints = np.linspace(0.0, 1.0, _checks.integer("num_gridpoints", num_gridpoints, 2))
