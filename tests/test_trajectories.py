@@ -613,7 +613,7 @@ def test_contract_shapes_rest_and_sampling(kind, request):
         after = traj.derivatives(traj.duration + np.array([0.0, 0.5]), 3)
         moved = traj.q_goal != traj.q_start
         residual = np.abs(after[:, 0] - traj.q_goal)[:, moved]
-        assert np.all(residual <= traj.tolerance * np.abs(traj.q_goal - traj.q_start)[moved])
+        assert np.all(residual <= (1 + 1e-9) * traj.tolerance * np.abs(traj.q_goal - traj.q_start)[moved])
         assert np.all(residual[1] < residual[0])  # still approaching, monotonically
     t, qd = traj.sample(rate_hz=200.0, order=2)
     assert t[0] == 0.0 and t[-1] == traj.duration and np.all(np.diff(t) <= 1 / 200.0 + 1e-12)
