@@ -8,13 +8,17 @@ the distance from the centre c of the admissible range in units of its half widt
 (c = 0, h = limit for the symmetric limits |tau| <= tau_max, |theta_dot| <= omega_max,
 |u| <= u_max, |q - theta/N| <= delta_max; c, h from [joint_lower, joint_upper] for q).
 A check passes when max_t rho <= 1 - margin (joint ranges are hard geometric limits and
-take no margin). The maximum is found on a uniform grid (default 1 kHz) and then refined:
-the dynamics is re-evaluated on a fine local grid between the grid neighbours of each
-candidate maximum and a parabola through the best three local samples gives the peak.
+take no margin). The maximum is found on a uniform grid of at least 1 kHz (MIN_RATE) and
+then refined: the dynamics is re-evaluated on a fine local grid between the grid
+neighbours of each candidate maximum, and the bracket around the best local sample is
+narrowed 4-fold per level (zoom) until the samples around it differ by less than 1e-6.
+The reported peak is always the largest *evaluated* sample and its time: never an
+extrapolation (a parabola through samples overshoots where the signal has a kink).
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from typing import Any, Callable, Protocol
 
@@ -39,9 +43,17 @@ _LIMIT_ATTRIBUTE = {
 _REFINE_POINTS = 21  # local samples per candidate peak, spanning +-1 grid step
 _CANDIDATE_BAND = 0.05  # refine local maxima within 5 % of the sampled maximum ...
 _MAX_CANDIDATES = 4  # ... at most this many per joint and quantity
+_ZOOM_BAND = 0.02  # windows within 2 % of the best of their joint and quantity are zoomed
+_ZOOM_OFFSETS = np.array([-3.0, -2.0, -1.0, 1.0, 2.0, 3.0]) / 4.0  # new samples per level,
+                                     # in units of the current spacing h (then h /= 4)
+_ZOOM_LEVELS = 12  # at most; the zoom stops earlier once ...
+_ZOOM_SPREAD = 1e-6  # ... the samples within +-3h/4 of the best are this close to it
 _PIECE_INTERVALS = 6  # a trajectory piece narrower than this many grid steps is sampled
                       # at this many equal intervals (features are about a piece wide)
 _JUMP = 1e-9  # [s] a sample this long before a breakpoint gives the left-hand limit
+_CHUNK = 10_000  # samples per inverse-dynamics call (bounds the working memory)
+MIN_RATE = 1000.0  # [Hz] the check never samples coarser than this
+MAX_SAMPLES = 2_000_000  # a grid larger than this is refused (memory, time)
 
 
 class Trajectory(Protocol):
@@ -184,6 +196,63 @@ def _format_intervals(intervals: list[tuple[float, float]], shown: int = 3) -> s
 
 
 # ---------------------------------------------------------------------------------------
+# validation of the arguments (shared with planner.search)
+
+
+def number(name: str, value: Any) -> float:
+    """``value`` as a float; strings, booleans and None are refused (ValueError naming ``name``)."""
+    if value is None or isinstance(value, (str, bytes, bool, np.bool_)):
+        raise ValueError(f"{name} must be a number, got {value!r}")
+    try:
+        return float(value)
+    except (TypeError, ValueError) as error:
+        raise ValueError(f"{name} must be a number, got {value!r}") from error
+
+
+def positive_number(name: str, value: Any, unit: str = "") -> float:
+    """A finite number > 0."""
+    x = number(name, value)
+    if not (np.isfinite(x) and x > 0):
+        raise ValueError(f"{name} must be a positive finite number{unit and f' [{unit}]'}, got {value!r}")
+    return x
+
+
+def margin_fraction(value: Any) -> float:
+    """The margin: a fraction in [0, 1) (0.1 allows 90 % of each motor/spring limit)."""
+    x = number("margin", value)
+    if not 0.0 <= x < 1.0:  # also refuses nan
+        raise ValueError(f"margin must be a fraction in [0, 1) (0.1 allows 90 % of each limit), "
+                         f"got {value!r}")
+    return x
+
+
+def require_robot(robot: Any) -> None:
+    if not all(hasattr(robot, a) for a in ("num_joints", "required_order", "joint_names")):
+        raise ValueError(f"robot must be an ElasticRobot (e.g. models.load('lbr2') or "
+                         f"dynamics.ElasticRobot.from_file(path)), got {robot!r}")
+
+
+def _require_trajectory(robot: Any, trajectory: Any) -> float:
+    """Checks ``trajectory`` against ``robot``; returns its duration [s]."""
+    if not all(hasattr(trajectory, a) for a in ("duration", "num_joints", "derivatives")):
+        raise ValueError(f"trajectory must have duration, num_joints and derivatives(t, order), "
+                         f"got {trajectory!r}")
+    if trajectory.num_joints != robot.num_joints:
+        raise ValueError(f"trajectory has {trajectory.num_joints} joints, "
+                         f"robot {robot.name} has {robot.num_joints}")
+    duration = number("trajectory.duration", trajectory.duration)
+    if not (np.isfinite(duration) and duration >= 0):
+        raise ValueError(f"trajectory.duration must be finite and non-negative [s], got {duration}")
+    smoothness = getattr(trajectory, "smoothness", None)
+    if smoothness is not None and smoothness < robot.required_order:
+        raise ValueError(
+            f"the trajectory has derivatives up to order {smoothness} only (C^{smoothness - 1}), "
+            f"but robot {robot.name} needs derivatives up to order {robot.required_order} for its "
+            f"motor torques: use a trajectory of smoothness >= {robot.required_order + 1}")
+    return duration
+
+
+# ---------------------------------------------------------------------------------------
 # admissible ranges and signals
 
 
@@ -204,15 +273,10 @@ class AdmissibleRange:
             return float(self.centre[joint] + np.copysign(self.half[joint], value - self.centre[joint]))
         return float(self.half[joint])
 
-    def value(self, joint: int, rho: float, sign: float) -> float:
-        """The signed value that has utilisation rho on the side ``sign``."""
-        return float(self.centre[joint] + np.copysign(rho * self.half[joint], sign))
-
 
 def admissible_ranges(robot: Any, margin: float = 0.0) -> list[AdmissibleRange]:
     """The ranges the check compares against; joints without a limit get h = inf."""
-    if not 0.0 <= margin < 1.0:
-        raise ValueError(f"margin must be a fraction in [0, 1), got {margin}")
+    margin = margin_fraction(margin)
     n = robot.num_joints
     ranges = []
     for quantity, attribute in _LIMIT_ATTRIBUTE.items():
@@ -228,22 +292,40 @@ def admissible_ranges(robot: Any, margin: float = 0.0) -> list[AdmissibleRange]:
     return ranges
 
 
-def signals(robot: Any, qd: np.ndarray, *, rigid: bool = False) -> dict[str, np.ndarray]:
-    """Inverse dynamics of the samples qd (T, K+1, N) as {quantity: (T, N)}, plus the result."""
-    result = dynamics.inverse_dynamics(robot, qd, rigid=rigid)
+def _signals_of(result: Any, q: np.ndarray) -> dict[str, Any]:
     return {
         "motor_torque": np.asarray(result.tau),
         "motor_velocity": np.asarray(result.theta_dot),
         "spring_torque": np.asarray(result.u),
         "deflection": np.asarray(result.deflection),
-        "position": qd[:, 0, :],
+        "position": q,
         "result": result,
     }
 
 
+def signals(robot: Any, qd: np.ndarray, *, rigid: bool = False) -> dict[str, np.ndarray]:
+    """Inverse dynamics of the samples qd (T, K+1, N) as {quantity: (T, N)}, plus the result."""
+    return _signals_of(dynamics.inverse_dynamics(robot, qd, rigid=rigid), qd[:, 0, :])
+
+
 def _evaluator(robot: Any, trajectory: Trajectory, rigid: bool) -> Callable[[np.ndarray], dict]:
+    """t -> signals, evaluated in chunks of _CHUNK samples (bounded working memory)."""
     order = 2 if rigid else robot.required_order
-    return lambda t: signals(robot, trajectory.derivatives(t, order), rigid=rigid)
+
+    def evaluate(t: np.ndarray) -> dict:
+        t = np.asarray(t, dtype=float)
+        if len(t) <= _CHUNK:
+            return signals(robot, trajectory.derivatives(t, order), rigid=rigid)
+        parts, q = [], []
+        for k in range(0, len(t), _CHUNK):
+            qd = trajectory.derivatives(t[k:k + _CHUNK], order)
+            parts.append(dynamics.inverse_dynamics(robot, qd, rigid=rigid))
+            q.append(qd[:, 0, :])
+        joined = {f.name: np.concatenate([getattr(p, f.name) for p in parts])
+                  for f in dataclasses.fields(parts[0]) if f.name != "rigid"}
+        return _signals_of(dataclasses.replace(parts[0], **joined), np.concatenate(q))
+
+    return evaluate
 
 
 # ---------------------------------------------------------------------------------------
@@ -258,34 +340,34 @@ def _candidates(rho: np.ndarray) -> np.ndarray:
     return index[np.argsort(rho[index])[::-1][:_MAX_CANDIDATES]]
 
 
-def _parabolic_peak(y: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Vertex of the parabola through each row's maximum and its neighbours.
-
-    y, t: (W, P) samples on uniform local grids; returns peak value and time (W,).
-    """
-    rows = np.arange(len(y))
-    k = np.clip(y.argmax(axis=1), 1, y.shape[1] - 2)
-    y0, ym, yp = y[rows, k], y[rows, k - 1], y[rows, k + 1]
-    curvature = ym - 2.0 * y0 + yp
-    concave = curvature < 0
-    offset = np.where(concave, 0.5 * (ym - yp) / np.where(concave, curvature, -1.0), 0.0)
-    offset = np.clip(offset, -1.0, 1.0)
-    vertex = y0 - 0.25 * (ym - yp) * offset
-    step = t[:, 1] - t[:, 0]
-    best = y.argmax(axis=1)
-    # keep the sampled maximum if it lies on the window edge (peak at the trajectory ends)
-    on_edge = (best == 0) | (best == y.shape[1] - 1)
-    value = np.where(on_edge, y[rows, best], np.maximum(vertex, y0))
-    time = np.where(on_edge, t[rows, best], t[rows, k] + offset * step)
-    return value, time
+def _window_values(local: dict, ranges: list[AdmissibleRange], w_range: np.ndarray,
+                   w_joint: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Utilisation and value (W, P) of each window's own quantity and joint, from signals
+    evaluated at the W x P times of the windows (row-major)."""
+    w = len(w_range)
+    rho, value = np.empty((w, 0)), np.empty((w, 0))
+    for r_index, r in enumerate(ranges):
+        mine = np.flatnonzero(w_range == r_index)
+        if not mine.size:
+            continue
+        joint = w_joint[mine]
+        x = local[r.quantity].reshape(w, -1, local[r.quantity].shape[-1])[mine, :, joint]
+        if not rho.size:
+            rho, value = np.empty((w, x.shape[1])), np.empty((w, x.shape[1]))
+        value[mine] = x
+        rho[mine] = np.abs(x - r.centre[joint, None]) / r.half[joint, None]
+    return rho, value
 
 
 def _refined_peaks(evaluate: Callable[[np.ndarray], dict], t: np.ndarray,
                    grid: dict[str, np.ndarray], ranges: list[AdmissibleRange]):
-    """Refine every (quantity, joint) peak with one batched local evaluation.
+    """Refine every (quantity, joint) peak with batched local evaluations.
 
-    Returns {(quantity, joint): (rho_peak, t_peak, signed_value)} and the number of
-    locally evaluated samples.
+    Each candidate grid maximum k gets a window between its grid neighbours (not across a
+    jump at a breakpoint), sampled at _REFINE_POINTS; the best windows are then zoomed:
+    around the best sample b (spacing h), the samples b + h * _ZOOM_OFFSETS are evaluated,
+    the best of all becomes b and h /= 4. Every reported value is an evaluated sample.
+    Returns {(quantity, joint): (rho_peak, t_peak, value)} and the number of samples.
     """
     windows = []  # (quantity index, joint, grid index)
     for r_index, r in enumerate(ranges):
@@ -300,28 +382,47 @@ def _refined_peaks(evaluate: Callable[[np.ndarray], dict], t: np.ndarray,
     lo = np.where(t[w_index] - lo <= 2 * _JUMP, t[w_index], lo)
     hi = np.where(hi - t[w_index] <= 2 * _JUMP, t[w_index], hi)
     local_t = lo[:, None] + (hi - lo)[:, None] * np.linspace(0.0, 1.0, _REFINE_POINTS)
-    local = evaluate(local_t.ravel())
+    rho, value = _window_values(evaluate(local_t.ravel()), ranges, w_range, w_joint)
+    samples = local_t.size
+    rows = np.arange(len(windows))
+    k = rho.argmax(axis=1)
+    best_rho, best_t, best_value = rho[rows, k], local_t[rows, k], value[rows, k]
+
+    # zoom into the windows that can still decide the peak of their joint and quantity
+    key = w_range * (w_joint.max() + 1) + w_joint
+    top = np.full(key.max() + 1, -np.inf)
+    np.maximum.at(top, key, best_rho)
+    active = (best_rho >= (1.0 - _ZOOM_BAND) * top[key]) & (hi > lo)
+    h = (hi - lo) / (_REFINE_POINTS - 1)
+    for _ in range(_ZOOM_LEVELS):
+        zoom = np.flatnonzero(active)
+        if not zoom.size:
+            break
+        zt = np.clip(best_t[zoom, None] + h[zoom, None] * _ZOOM_OFFSETS, lo[zoom, None], hi[zoom, None])
+        z_rho, z_value = _window_values(evaluate(zt.ravel()), ranges, w_range[zoom], w_joint[zoom])
+        samples += zt.size
+        m = z_rho.argmax(axis=1)
+        z_rows = np.arange(len(zoom))
+        spread = best_rho[zoom] - z_rho.min(axis=1)  # before the update: old best vs the new
+        better = z_rho[z_rows, m] > best_rho[zoom]
+        update = zoom[better]
+        best_rho[update] = z_rho[z_rows, m][better]
+        best_t[update] = zt[z_rows, m][better]
+        best_value[update] = z_value[z_rows, m][better]
+        h[zoom] /= 4.0
+        active[zoom] = np.abs(spread) > _ZOOM_SPREAD * np.maximum(best_rho[zoom], 1e-300)
+
     peaks: dict[tuple[str, int], tuple[float, float, float]] = {}
-    for r_index, r in enumerate(ranges):
-        mine = np.flatnonzero(w_range == r_index)
-        if not len(mine):
-            continue
-        joint = w_joint[mine]
-        x = local[r.quantity].reshape(len(windows), _REFINE_POINTS, -1)[mine, :, joint]
-        centre = r.centre[joint, None]
-        rho = np.abs(x - centre) / r.half[joint, None]
-        value, time = _parabolic_peak(rho, local_t[mine])
-        sign = x[np.arange(len(mine)), rho.argmax(axis=1)] - centre[:, 0]
-        for m, v, tp, s in zip(mine, value, time, sign):
-            key = (r.quantity, int(w_joint[m]))
-            if key not in peaks or v > peaks[key][0]:
-                peaks[key] = (float(v), float(tp), float(s))
-    return peaks, local_t.size
+    for w in range(len(windows)):
+        key_w = (ranges[w_range[w]].quantity, int(w_joint[w]))
+        if key_w not in peaks or best_rho[w] > peaks[key_w][0]:
+            peaks[key_w] = (float(best_rho[w]), float(best_t[w]), float(best_value[w]))
+    return peaks, samples
 
 
-def _sampled_peak(t: np.ndarray, rho: np.ndarray, offset: np.ndarray) -> tuple[float, float, float]:
+def _sampled_peak(t: np.ndarray, rho: np.ndarray, value: np.ndarray) -> tuple[float, float, float]:
     k = int(rho.argmax())
-    return float(rho[k]), float(t[k]), float(offset[k])
+    return float(rho[k]), float(t[k]), float(value[k])
 
 
 def violation_intervals(t: np.ndarray, rho: np.ndarray, allowed: float) -> list[tuple[float, float]]:
@@ -355,12 +456,20 @@ def default_tail(trajectory: Trajectory) -> float:
     return 0.2 * float(trajectory.duration) if tail is None else float(tail)
 
 
-def time_grid(duration: float, rate: float) -> np.ndarray:
-    """Uniform grid on [0, duration] with at most 1/rate spacing [s]."""
-    if not (np.isfinite(rate) and rate > 0):
-        raise ValueError(f"sampling rate must be positive, got {rate}")
+def _refuse_large(samples: float, duration: float, rate: float, name: str) -> None:
+    if samples > MAX_SAMPLES:
+        raise ValueError(
+            f"{name}={rate:g} Hz over {duration:g} s would take {samples:.3g} samples, more than "
+            f"the {MAX_SAMPLES:,} allowed: use a lower {name} (at most "
+            f"{MAX_SAMPLES / max(duration, 1e-300):.4g} Hz here) or a shorter trajectory")
+
+
+def time_grid(duration: float, rate: float, *, name: str = "rate") -> np.ndarray:
+    """Uniform grid on [0, duration] with at most 1/rate spacing [s] (at most MAX_SAMPLES)."""
+    rate = positive_number(name, rate, "Hz")
     if not (np.isfinite(duration) and duration >= 0):
         raise ValueError(f"duration must be finite and non-negative, got {duration}")
+    _refuse_large(duration * rate + 1, duration, rate, name)
     return np.linspace(0.0, duration, max(int(np.ceil(duration * rate - 1e-9)) + 1, 3))
 
 
@@ -386,6 +495,9 @@ def _grid(robot: Any, trajectory: Trajectory, end: float, rate: float) -> tuple[
                      f"needs derivatives up to order {robot.required_order}: motor torques jump "
                      f"at its {breaks.size} breakpoints (both sides checked)")
         breaks = np.union1d(breaks, breaks[breaks > 0] - _JUMP)
+    if len(t) + len(breaks) + len(interior) > MAX_SAMPLES:
+        raise ValueError(f"the trajectory has {breaks.size} breakpoints: with the {len(t)}-sample "
+                         f"grid that is more than the {MAX_SAMPLES:,} samples the check allows")
     return np.union1d(np.union1d(t, breaks), interior), notes
 
 
@@ -394,18 +506,38 @@ def check_limits(robot: Any, trajectory: Trajectory, *, margin: float = 0.0,
                  refine: bool = True) -> LimitReport:
     """Check the motor, spring and joint limits of ``robot`` along ``trajectory``.
 
-    The elastic inverse dynamics is evaluated on a grid of ``rate`` [Hz] over
-    [0, duration + tail] (tail [s], default :func:`default_tail`), joined by the
-    trajectory's ``breakpoints`` if it has any, and refined locally around every peak; the rigid model (theta = N q) is evaluated beside it.
-    ``margin`` is a fraction: 0.1 allows 90 % of each motor/spring limit.
+    The elastic inverse dynamics is evaluated on a uniform grid over [0, duration + tail]
+    (tail [s], default :func:`default_tail`), joined by the trajectory's ``breakpoints``
+    if it has any, and refined locally around every peak; the rigid model (theta = N q) is
+    evaluated beside it. ``rate`` [Hz] is the grid's rate, but never below MIN_RATE
+    (1 kHz): a lower ``rate`` (e.g. an export rate) is raised to 1 kHz for the check, and
+    the report says so (``report.rate`` is the rate used). A grid of more than
+    MAX_SAMPLES samples is refused. ``margin`` is a fraction: 0.1 allows 90 % of each
+    motor/spring limit.
     """
-    if trajectory.num_joints != robot.num_joints:
-        raise ValueError(f"trajectory has {trajectory.num_joints} joints, "
-                         f"robot {robot.name} has {robot.num_joints}")
+    require_robot(robot)
+    _require_trajectory(robot, trajectory)
+    margin = margin_fraction(margin)
+    rate = positive_number("rate", rate, "Hz")
+    if tail is not None:
+        tail = number("tail", tail)
+        if not (np.isfinite(tail) and tail >= 0):
+            raise ValueError(f"tail must be a finite non-negative time [s], got {tail!r}")
+    notes = []
+    if rate < MIN_RATE:
+        notes.append(f"check grid {MIN_RATE:g} Hz (the {rate:g} Hz asked for is below the "
+                     f"{MIN_RATE:g} Hz the check never goes under)")
+        rate = MIN_RATE
+    report = _check(robot, trajectory, margin, rate, tail, bool(refine))
+    report.notes[:0] = notes
+    return report
+
+
+def _check(robot: Any, trajectory: Trajectory, margin: float, rate: float,
+           tail: float | None, refine: bool) -> LimitReport:
+    """check_limits on validated arguments, at any grid ``rate`` (also below MIN_RATE)."""
     ranges = admissible_ranges(robot, margin)
     tail = default_tail(trajectory) if tail is None else float(tail)
-    if tail < 0:
-        raise ValueError(f"tail must be non-negative, got {tail}")
     t, notes = _grid(robot, trajectory, float(trajectory.duration) + tail, rate)
     elastic_eval = _evaluator(robot, trajectory, rigid=False)
     rigid_eval = _evaluator(robot, trajectory, rigid=True)
@@ -422,19 +554,18 @@ def check_limits(robot: Any, trajectory: Trajectory, *, margin: float = 0.0,
     for r in ranges:
         rho, rho_rigid = r.utilization(elastic[r.quantity]), r.utilization(rigid[r.quantity])
         for j in np.flatnonzero(np.isfinite(r.half)):
-            sampled = _sampled_peak(t, rho[:, j], elastic[r.quantity][:, j] - r.centre[j])
-            peak_rho, peak_t, sign = max(peaks.get((r.quantity, j), sampled), sampled)
-            sampled = _sampled_peak(t, rho_rigid[:, j], rigid[r.quantity][:, j] - r.centre[j])
-            rigid_rho, _, rigid_sign = max(rigid_peaks.get((r.quantity, j), sampled), sampled)
+            sampled = _sampled_peak(t, rho[:, j], elastic[r.quantity][:, j])
+            peak_rho, peak_t, peak = max(peaks.get((r.quantity, j), sampled), sampled)
+            sampled = _sampled_peak(t, rho_rigid[:, j], rigid[r.quantity][:, j])
+            _, _, rigid_peak = max(rigid_peaks.get((r.quantity, j), sampled), sampled)
             violations = violation_intervals(t, rho[:, j], r.allowed)
             if peak_rho > r.allowed and not violations:  # only the refined peak is over
                 violations = [(peak_t, peak_t)]
-            peak = r.value(j, peak_rho, sign)
             checks.append(LimitCheck(
                 joint=robot.joint_names[j], quantity=r.quantity, unit=QUANTITIES[r.quantity][0],
                 peak=peak, time=peak_t, limit=r.limit(j, peak),
                 margin_percent=100.0 * (1.0 - peak_rho), allowed_percent=100.0 * r.allowed,
-                violations=violations, rigid_peak=r.value(j, rigid_rho, rigid_sign)))
+                violations=violations, rigid_peak=rigid_peak))
     return LimitReport(
         robot=robot.name, joints=list(robot.joint_names), duration=float(trajectory.duration),
         tail=tail, rate=float(rate), margin=float(margin), checks=checks, t=t,

@@ -11,47 +11,73 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .limits import LimitReport  # noqa: E402
+from .limits import LimitReport, violation_intervals  # noqa: E402
 
+# (quantity, result attribute, label); each gets an elastic and a rigid column
 _PANELS = (("motor_torque", "tau", "motor torque [Nm]"),
            ("motor_velocity", "theta_dot", "motor velocity [rad/s]"))
+_MODELS = (("elastic", "tab:blue"), ("rigid", "tab:orange"))
+DPI = 110
 
 
-def plot_report(report: LimitReport, path: str | Path) -> Path:
-    """Motor torque and velocity of every joint over time: elastic (solid) beside rigid
-    (dashed), nominal limits (red) and the limits reduced by the margin (red, dotted)."""
+def report_figure(report: LimitReport) -> plt.Figure:
+    """The figure of :func:`plot_report`: one row per joint, four columns
+
+        motor torque elastic | motor torque rigid | motor velocity elastic | motor velocity rigid
+
+    each quantity's two columns sharing the y axis per joint; nominal limits (red),
+    limits reduced by the margin (red, dotted), spans above the allowed value shaded
+    (elastic: the report's violation intervals; rigid: where the rigid model exceeds it).
+    """
     n = len(report.joints)
-    fig, axes = plt.subplots(n, 2, figsize=(11, 1.7 * n + 1.2), sharex=True, squeeze=False)
-    for column, (quantity, attribute, label) in enumerate(_PANELS):
-        limits = {c.joint: c.limit for c in report.checks if c.quantity == quantity}
+    columns = [(q, a, label, model, colour) for q, a, label in _PANELS for model, colour in _MODELS]
+    fig, axes = plt.subplots(n, len(columns), figsize=(4.0 * len(columns), 1.7 * n + 1.3),
+                             sharex=True, squeeze=False)
+    checks = {(c.joint, c.quantity): c for c in report.checks}
+    allowed = 1.0 - report.margin
+    for k, (quantity, attribute, label, model, colour) in enumerate(columns):
+        values = getattr(getattr(report, model), attribute)
         for j, joint in enumerate(report.joints):
-            ax = axes[j, column]
-            ax.plot(report.t, getattr(report.elastic, attribute)[:, j], lw=1.2, label="elastic")
-            ax.plot(report.t, getattr(report.rigid, attribute)[:, j], "--", lw=1.0, label="rigid")
-            if joint in limits:
-                for scale, style in ((1.0, "-"), (1.0 - report.margin, ":")):
+            ax = axes[j, k]
+            if k % 2:  # the rigid column shares the y axis of the elastic one
+                ax.sharey(axes[j, k - 1])
+            ax.plot(report.t, values[:, j], lw=1.1, color=colour)
+            check = checks.get((joint, quantity))
+            if check is not None:
+                for scale, style in ((1.0, "-"), (allowed, ":")):
                     if style == ":" and not report.margin:
                         continue
                     for sign in (-1, 1):
-                        ax.axhline(sign * scale * limits[joint], color="tab:red", ls=style, lw=0.8)
-            for c in report.checks:
-                if c.joint == joint and c.quantity == quantity:
-                    for t0, t1 in c.violations:
-                        ax.axvspan(t0, t1, color="tab:red", alpha=0.15, lw=0)
-            ax.set_ylabel(joint)
+                        ax.axhline(sign * scale * check.limit, color="tab:red", ls=style, lw=0.8)
+                spans = (check.violations if model == "elastic" else
+                         violation_intervals(report.t, np.abs(values[:, j]) / check.limit, allowed))
+                for t0, t1 in spans:
+                    ax.axvspan(t0, t1 if t1 > t0 else t0 + 1e-3 * report.t[-1],
+                               color="tab:red", alpha=0.2, lw=0)
             ax.grid(alpha=0.3)
-        axes[0, column].set_title(label)
-        axes[-1, column].set_xlabel("t [s]")
-    axes[0, 0].legend(loc="upper right", fontsize=8)
+            if k == 0:
+                ax.set_ylabel(joint)
+        axes[0, k].set_title(f"{label}, {model}", fontsize=10)
+        axes[-1, k].set_xlabel("t [s]")
     verdict = "feasible" if report.feasible else "VIOLATED"
-    fig.suptitle(f"{report.robot}: {report.duration:.4g} s, margin {100 * report.margin:.3g} % - {verdict}")
-    return _save(fig, path)
+    fig.suptitle(f"{report.robot}: {report.duration:.4g} s, margin {100 * report.margin:.3g} % - "
+                 f"{verdict} by the elastic model (red: limits; shaded: above the allowed value)")
+    fig.tight_layout()
+    return fig
+
+
+def plot_report(report: LimitReport, path: str | Path) -> Path:
+    """Motor torque and velocity of every joint over time, elastic and rigid side by side
+    (see :func:`report_figure`), saved as PNG at ``path``."""
+    _require_png(path)
+    return _save(report_figure(report), path)
 
 
 def plot_curves(path: str | Path, t: np.ndarray, curves: np.ndarray, labels: Sequence[str],
                 ylabel: str, title: str, inset: tuple[np.ndarray, np.ndarray] | None = None,
                 inset_label: str = "q [rad]") -> Path:
     """Curves (T, M) over t [s] in one axes, optionally with a small inset (t, y)."""
+    _require_png(path)
     fig, ax = plt.subplots(figsize=(7.5, 4.5))
     for k, label in enumerate(labels):
         ax.plot(t, curves[:, k], lw=1.3, label=label)
@@ -66,17 +92,19 @@ def plot_curves(path: str | Path, t: np.ndarray, curves: np.ndarray, labels: Seq
         sub.set_xlabel("t [s]", fontsize=7)
         sub.set_ylabel(inset_label, fontsize=7)
         sub.tick_params(labelsize=7)
+    fig.tight_layout()
     return _save(fig, path)
+
+
+def _require_png(path: str | Path) -> None:
+    if Path(path).suffix.lower() != ".png":
+        raise ValueError(f"plot file '{path}' must end in .png")
 
 
 def _save(fig: plt.Figure, path: str | Path) -> Path:
     path = Path(path)
-    if path.suffix.lower() != ".png":
-        plt.close(fig)
-        raise ValueError(f"plot file '{path}' must end in .png")
-    fig.tight_layout()
     try:
-        fig.savefig(path, dpi=110)
+        fig.savefig(path, dpi=DPI)
     finally:
         plt.close(fig)
     return path

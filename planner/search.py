@@ -7,6 +7,9 @@ With rho(x) the largest utilisation of any limit relative to its allowed value, 
 search finds the smallest x with rho(x) <= 1: it brackets the boundary, then narrows
 the bracket with safeguarded secant steps on log rho(log x) until the feasible end is
 within ``tolerance`` (1 %) of the infeasible one, i.e. of the shortest feasible duration.
+The search stops with :class:`SearchError` after MAX_EVALUATIONS members (or when the
+bracket cannot be narrowed any more in floating point); it keeps only the fastest feasible
+member built so far and a light history of (duration, utilisation) per member.
 Ruckig and TOPP-RA members are smoothed to robot.required_order + 1 (filtered steps need
 an order above it): the motor torque depends on q^(K), K = required_order, so q^(K) must
 be continuous for continuous motor torques.
@@ -20,10 +23,11 @@ from typing import Any, Callable
 
 import numpy as np
 
-from . import limits
+from . import _checks, limits
 from .limits import LimitReport, check_limits
 
 METHODS = ("filtered_step", "ruckig", "toppra")
+MAX_EVALUATIONS = 60  # members of a family checked at most by one search
 
 
 class InfeasibleError(ValueError):
@@ -32,6 +36,10 @@ class InfeasibleError(ValueError):
     def __init__(self, message: str, report: LimitReport | None = None):
         super().__init__(message)
         self.report = report
+
+
+class SearchError(RuntimeError):
+    """The search did not narrow the bracket to within the tolerance (evaluation cap)."""
 
 
 @dataclass(frozen=True)
@@ -131,11 +139,6 @@ def link_side_limits(robot: Any, configurations: np.ndarray) -> dict[str, np.nda
 def _filtered_step_family(robot, start, goal, order: int, base: dict) -> Family:
     import planner
 
-    if order <= robot.required_order:
-        raise ValueError(f"filter order {order} is too low: robot {robot.name} needs derivatives up "
-                         f"to order {robot.required_order}, so the order must be at least "
-                         f"{robot.required_order + 1} for continuous motor torques")
-
     def build(duration: float):
         return (planner.filtered_step(start, goal, order=order, duration=duration),
                 {"order": order, "duration": duration})
@@ -223,7 +226,8 @@ def static_report(robot: Any, trajectory: Any, margin: float, samples: int = 400
     """Limits of holding the robot at rest anywhere on the trajectory's path."""
     rest = AtRest(trajectory)
     span = rest.duration + rest.default_tail
-    return check_limits(robot, rest, margin=margin, rate=samples / max(span, 1e-9), refine=False)
+    # at rest the signals are gravity along the path: a coarse grid suffices (below 1 kHz)
+    return limits._check(robot, rest, margin, samples / max(span, 1e-9), None, refine=False)
 
 
 # ---------------------------------------------------------------------------------------
@@ -285,15 +289,28 @@ class _Progress:
             print(f"limit-check plan [{self.method}] {message}", file=sys.stderr, flush=True)
 
 
+def _options(margin, rate, tolerance, max_duration) -> tuple[float, float, float, float]:
+    """The search options, validated (ValueError naming the argument)."""
+    margin = limits.margin_fraction(margin)
+    rate = limits.positive_number("rate", rate, "Hz")
+    tolerance = limits.number("tolerance", tolerance)
+    if not 0.0 < tolerance < 1.0:  # also refuses nan
+        raise ValueError(f"tolerance must be a relative duration in (0, 1), e.g. 0.01 for 1 %, "
+                         f"got {tolerance!r}")
+    max_duration = limits.positive_number("max_duration", max_duration, "s")
+    return margin, rate, tolerance, max_duration
+
+
 def search(robot: Any, family: Family, *, margin: float = 0.0, rate: float = 1000.0,
            tolerance: float = 0.01, max_duration: float = 120.0,
            progress: bool = False) -> Plan:
     """Shortest feasible member of ``family`` to within ``tolerance`` (relative duration)."""
+    margin, rate, tolerance, max_duration = _options(margin, rate, tolerance, max_duration)
     say = _Progress(progress, family.method)
     history: list[Candidate] = []
-    built: dict[float, tuple[Any, dict, LimitReport]] = {}
+    fastest = None  # (slowness, trajectory, parameters, report) of the fastest feasible member
     samples, misses, expected = 0, 0, None
-    x = family.x0
+    x = float(family.x0)
     while True:
         trajectory, parameters = family.build(x)
         report = check_limits(robot, trajectory, margin=margin, rate=rate)
@@ -307,7 +324,9 @@ def search(robot: Any, family: Family, *, margin: float = 0.0, rate: float = 100
         cand = Candidate(x, float(trajectory.duration), worst.utilization,
                          f"{worst.joint} {limits.QUANTITIES[worst.quantity][1]}")
         history.append(cand)
-        built[x] = (trajectory, parameters, report)
+        if cand.feasible and (fastest is None or x < fastest[0]):
+            fastest = (x, trajectory, parameters, report)
+        del trajectory, parameters  # only the fastest feasible member stays alive
         misses = misses + 1 if expected is not None and cand.feasible != expected else 0
         say(f"#{len(history)}: {cand.duration:.4f} s {'feasible' if cand.feasible else 'infeasible'}"
             f" (worst: {cand.worst} at {100 * cand.utilization:.1f} % of allowed)")
@@ -322,7 +341,19 @@ def search(robot: Any, family: Family, *, margin: float = 0.0, rate: float = 100
         x, expected = _next_slowness(history, tolerance, misses)
         if hi is None:  # do not go past max_duration (duration ~ slowness)
             x = min(x, cand.slowness * max_duration / cand.duration)
-    trajectory, parameters, report = built[hi.slowness]
+        stalled = any(c.slowness == x for c in history)
+        if stalled or len(history) >= MAX_EVALUATIONS:
+            state = (f"fastest feasible so far {hi.duration:.6g} s" if hi else "no feasible member yet")
+            state += f", slowest infeasible {lo.duration:.6g} s" if lo else ", no infeasible member yet"
+            why = ("the bracket cannot be narrowed further in floating point" if stalled
+                   else f"the cap of {MAX_EVALUATIONS} evaluations is reached")
+            raise SearchError(f"the {family.method} search did not reach tolerance={tolerance:g} "
+                              f"after {len(history)} evaluations: {why} ({state}); "
+                              f"use a larger tolerance (e.g. 0.01)")
+    _, trajectory, parameters, report = fastest
+    if hi.duration > max_duration * (1 + 1e-9):
+        raise InfeasibleError(f"no {family.method} motion up to {max_duration:g} s satisfies the "
+                              f"limits: the shortest feasible one takes {hi.duration:.4g} s", report)
     say(f"done: {hi.duration:.4f} s after {len(history)} evaluations")
     return Plan(family.method, trajectory, report, parameters, len(history), samples, history)
 
@@ -333,21 +364,44 @@ def plan(robot: Any, goal: np.ndarray | None = None, start: np.ndarray | None = 
          tolerance: float = 0.01, max_duration: float = 120.0,
          smoothing_time: float | None = None, progress: bool = False) -> Plan:
     """Fastest motion of the ``method`` family from ``start`` (default zeros) to ``goal``
-    [rad] that keeps every limit with ``margin`` (fraction), within ``tolerance``.
+    [rad] that keeps every limit with ``margin`` (fraction in [0, 1)), to within
+    ``tolerance`` (relative duration in (0, 1)), at most ``max_duration`` [s].
 
     ``waypoints`` (M, N) [rad] are passed through in between (TOPP-RA only); with
     waypoints the goal defaults to the last one. ``order`` is the filter order of
-    filtered steps. Raises :class:`InfeasibleError` when no duration is feasible.
+    filtered steps (an integer > robot.required_order). ``smoothing_time`` (Ruckig only,
+    > 0 [s] or None for the default) is the smoothing added to the unit-slowness member.
+    ``rate`` [Hz] is the check grid (never below 1 kHz, see :func:`check_limits`).
+    Raises :class:`InfeasibleError` when no duration is feasible, ValueError on bad input
+    and :class:`SearchError` if the search cannot reach the tolerance.
     """
-    if method not in METHODS:
+    limits.require_robot(robot)
+    if not isinstance(method, str) or method not in METHODS:
         raise ValueError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
+    margin, rate, tolerance, max_duration = _options(margin, rate, tolerance, max_duration)
+    need = robot.required_order + 1
+    try:
+        order = _checks.integer("order", order, need)
+    except ValueError:
+        raise ValueError(f"order must be an integer >= {need} (robot {robot.name} needs "
+                         f"derivatives up to order {robot.required_order}, so the filter order "
+                         f"must be at least {need} for continuous motor torques), got {order!r}") from None
+    if smoothing_time is not None:
+        if method != "ruckig":
+            raise ValueError(f"smoothing_time applies to method 'ruckig' only, not {method!r}")
+        if limits.number("smoothing_time", smoothing_time) == 0:
+            raise ValueError(
+                f"smoothing_time=0 leaves the Ruckig profile unsmoothed, only C2 (piecewise "
+                f"constant jerk), but robot {robot.name} needs derivatives up to order "
+                f"{robot.required_order} (C^{robot.required_order} for continuous motor torques): "
+                f"give smoothing_time > 0 [s] or None (the default smoothing)")
+        smoothing_time = limits.positive_number("smoothing_time", smoothing_time, "s")
     n = robot.num_joints
     path = _path(n, goal, start, waypoints, method)
     for label, q in (("start", path[0]), ("goal", path[-1])):
         _check_in_range(robot, label, q)
     for m, q in enumerate(path[1:-1]):
         _check_in_range(robot, f"waypoint {m + 1}", q)
-    limits.admissible_ranges(robot, margin)  # validates the margin
     base = link_side_limits(robot, path)
     if method == "filtered_step":
         family = _filtered_step_family(robot, path[0], path[-1], order, base)
@@ -364,23 +418,25 @@ def plan(robot: Any, goal: np.ndarray | None = None, start: np.ndarray | None = 
 
 def _path(n: int, goal, start, waypoints, method: str) -> np.ndarray:
     """Start, waypoints and goal as one (M, N) array, validated, repeats removed."""
-    def vector(name, value):
-        v = np.asarray(value, dtype=float)
-        if v.shape != (n,) or not np.all(np.isfinite(v)):
-            raise ValueError(f"{name} must be {n} finite joint positions [rad], got {np.asarray(value).tolist()}")
-        return v
-
-    start = np.zeros(n) if start is None else vector("start", start)
+    start = np.zeros(n) if start is None else _checks.joint_vector("start", start, n)
     rows = [start]
     if waypoints is not None:
         if method != "toppra":
             raise ValueError(f"waypoints need method 'toppra', not {method!r}")
-        w = np.asarray(waypoints, dtype=float)
-        if w.ndim != 2 or w.shape[1] != n or not np.all(np.isfinite(w)):
-            raise ValueError(f"waypoints must be finite rows of {n} joint positions, got shape {w.shape}")
+        try:
+            w = np.asarray(waypoints, dtype=float)
+        except (TypeError, ValueError) as error:
+            raise ValueError(f"waypoints must be an (M, {n}) array of joint positions [rad], "
+                             f"one row per waypoint; got {waypoints!r:.200}") from error
+        if w.ndim != 2 or w.shape[0] == 0 or w.shape[1] != n:
+            raise ValueError(f"waypoints must be an (M, {n}) array of joint positions [rad] with "
+                             f"M >= 1, one row per waypoint; got shape {w.shape}")
+        bad = np.argwhere(~np.isfinite(w))
+        if bad.size:
+            raise ValueError(f"waypoints[{bad[0][0]}][{bad[0][1]}] = {w[tuple(bad[0])]} is not finite")
         rows += list(w)
     if goal is not None:
-        rows.append(vector("goal", goal))
+        rows.append(_checks.joint_vector("goal", goal, n))
     elif waypoints is None:
         raise ValueError("a goal is required (or waypoints, whose last row is the goal)")
     path = [rows[0]] + [r for prev, r in zip(rows, rows[1:]) if not np.allclose(r, prev, atol=1e-12)]

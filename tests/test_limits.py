@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import shutil
 
+
 import numpy as np
 import pytest
 import yaml
+from scipy.interpolate import make_interp_spline
 
 import dynamics
 import models
@@ -101,20 +103,69 @@ def test_violation_at_the_right_joint_and_time(tmp_path, arm3):
 def test_peak_refinement_matches_brute_force(arm3, rate):
     motion = SineMotion([0.2, 0.5, -0.3], [0.9, 0.7, 0.8], [5.0, 6.5, 7.0], 2.0, [0.0, 0.4, 1.0])
     report = planner.check_limits(arm3, motion, rate=rate)
-    coarse = planner.check_limits(arm3, motion, rate=rate, refine=False)
     t = np.linspace(0, 1.2 * motion.duration, 24001)
     signals = dense(arm3, motion, t)
-    errors, coarse_errors = [], []
+    errors = []
     for quantity in LIMITS:
         for j, joint in enumerate(arm3.joint_names):
             k = np.abs(signals[quantity][:, j]).argmax()
             fine_t = np.clip(t[k] + np.linspace(-2e-3, 2e-3, 401), 0, t[-1])  # 100 kHz
             brute = np.abs(dense(arm3, motion, fine_t)[quantity][:, j]).max()
             errors.append(abs(abs(report.check(joint, quantity).peak) / brute - 1))
-            coarse_errors.append(abs(abs(coarse.check(joint, quantity).peak) / brute - 1))
     assert max(errors) < 1e-3
-    if rate < 100:  # the coarse grid alone misses peaks by more: the test can fail
-        assert max(coarse_errors) > 1e-3
+    # a rate below 1 kHz (e.g. an export rate) does not coarsen the check grid
+    assert np.diff(report.t).max() <= 1e-3 * (1 + 1e-9)
+    assert report.rate == max(rate, 1000.0)
+    assert any("1000 Hz" in note for note in report.notes) == (rate < 1000)
+
+
+class SplineMotion:
+    """q through samples by a degree-(K+1) interpolating spline, as planner.io interpolates
+    sampled files: q^(K), and so the motor torque, is continuous but has a kink at every
+    sample; the trajectory declares no breakpoints, so the kinks fall between grid points."""
+
+    default_tail = 0.0
+
+    def __init__(self, t, q, degree):
+        self.spline = make_interp_spline(t, q, k=degree, axis=0)
+        self.duration, self.num_joints = float(t[-1]), q.shape[1]
+
+    def derivatives(self, t, order):
+        t = np.asarray(t, dtype=float)
+        return np.stack([self.spline(t, nu=k) for k in range(order + 1)], axis=1)
+
+
+def kinked_motion(robot):
+    t = np.arange(0.0, 0.5 + 1e-12, 1e-4)  # 10 kHz samples; a 0.4 ms bump between grid points
+    bump = 2e-6 * np.exp(-0.5 * ((t - 0.25045) / 4e-4) ** 2)
+    q = np.column_stack([0.3 + 0.8 * np.sin(2 * t) + bump, 0.3 + 0.8 * np.sin(2.6 * t)])
+    return SplineMotion(t, q, robot.required_order + 1)
+
+
+def test_peak_at_kinks_is_an_evaluated_value(tmp_path):
+    planar2 = models.load("planar2")
+    motion = kinked_motion(planar2)
+    t = np.linspace(0.0, motion.duration, 50001)  # brute force, 100 kHz
+    brute = dense(planar2, motion, t)
+    report = planner.check_limits(planar2, motion)
+    coarse = planner.check_limits(planar2, motion, refine=False)
+    for quantity in ("motor_torque", "motor_velocity"):
+        for j, joint in enumerate(planar2.joint_names):
+            check = report.check(joint, quantity)
+            peak = np.abs(brute[quantity][:, j]).max()
+            # never above what the dynamics gives at the reported time, and the true peak
+            at_time = dense(planar2, motion, np.array([check.time]))[quantity][0, j]
+            assert check.peak == pytest.approx(at_time, rel=1e-9)
+            assert abs(check.peak) == pytest.approx(peak, rel=1e-3)
+            assert abs(check.peak) >= peak * (1 - 1e-6)
+    # the bump is narrower than the 1 ms grid: without refinement its peak is missed
+    j1 = np.abs(brute["motor_torque"][:, 0]).max()
+    assert abs(coarse.check("j1", "motor_torque").peak) < 0.9 * j1
+    # a limit 2 % above the true peak is kept, 2 % below it is violated
+    loose = robot_with(tmp_path / "loose", "planar2", "j1", max_motor_torque=float(1.02 * j1))
+    assert planner.check_limits(loose, motion).check("j1", "motor_torque").feasible
+    tight = robot_with(tmp_path / "tight", "planar2", "j1", max_motor_torque=float(0.98 * j1))
+    assert not planner.check_limits(tight, motion).check("j1", "motor_torque").feasible
 
 
 def brute_force_peaks(robot, motion, quantity):
@@ -150,10 +201,11 @@ def test_rigid_peaks_beside_elastic(arm3):
         check = report.check(joint, "motor_torque")
         assert abs(check.rigid_peak) == pytest.approx(np.abs(rigid["motor_torque"][:, j]).max(), rel=1e-3)
         assert abs(check.peak) == pytest.approx(np.abs(elastic["motor_torque"][:, j]).max(), rel=1e-3)
-    # the rigid model has no deflection; the elastic one does
-    assert all(c.rigid_peak == 0 for c in report.checks if c.quantity == "deflection")
-    assert all(abs(c.peak) > 0 for c in report.checks if c.quantity == "deflection")
-    assert report.rigid.tau.shape == report.elastic.tau.shape == (len(report.t), 3)
+        # rigid: theta = N q, so the motor velocity peaks at N a w (a full period is checked)
+        velocity = report.check(joint, "motor_velocity").rigid_peak
+        assert abs(velocity) == pytest.approx(arm3.reduction[j] * motion.a[j] * motion.w[j], rel=1e-6)
+        deflection = report.check(joint, "deflection")
+        assert abs(deflection.peak) == pytest.approx(np.abs(elastic["deflection"][:, j]).max(), rel=1e-3)
 
 
 def test_margin_scales_the_limits(arm3):
@@ -191,10 +243,48 @@ def test_only_limits_the_yaml_gives_are_checked():
     assert len(report.checks) == 3 * planar2.num_joints
 
 
-def test_bad_input(arm3):
+@pytest.mark.parametrize("kwargs, message", [
+    ({"margin": 1.5}, r"margin must be a fraction in \[0, 1\).*1\.5"),
+    ({"margin": -0.1}, "margin must be a fraction"),
+    ({"margin": float("nan")}, "margin must be a fraction"),
+    ({"margin": "0.1"}, "margin must be a number, got '0.1'"),
+    ({"rate": 0}, r"rate must be a positive finite number \[Hz\], got 0"),
+    ({"rate": -5.0}, "rate must be a positive"),
+    ({"rate": float("nan")}, "rate must be a positive"),
+    ({"rate": float("inf")}, "rate must be a positive"),
+    ({"rate": "1000"}, "rate must be a number"),
+    ({"rate": 1e9}, r"rate=1e\+09 Hz .* more than the 2,000,000 allowed: use a lower rate"),
+    ({"tail": float("nan")}, "tail must be a finite non-negative"),
+    ({"tail": -1.0}, "tail must be a finite non-negative"),
+    ({"tail": "1"}, "tail must be a number"),
+])
+def test_bad_options(arm3, deadline, kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        planner.check_limits(arm3, slow_motion(3), **kwargs)
+
+
+def test_bad_robot_or_trajectory(arm3, deadline):
     with pytest.raises(ValueError, match="joints"):
         planner.check_limits(arm3, slow_motion(2))
-    with pytest.raises(ValueError, match="margin"):
-        planner.check_limits(arm3, slow_motion(3), margin=1.5)
-    with pytest.raises(ValueError, match="rate"):
-        planner.check_limits(arm3, slow_motion(3), rate=0)
+    with pytest.raises(ValueError, match="robot must be an ElasticRobot"):
+        planner.check_limits(None, slow_motion(3))
+    with pytest.raises(ValueError, match="trajectory must have duration"):
+        planner.check_limits(arm3, "motion.csv")
+    with pytest.raises(ValueError, match=r"derivatives up to order 3 only.*order 6"):
+        planner.check_limits(arm3, planner.filtered_step([0, 0, 0], [1, 1, 1], order=3, duration=2.0))
+    long = slow_motion(3)
+    long.duration = 2500.0  # 3000 s with the tail: 3e6 samples even at 1 kHz
+    with pytest.raises(ValueError, match="more than the 2,000,000 allowed"):
+        planner.check_limits(arm3, long)
+
+
+def test_chunked_evaluation_joins_exactly(arm3, monkeypatch):
+    motion = SineMotion([0.2, 0.5, -0.3], [0.9, 0.7, 0.8], [5.0, 6.5, 7.0], 0.5)
+    monkeypatch.setattr(planner.limits, "_CHUNK", 97)  # the 601-sample grid in 7 chunks
+    report = planner.check_limits(arm3, motion)
+    expected = dense(arm3, motion, report.t)
+    for quantity, (attribute, _) in LIMITS.items():
+        np.testing.assert_allclose(getattr(report.elastic, attribute), expected[quantity],
+                                   rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(report.rigid.tau, dense(arm3, motion, report.t, rigid=True)["motor_torque"],
+                               rtol=1e-12, atol=1e-12)

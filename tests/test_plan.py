@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import gc
 import re
 import shutil
+import weakref
 
 import numpy as np
 import pytest
@@ -23,9 +25,8 @@ def utilization(robot, trajectory, rate=20000.0):
     """Independent peak |x| / limit over all limited quantities on a dense grid."""
     t = np.linspace(0, 1.2 * trajectory.duration, int(1.2 * trajectory.duration * rate) + 1)
     res = dynamics.inverse_dynamics(robot, trajectory.derivatives(t, robot.required_order))
-    ratios = [np.nanmax(np.abs(getattr(res, a)).max(axis=0) / getattr(robot, lim))
-              for a, lim in ATTRIBUTES.items()]
-    return float(max(ratios))
+    ratios = [np.abs(getattr(res, a)).max(axis=0) / getattr(robot, lim) for a, lim in ATTRIBUTES.items()]
+    return float(np.nanmax(ratios))  # NaN: a limit the robot does not give
 
 
 def faster(robot, plan, factor):
@@ -64,15 +65,13 @@ def test_plan_two_percent_faster_is_infeasible(lbr2, lbr2_plan):
     assert utilization(lbr2, shorter) > 1.0
 
 
-def test_plan_search_record(lbr2_plan):
-    history = lbr2_plan.history
-    assert lbr2_plan.evaluations == len(history) <= 25
-    shortest_feasible = min(c.duration for c in history if c.feasible)
-    longest_infeasible = max(c.duration for c in history if not c.feasible)
-    assert lbr2_plan.duration == pytest.approx(shortest_feasible)
-    assert shortest_feasible <= 1.01 * longest_infeasible
-    assert lbr2_plan.t.shape == (len(lbr2_plan.report.t),)
-    assert lbr2_plan.result.tau.shape == (len(lbr2_plan.t), 7)
+def test_plan_result_is_the_inverse_dynamics_of_its_trajectory(lbr2, lbr2_plan):
+    t = lbr2_plan.t
+    assert np.diff(t).max() <= 1e-3 * (1 + 1e-9) and t[-1] >= lbr2_plan.duration
+    res = dynamics.inverse_dynamics(lbr2, lbr2_plan.trajectory.derivatives(t, lbr2.required_order))
+    for attribute in ("tau", "theta", "theta_dot", "u"):
+        np.testing.assert_allclose(getattr(lbr2_plan.result, attribute), getattr(res, attribute),
+                                   rtol=1e-9, atol=1e-12)
 
 
 def test_margin_keeps_headroom():
@@ -128,18 +127,108 @@ def test_goal_outside_the_joint_range_is_infeasible():
         planner.plan(arm3, np.array([0.0, 2.5, 0.0]))
 
 
+ONES = [1.0, 1.0, 1.0]
+
+
 @pytest.mark.parametrize("kwargs, message", [
-    ({"goal": [1.0, 1.0]}, "goal must be 3"),
-    ({"goal": [1.0, 1.0, 1.0], "method": "spline"}, "unknown method"),
-    ({"goal": [1.0, 1.0, 1.0], "waypoints": [[0.5, 0.5, 0.5]]}, "toppra"),
+    ({"goal": [1.0, 1.0]}, "goal has 2 entries, expected 3"),
+    ({"goal": "abc"}, "goal must be a vector of joint values, got 'abc'"),
+    ({"goal": [[1.0, 1.0, 1.0]]}, r"goal must be a non-empty 1-D vector.*\(1, 3\)"),
+    ({"goal": [1.0, np.inf, 1.0]}, r"goal\[1\] = inf is not finite"),
+    ({"goal": ONES, "start": [0.0, 0.0]}, "start has 2 entries, expected 3"),
+    ({"goal": ONES, "start": [0.0, np.nan, 0.0]}, r"start\[1\] = nan is not finite"),
+    ({"goal": ONES, "method": "spline"},
+     "unknown method 'spline'; choose one of filtered_step, ruckig, toppra"),
+    ({"goal": ONES, "waypoints": [[0.5, 0.5, 0.5]]}, "waypoints need method 'toppra'"),
+    ({"goal": ONES, "method": "toppra", "waypoints": [[0.5], [0.2, 0.3, 0.1]]},
+     r"waypoints must be an \(M, 3\) array"),
+    ({"goal": ONES, "method": "toppra", "waypoints": [0.5, 0.2, 0.1]},
+     r"waypoints must be an \(M, 3\) array.*got shape \(3,\)"),
+    ({"goal": ONES, "method": "toppra", "waypoints": [[0.5, np.nan, 0.1]]},
+     r"waypoints\[0\]\[1\] = nan is not finite"),
     ({"goal": [0.0, 0.0, 0.0]}, "nothing to plan"),
-    ({"goal": [1.0, 1.0, 1.0], "margin": 1.0}, "margin"),
-    ({"goal": [1.0, 1.0, 1.0], "order": 6}, "order must be at least 7"),
+    ({"goal": ONES, "margin": 1.0}, r"margin must be a fraction in \[0, 1\)"),
+    ({"goal": ONES, "margin": float("nan")}, "margin must be a fraction"),
+    ({"goal": ONES, "margin": "0.1"}, "margin must be a number, got '0.1'"),
+    ({"goal": ONES, "order": 6}, r"order must be an integer >= 7 \(robot arm3 needs derivatives up to order 6"),
+    ({"goal": ONES, "order": "16"}, "order must be an integer >= 7.*got '16'"),
+    ({"goal": ONES, "order": 16.5}, "order must be an integer >= 7"),
+    ({"goal": ONES, "tolerance": 0}, r"tolerance must be a relative duration in \(0, 1\).*got 0"),
+    ({"goal": ONES, "tolerance": -1.0}, "tolerance must be a relative duration"),
+    ({"goal": ONES, "tolerance": 5}, "tolerance must be a relative duration.*got 5"),
+    ({"goal": ONES, "tolerance": float("nan")}, "tolerance must be a relative duration.*nan"),
+    ({"goal": ONES, "max_duration": 0}, r"max_duration must be a positive finite number \[s\]"),
+    ({"goal": ONES, "max_duration": float("inf")}, "max_duration must be a positive"),
+    ({"goal": ONES, "max_duration": -3.0}, "max_duration must be a positive"),
+    ({"goal": ONES, "rate": 0}, "rate must be a positive"),
+    ({"goal": ONES, "method": "ruckig", "smoothing_time": 0},
+     r"smoothing_time=0 leaves the Ruckig profile unsmoothed, only C2.*order 6"),
+    ({"goal": ONES, "method": "ruckig", "smoothing_time": -1.0}, "smoothing_time must be a positive"),
+    ({"goal": ONES, "smoothing_time": 0.1}, "smoothing_time applies to method 'ruckig' only"),
     ({}, "goal is required"),
 ])
-def test_bad_input(kwargs, message):
+def test_bad_input(deadline, kwargs, message):
     with pytest.raises(ValueError, match=message):
         planner.plan(models.load("arm3"), **kwargs)
+
+
+def test_bad_robot(deadline):
+    with pytest.raises(ValueError, match="robot must be an ElasticRobot"):
+        planner.plan(None, [1.0, 1.0])
+
+
+def test_search_stops_at_the_evaluation_cap(deadline, monkeypatch):
+    planar2 = models.load("planar2")
+    monkeypatch.setattr(planner.search, "MAX_EVALUATIONS", 5)
+    with pytest.raises(planner.search.SearchError, match="tolerance=1e-06 after 5 evaluations.*cap"):
+        planner.plan(planar2, [1.0, 1.0], tolerance=1e-6)
+
+
+def test_tolerance_below_float_resolution_ends(deadline):
+    # 1 + 1e-17 == 1 in floating point: no bracket can ever be that narrow
+    with pytest.raises(planner.search.SearchError, match="tolerance=1e-17 after [0-9]+ evaluations"):
+        planner.plan(models.load("planar2"), [1.0, 1.0], tolerance=1e-17)
+
+
+def test_search_keeps_only_the_fastest_feasible_member(deadline):
+    """Built trajectories are released during the search: at most the fastest feasible one
+    and the one being checked are alive; after it, only the returned one."""
+    planar2 = models.load("planar2")
+    start, goal = np.zeros(2), np.ones(2)
+    alive = []
+    peak_alive = []
+
+    def build(duration):
+        gc.collect()
+        peak_alive.append(sum(r() is not None for r in alive))
+        trajectory = planner.filtered_step(start, goal, order=16, duration=duration)
+        alive.append(weakref.ref(trajectory))
+        return trajectory, {"order": 16, "duration": duration}
+
+    family = planner.search.Family("filtered_step", build, 2.0)
+    result = planner.search.search(planar2, family)
+    gc.collect()
+    assert result.evaluations == len(alive) >= 4
+    assert max(peak_alive) <= 1
+    assert [r() for r in alive if r() is not None] == [result.trajectory]
+    # the history is light: numbers and labels only
+    assert all(isinstance(c.duration, float) and isinstance(c.utilization, float) for c in result.history)
+
+
+def test_evaluations_are_counted(monkeypatch):
+    planar2 = models.load("planar2")
+    calls = []
+    check = planner.search.check_limits
+    monkeypatch.setattr(planner.search, "check_limits", lambda *a, **k: calls.append(1) or check(*a, **k))
+    result = planner.plan(planar2, [1.0, 1.0])
+    assert result.evaluations == len(calls) == len(result.history)
+
+
+def test_low_rate_still_checks_at_one_kilohertz():
+    planar2 = models.load("planar2")
+    result = planner.plan(planar2, [1.0, 1.0], rate=100.0)
+    assert np.diff(result.report.t).max() <= 1e-3 * (1 + 1e-9)
+    assert utilization(planar2, result.trajectory) <= 1.0 + 1e-3
 
 
 def test_progress_only_when_asked(capsys):
