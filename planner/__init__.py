@@ -1,8 +1,8 @@
-"""Trajectory generators for robots with elastic joints: exact derivatives up to high order."""
+"""Smooth trajectories, elastic limit checks and fastest feasible plans for elastic-joint robots."""
 
 from .trajectory import Trajectory
 from .filtered_step import filtered_step
 from .ruckig_profile import ruckig_trajectory
 from .toppra_path import toppra_trajectory
 from .limits import LimitReport, check_limits
-from .search import InfeasibleError, Plan, plan
+from .search import InfeasibleError, Plan, SearchError, plan
