@@ -4,6 +4,7 @@ the motor limits of an elastic-joint robot."""
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import sys
@@ -14,7 +15,9 @@ import numpy as np
 
 EPILOG = """\
 exit status: 0 every limit holds, 1 a limit is violated (or no motion is feasible),
-2 bad input (message on stderr: "limit-check: error: ...").
+2 bad input: an option, robot or file that is wrong (one line on stderr:
+"limit-check: error: ..."), 3 an internal error, a bug worth reporting (one line:
+"limit-check: internal error: <type>: ..."; LIMIT_CHECK_DEBUG=1 shows the traceback).
 
 --json prints one object (stable schema):
   {"feasible": bool, "robot": str, "duration": float [s] (null if no plan exists),
@@ -32,30 +35,38 @@ exit status: 0 every limit holds, 1 a limit is violated (or no motion is feasibl
             "parameters": {...}, "history": [{"duration", "utilization",
             "feasible", "worst"}, ...]} | null,
    "error": str | null}
---export writes the feed-forward sampled at --rate: NPZ arrays t (T,), q, q_dot, q_ddot,
-theta, theta_dot, tau, u (T, N) and joint_names; CSV columns t, q_<joint>...,
-q_dot_<joint>..., q_ddot_<joint>..., theta_<joint>..., theta_dot_<joint>...,
-tau_<joint>..., u_<joint>...  (rad, rad/s, rad/s^2, motor rad, rad/s, Nm, Nm).
+--export writes the feed-forward at t = k / rate exactly (k = 0, 1, ... up to the end of
+the motion and its tail; the end itself only when it lies on that grid), to exactly the
+path given: NPZ arrays t (T,), q, q_dot, q_ddot, theta, theta_dot, tau, u (T, N) and
+joint_names; CSV columns t, q_<joint>..., q_dot_<joint>..., q_ddot_<joint>...,
+theta_<joint>..., theta_dot_<joint>..., tau_<joint>..., u_<joint>...  (rad, rad/s,
+rad/s^2, motor rad, rad/s, Nm, Nm).
 """
 
 CHECK_HELP = """\
 Trajectory files:
-  CSV  header row, then one row per sample: t [s], one column per joint named <joint> or
-       q_<joint> [rad]; optional derivative columns q_dot_<joint>, q_ddot_<joint>,
-       q_d3_<joint>, ... ; other columns are ignored (an --export file checks as it is).
-  NPZ  t (T,), q (T, N), optionally qd (T, K+1, N) with qd[:, k] the k-th derivative.
-Samples that carry every derivative the robot needs are joined by Hermite polynomials
-matching them; otherwise q is interpolated by an exact odd-degree spline of degree above
-the robot's required derivative order (the output says so). Too few samples, samples so
-coarse that the spline rings, or non-increasing t are refused.
+  CSV  header row (UTF-8), then one row per sample: t [s], one column per joint named
+       <joint> or q_<joint> [rad]; optional derivative columns q_dot_<joint>,
+       q_ddot_<joint>, q_d3_<joint>, ... (each order for all joints); the theta_, tau_,
+       u_ ... columns of an export are ignored (an --export file checks as it is). A
+       column naming no joint of the robot, or a duplicate column, is refused.
+  NPZ  t (T,), q (T, N), optionally qd (T, K+1, N) with qd[:, k] the k-th derivative
+       (or q_dot, q_ddot, ... arrays) and joint_names (N,): columns are mapped by name.
+Samples that carry every derivative the robot needs (K) are joined by Hermite
+polynomials of the highest orders, the lower ones integrated; with fewer derivatives
+the highest given one is interpolated by an exact natural spline (the output says
+which). Refused: too few samples, non-increasing t, derivative columns that are not
+the derivatives of q, and samples too coarse for the derivatives the robot needs (two
+admissible interpolants differ by more than 2 % of a limit; the output states this
+uncertainty).
 
 example:
   limit-check check motion.csv --robot lbr2 --margin 0.1 --plot motion.png
 """
 
 PLAN_HELP = """\
-Joint vectors are comma-separated radians, e.g. --goal 2,2,2,2,2,2,2 (write
---goal=-1,0.5 when the first value is negative). The search brackets and refines the
+Joint vectors are comma-separated radians, one per joint, e.g. --goal 2,2,2,2,2,2,2
+(write --goal=-1,0.5 when the first value is negative). The search brackets and refines the
 family's time scale until the feasible duration is within --tolerance of the shortest.
   filtered_step  the step through a critically damped filter of --order; its duration
   ruckig         Ruckig (jerk-limited, smoothed); link-side velocity/acceleration/jerk
@@ -66,30 +77,88 @@ examples:
   limit-check plan --robot lbr2 --goal 2,2,2,2,2,2,2
   limit-check plan --robot lbr2 --goal 1,1,0,1,0,0,0 --method ruckig --margin 0.1 --json
   limit-check plan --robot arm3 --method toppra --waypoints path.csv --export ff.npz
+  limit-check plan --robot planar2 --goal 1,1 --tolerance 0.005 --max-duration 10 --rate 2000
 """
 
 
+MIN_RATE, MAX_RATE = 10.0, 100_000.0  # [Hz] accepted by --rate
+MAX_SAMPLES = 2_000_000  # samples of one grid at --rate (memory and time)
+
+
 class UsageError(ValueError):
-    """Bad command-line input."""
+    """Bad command-line input (exit status 2)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with the one-line error format of limit-check (exit status 2)."""
+
+    def error(self, message: str):
+        raise UsageError(message)
+
+
+def _number(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+    if not np.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be a finite number, got {text!r}")
+    return value
+
+
+def _ranged(low: float, high: float, closed_low: bool, what: str):
+    """An argparse type: a number in [low, high) (or (low, high))."""
+    def parse(text: str) -> float:
+        value = _number(text)
+        if not ((value >= low if closed_low else value > low) and value < high):
+            raise argparse.ArgumentTypeError(f"must be {what}, got {text!r}")
+        return value
+    parse.__name__ = what  # argparse names the type in some messages
+    return parse
+
+
+def _rate(text: str) -> float:
+    value = _number(text)
+    if not MIN_RATE <= value <= MAX_RATE:
+        raise argparse.ArgumentTypeError(f"must be a sampling rate in [{MIN_RATE:g}, {MAX_RATE:g}] Hz, got {text!r}")
+    return value
+
+
+def _integer(text: str) -> int:
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
+
+
+_margin = _ranged(0.0, 1.0, True, "a fraction in [0, 1) (0.1 allows 90 % of each limit)")
+_tolerance = _ranged(0.0, 1.0, False, "a fraction in (0, 1), e.g. 0.01 for 1 %")
+_duration = _ranged(0.0, np.inf, False, "a positive duration [s]")
 
 
 def _common(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--robot", required=True, metavar="NAME|YAML",
-                        help="a bundled model (lbr2, planar2, arm3, ...) or a robot YAML file")
-    parser.add_argument("--margin", type=float, default=0.0, metavar="FRACTION",
-                        help="safety margin: 0.1 allows 90 %% of every motor/spring limit (default 0)")
-    parser.add_argument("--rate", type=float, default=1000.0, metavar="HZ",
-                        help="sampling rate of the check grid and of --export (default 1000)")
+                        help="a bundled model (lbr2, planar2, arm3, ...) or a robot YAML file, "
+                             "e.g. --robot lbr2 or --robot my_arm/robot.yaml")
+    parser.add_argument("--margin", type=_margin, default=0.0, metavar="FRACTION",
+                        help="safety margin in [0, 1): 0.1 allows 90 %% of every motor/spring "
+                             "limit (default 0), e.g. --margin 0.1")
+    parser.add_argument("--rate", type=_rate, default=1000.0, metavar="HZ",
+                        help=f"sampling rate in [{MIN_RATE:g}, {MAX_RATE:g}] Hz of --export and of the "
+                             f"check grid (default 1000); at most "
+                             f"{MAX_SAMPLES:,} samples over the motion, e.g. --rate 4000")
     parser.add_argument("--json", action="store_true", help="print JSON instead of a table (schema below)")
     parser.add_argument("--export", metavar="OUT.csv|OUT.npz",
-                        help="write the feed-forward (q, derivatives, motor angle/velocity/torque, spring torque)")
+                        help="write the feed-forward (q, derivatives, motor angle/velocity/torque, "
+                             "spring torque) at --rate, e.g. --export ff.npz")
     parser.add_argument("--plot", metavar="OUT.png",
-                        help="plot motor torques and velocities, elastic beside rigid, with the limits")
+                        help="plot motor torques and velocities, elastic beside rigid, with the "
+                             "limits, e.g. --plot motion.png")
 
 
 def build_parser() -> argparse.ArgumentParser:
     formatter = argparse.RawDescriptionHelpFormatter
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="limit-check", formatter_class=formatter, epilog=EPILOG,
         description="Check motions of elastic-joint robots against motor torque and velocity, "
                     "spring torque, deflection and joint limits with the elastic inverse "
@@ -103,18 +172,27 @@ def build_parser() -> argparse.ArgumentParser:
                           formatter_class=formatter, description=PLAN_HELP, epilog=EPILOG)
     _common(plan)
     plan.add_argument("--goal", metavar="Q1,Q2,...", help="goal joint positions [rad]; "
-                      "optional with --waypoints (then the last waypoint is the goal)")
-    plan.add_argument("--start", metavar="Q1,Q2,...", help="start joint positions [rad] (default zeros)")
+                      "optional with --waypoints (then the last waypoint is the goal), e.g. "
+                      "--goal 1,0.5")
+    plan.add_argument("--start", metavar="Q1,Q2,...", help="start joint positions [rad] (default "
+                      "zeros), e.g. --start=-0.5,0")
     plan.add_argument("--method", choices=("filtered_step", "ruckig", "toppra"),
-                      default="filtered_step", help="trajectory family (default filtered_step)")
+                      default="filtered_step", help="trajectory family (default filtered_step), "
+                      "e.g. --method ruckig")
     plan.add_argument("--waypoints", metavar="FILE",
-                      help="CSV (one joint vector per row, optional header) or NPY (M, N) of "
-                           "intermediate positions [rad]; needs --method toppra")
-    plan.add_argument("--order", type=int, default=16, help="filter order of filtered_step (default 16)")
-    plan.add_argument("--tolerance", type=float, default=0.01, metavar="FRACTION",
-                      help="relative accuracy of the shortest duration (default 0.01)")
-    plan.add_argument("--max-duration", type=float, default=120.0, metavar="S",
-                      help="give up beyond this duration [s] (default 120)")
+                      help="CSV (one joint vector per row; a header row naming the joints maps "
+                           "the columns by name, without one by position) or NPY (M, N) of "
+                           "intermediate positions [rad]; needs --method toppra, e.g. "
+                           "--waypoints path.csv")
+    plan.add_argument("--order", type=_integer, default=16,
+                      help="filter order of filtered_step, above the robot's required derivative "
+                           "order (default 16), e.g. --order 20")
+    plan.add_argument("--tolerance", type=_tolerance, default=0.01, metavar="FRACTION",
+                      help="relative accuracy of the shortest duration, in (0, 1) (default 0.01), "
+                           "e.g. --tolerance 0.005")
+    plan.add_argument("--max-duration", type=_duration, default=120.0, metavar="S",
+                      help="give up beyond this duration [s], positive (default 120), e.g. "
+                           "--max-duration 10")
     plan.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     return parser
 
@@ -147,15 +225,45 @@ def parse_vector(option: str, text: str, robot: Any) -> np.ndarray:
     return values
 
 
+@contextlib.contextmanager
+def _input(what: str):
+    """Errors of reading and validating input (``what``: the robot, a file) are bad input."""
+    try:
+        yield
+    except UsageError:
+        raise
+    except (ValueError, OSError, KeyError) as err:
+        message = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+        raise UsageError(f"missing {message} in {what}" if isinstance(err, KeyError) else message) from err
+
+
+def _refuse_large(option: str, span: float, rate: float, why: str) -> None:
+    samples = span * rate
+    if samples > MAX_SAMPLES:
+        raise UsageError(f"--rate {rate:g} Hz over {span:g} s ({why}) gives {samples:.3g} samples, "
+                         f"more than the {MAX_SAMPLES:,} allowed: use --rate <= "
+                         f"{MAX_SAMPLES / span:.4g}{option}")
+
+
 def _check(args: argparse.Namespace, robot: Any) -> tuple[Any, Any, dict]:
     from .io import load_trajectory
     from .limits import check_limits
 
-    trajectory = load_trajectory(args.trajectory, robot)
+    with _input(f"trajectory file {args.trajectory}"):
+        trajectory = load_trajectory(args.trajectory, robot)
+    _refuse_large("", trajectory.duration, max(args.rate, 1000.0), "the trajectory's time span")
     report = check_limits(robot, trajectory, margin=args.margin, rate=args.rate)
     shift = f", times relative to its first sample t = {trajectory.start_time:g} s" if trajectory.start_time else ""
     report.notes.append(f"trajectory {args.trajectory}: {len(trajectory.times)} samples over "
                         f"{trajectory.duration:g} s{shift}; {trajectory.method}")
+    report.notes.extend(trajectory.notes)
+    headroom = min((c.margin_percent - (100 - c.allowed_percent) for c in report.checks
+                    if c.quantity != "position"), default=np.inf)
+    if 100 * trajectory.uncertainty >= abs(headroom):
+        report.notes.append(
+            f"caution: the interpolation uncertainty ({100 * trajectory.uncertainty:.2g} % of a limit) "
+            f"is not smaller than the closest distance to an allowed limit ({abs(headroom):.2g} %): "
+            f"the verdict may change with denser samples or more derivative columns")
     extra = {"trajectory": {"file": str(args.trajectory), "samples": len(trajectory.times),
                             "interpolation": trajectory.method}, "plan": None}
     return trajectory, report, extra
@@ -165,11 +273,22 @@ def _plan(args: argparse.Namespace, robot: Any) -> tuple[Any, Any, dict]:
     from .io import read_joint_vectors
     from .search import plan
 
-    goal = parse_vector("--goal", args.goal, robot) if args.goal else None
-    start = parse_vector("--start", args.start, robot) if args.start else None
-    waypoints = read_joint_vectors(args.waypoints, robot.num_joints) if args.waypoints else None
-    if goal is None and waypoints is None:
+    with _input("the joint vectors"):
+        goal = parse_vector("--goal", args.goal, robot) if args.goal else None
+        start = parse_vector("--start", args.start, robot) if args.start else None
+    if goal is None and args.waypoints is None:
         raise UsageError("plan needs --goal (or --waypoints)")
+    if args.waypoints and args.method != "toppra":
+        raise UsageError(f"--waypoints needs --method toppra, not {args.method}")
+    if args.method == "filtered_step" and args.order <= robot.required_order:
+        raise UsageError(f"--order must be an integer >= {robot.required_order + 1}: robot "
+                         f"{robot.name} needs derivatives up to order {robot.required_order}, got "
+                         f"{args.order}")
+    # the search checks members up to --max-duration (+20 % tail) on a grid of --rate
+    _refuse_large(" or a smaller --max-duration", 1.2 * args.max_duration, max(args.rate, 1000.0),
+                  "--max-duration plus the 20 % tail")
+    with _input(f"waypoint file {args.waypoints}"):
+        waypoints = read_joint_vectors(args.waypoints, robot.joint_names) if args.waypoints else None
     result = plan(robot, goal, start, method=args.method, waypoints=waypoints, margin=args.margin,
                   order=args.order, rate=args.rate, tolerance=args.tolerance,
                   max_duration=args.max_duration, progress=not args.quiet)
@@ -181,7 +300,7 @@ def _plan(args: argparse.Namespace, robot: Any) -> tuple[Any, Any, dict]:
 
 def _infeasible(args: argparse.Namespace, robot: Any, err: Exception) -> int:
     report = getattr(err, "report", None)
-    print(f"limit-check: infeasible: {err}", file=sys.stderr)
+    print(f"limit-check: infeasible: {_one_line(err)}", file=sys.stderr)
     if args.json:
         data = report.to_dict() if report is not None else {
             "feasible": False, "robot": robot.name, "tail": 0.0, "rate": args.rate,
@@ -192,28 +311,31 @@ def _infeasible(args: argparse.Namespace, robot: Any, err: Exception) -> int:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Carry out parsed arguments; returns the exit status (raises UsageError on bad input)."""
+    from . import search
     from .io import export_feedforward
-    from .search import InfeasibleError
 
-    if not 0.0 <= args.margin < 1.0:
-        raise UsageError(f"--margin must be a fraction in [0, 1), got {args.margin:g}")
-    if not (np.isfinite(args.rate) and args.rate > 0):
-        raise UsageError(f"--rate must be positive, got {args.rate:g}")
     for option, name, suffixes in (("--export", args.export, (".csv", ".npz")), ("--plot", args.plot, (".png",))):
         if name and Path(name).suffix.lower() not in suffixes:
             raise UsageError(f"{option} file '{name}' must end in {' or '.join(suffixes)}")
-    robot = load_robot(args.robot)
+    with _input(f"robot {args.robot}"):
+        robot = load_robot(args.robot)
     try:
         trajectory, report, extra = (_check if args.command == "check" else _plan)(args, robot)
-    except InfeasibleError as err:
+    except search.InfeasibleError as err:
         return _infeasible(args, robot, err)
+    except getattr(search, "SearchError", ()) as err:  # the tolerance cannot be reached
+        raise UsageError(_one_line(err)) from err
     if args.export:
-        export_feedforward(args.export, robot, trajectory, rate=args.rate, tail=report.tail)
-        report.notes.append(f"feed-forward written to {args.export} at {args.rate:g} Hz")
+        with _input(f"--export {args.export}"):
+            export_feedforward(args.export, robot, trajectory, rate=args.rate, tail=report.tail)
+        report.notes.append(f"feed-forward written to {args.export} at {args.rate:g} Hz "
+                            f"(t = k / {args.rate:g} s)")
     if args.plot:
         from .plotting import plot_report
 
-        plot_report(report, args.plot)
+        with _input(f"--plot {args.plot}"):
+            plot_report(report, args.plot)
         report.notes.append(f"plot written to {args.plot}")
     if args.json:
         print(json.dumps({**report.to_dict(), **extra, "error": None}, indent=2))
@@ -222,11 +344,19 @@ def run(args: argparse.Namespace) -> int:
     return 0 if report.feasible else 1
 
 
+def _one_line(err: BaseException) -> str:
+    text = str(err).strip()
+    return text.splitlines()[0] if text else type(err).__name__
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Console entry point; returns the exit status."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    """Console entry point; returns the exit status (0 feasible, 1 violated, 2 bad input,
+    3 internal error)."""
     try:
+        try:
+            args = build_parser().parse_args(argv)
+        except SystemExit as done:  # --help
+            return int(done.code or 0)
         return run(args)
     except KeyboardInterrupt:
         print("limit-check: interrupted", file=sys.stderr)
@@ -234,17 +364,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BrokenPipeError:  # the reader of stdout went away (e.g. `| head`)
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 141
-    except Exception as err:  # bad input of any kind: one line, no traceback
+    except UsageError as err:
+        print(f"limit-check: error: {_one_line(err)}", file=sys.stderr)
+        return 2
+    except Exception as err:  # a bug: say so, do not pass it off as bad input
         if os.environ.get("LIMIT_CHECK_DEBUG"):
             raise
-        known = isinstance(err, (ValueError, OSError, KeyError, IndexError))
-        message = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
-        if isinstance(err, KeyError):
-            message = f"missing {message}"
-        if not known:
-            message = f"{type(err).__name__}: {message}"
-        print(f"limit-check: error: {message}", file=sys.stderr)
-        return 2
+        print(f"limit-check: internal error: {type(err).__name__}: {_one_line(err)}", file=sys.stderr)
+        return 3
 
 
 if __name__ == "__main__":

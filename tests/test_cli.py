@@ -1,4 +1,5 @@
-"""The limit-check command end to end, in subprocesses."""
+"""The limit-check command: in-process calls of planner.cli.main (fast), and a few true
+subprocesses for the console script, --help and the exit statuses."""
 
 from __future__ import annotations
 
@@ -9,12 +10,16 @@ import subprocess
 import sys
 from pathlib import Path
 
-import matplotlib.image
-import numpy as np
-import pytest
+os.environ.setdefault("MPLBACKEND", "Agg")
 
-import dynamics
-import models
+import matplotlib.image  # noqa: E402
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+import dynamics  # noqa: E402
+import models  # noqa: E402
+import planner  # noqa: E402
+from planner import cli  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 FEEDFORWARD = ["q", "q_dot", "q_ddot", "theta", "theta_dot", "tau", "u"]
@@ -22,7 +27,22 @@ CHECK_KEYS = {"joint", "quantity", "unit", "peak", "time", "limit", "margin_perc
               "violations", "rigid_peak"}
 
 
-def run(*args, script=None):
+class Result:
+    def __init__(self, returncode, stdout, stderr):
+        self.returncode, self.stdout, self.stderr = returncode, stdout, stderr
+
+
+@pytest.fixture
+def run(capsys):
+    """limit-check in this process: run(*args) -> Result(returncode, stdout, stderr)."""
+    def call(*args):
+        code = cli.main([str(a) for a in args])
+        out = capsys.readouterr()
+        return Result(code, out.out, out.err)
+    return call
+
+
+def subprocess_run(*args, script=None):
     command = [script] if script else [sys.executable, "-m", "planner.cli"]
     env = dict(os.environ, PYTHONPATH=str(ROOT), MPLBACKEND="Agg")
     return subprocess.run(command + [str(a) for a in args], capture_output=True, text=True,
@@ -60,32 +80,108 @@ def files(tmp_path_factory):
     return d
 
 
-def assert_bad_input(result, words):
-    assert result.returncode == 2, result.stderr
+def assert_bad_input(result, words, status=2, kind="error"):
+    assert result.returncode == status, (result.returncode, result.stderr)
     lines = result.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("limit-check: error: "), result.stderr
-    assert "Traceback" not in result.stderr
+    assert len(lines) == 1 and lines[0].startswith(f"limit-check: {kind}: "), result.stderr
+    assert "Traceback" not in result.stderr and "usage:" not in result.stderr
     for word in words:
-        assert word in lines[0]
+        assert word in lines[0], lines[0]
 
 
-def test_help_explains_options_with_examples():
+# ---------------------------------------------------------------------------------------
+# help and argument errors (items 4, 5)
+
+
+def test_help_explains_every_option_with_an_example(run):
+    parser = cli.build_parser()
     for args in ([], ["check"], ["plan"]):
         result = run(*args, "--help")
-        assert result.returncode == 0
-        assert "margin_percent" in result.stdout and "--export" in result.stdout
+        assert result.returncode == 0 and result.stderr == ""
+        assert "margin_percent" in result.stdout and "3 an internal error" in result.stdout
     plan = run("plan", "--help").stdout
     assert "example" in plan and "--goal 2,2,2,2,2,2,2" in plan and "--waypoints" in plan
     assert "example" in run("check", "--help").stdout
+    subparsers = next(a for a in parser._actions if a.dest == "command").choices
+    for name, sub in subparsers.items():
+        for action in sub._actions:
+            if action.option_strings and action.dest not in ("help", "json", "quiet"):
+                assert action.help and "e.g." in action.help, (name, action.option_strings)
 
 
-def test_check_feasible_file(files):
+@pytest.mark.parametrize("args, words", [
+    (["plan", "--robot", "planar2", "--goal", "1,1", "--method", "fast"], ["--method", "invalid choice"]),
+    (["check", "x.csv", "--robot", "planar2", "--rate", "abc"], ["--rate", "must be a number", "'abc'"]),
+    (["check", "x.csv"], ["required", "--robot"]),
+    ([], ["required"]),
+    (["plan", "--robot", "planar2", "--goal", "1,1", "--tolerance", "0"], ["--tolerance", "(0, 1)"]),
+    (["plan", "--robot", "planar2", "--goal", "1,1", "--tolerance", "1"], ["--tolerance"]),
+    (["plan", "--robot", "planar2", "--goal", "1,1", "--max-duration", "0"], ["--max-duration", "positive"]),
+    (["plan", "--robot", "planar2", "--goal", "1,1", "--max-duration", "inf"], ["--max-duration", "finite"]),
+    (["plan", "--robot", "planar2", "--goal", "1,1", "--max-duration", "nan"], ["--max-duration"]),
+    (["check", "x.csv", "--robot", "planar2", "--rate", "5"], ["--rate", "[10, 100000] Hz"]),
+    (["check", "x.csv", "--robot", "planar2", "--rate", "1e6"], ["--rate", "[10, 100000] Hz"]),
+    (["check", "x.csv", "--robot", "planar2", "--margin", "1"], ["--margin", "[0, 1)"]),
+    (["check", "x.csv", "--robot", "planar2", "--margin", "-0.1"], ["--margin"]),
+    (["plan", "--robot", "planar2", "--goal", "1,1", "--order", "x"], ["--order", "integer"]),
+])
+def test_argument_errors_are_one_line(run, args, words):
+    assert_bad_input(run(*args), words)
+
+
+def test_rate_limited_by_memory(run, files, tmp_path):
+    t = np.linspace(0, 200, 401)
+    path = write_csv(tmp_path / "long.csv", t, np.column_stack([0.1 * np.sin(t / 50), 0 * t]))
+    assert_bad_input(run("check", path, "--robot", "planar2", "--rate", "20000"),
+                     ["--rate 20000 Hz over 200 s", "2,000,000", "--rate <= 1e+04"])
+    assert_bad_input(run("plan", "--robot", "planar2", "--goal", "1,1", "--rate", "50000"),
+                     ["--max-duration", "2,000,000"])
+
+
+# ---------------------------------------------------------------------------------------
+# exit statuses (item 6)
+
+
+def test_internal_errors_exit_3_not_bad_input(run, files, monkeypatch):
+    def broken(*args, **kwargs):
+        raise ValueError("a bug deep inside")
+    monkeypatch.setattr(planner.limits, "check_limits", broken)
+    assert_bad_input(run("check", files / "slow.csv", "--robot", "planar2"),
+                     ["ValueError: a bug deep inside"], status=3, kind="internal error")
+    monkeypatch.setattr(planner.limits, "check_limits", lambda *a, **k: 1 / 0)
+    assert_bad_input(run("check", files / "slow.csv", "--robot", "planar2"),
+                     ["ZeroDivisionError"], status=3, kind="internal error")
+
+
+def test_exit_statuses_in_a_subprocess(files):
+    ok = subprocess_run("check", files / "slow.csv", "--robot", "planar2")
+    assert ok.returncode == 0 and "FEASIBLE" in ok.stdout, ok.stderr
+    assert subprocess_run("check", files / "fast.csv", "--robot", "planar2").returncode == 1
+    assert_bad_input(subprocess_run("check", files / "slow.csv", "--robot", "planar2", "--rate", "abc"),
+                     ["--rate"])
+    assert "limit-check" in subprocess_run("--help").stdout
+
+
+def test_installed_script(files):
+    script = shutil.which("limit-check", path=str(Path(sys.executable).parent))
+    if script is None:
+        pytest.skip("limit-check is not installed next to this interpreter")
+    assert subprocess_run("check", files / "slow.csv", "--robot", "planar2", script=script).returncode == 0
+    assert_bad_input(subprocess_run("check", files / "missing.csv", "--robot", "planar2", script=script),
+                     ["not found"])
+
+
+# ---------------------------------------------------------------------------------------
+# checks, plans, exports
+
+
+def test_check_feasible_file(run, files):
     result = run("check", files / "slow.csv", "--robot", "planar2")
     assert result.returncode == 0, result.stderr
-    assert "FEASIBLE" in result.stdout and "spline" in result.stdout
+    assert "FEASIBLE" in result.stdout and "spline" in result.stdout and "uncertainty" in result.stdout
 
 
-def test_check_violation_json_schema_and_values(files, planar2):
+def test_check_violation_json_schema_and_values(run, files, planar2):
     result = run("check", files / "fast.csv", "--robot", "planar2", "--json")
     assert result.returncode == 1, result.stderr
     data = json.loads(result.stdout)
@@ -106,7 +202,7 @@ def test_check_violation_json_schema_and_values(files, planar2):
             assert bool(c["violations"]) == bool(over.any())
 
 
-def test_check_npz_with_derivatives(files, planar2):
+def test_check_npz_with_derivatives(run, files, planar2):
     result = run("check", files / "fast_qd.npz", "--robot", "planar2", "--json")
     assert result.returncode == 1
     data = json.loads(result.stdout)
@@ -114,22 +210,36 @@ def test_check_npz_with_derivatives(files, planar2):
     t = np.linspace(0, 2, 20001)
     theta_dot = dynamics.inverse_dynamics(planar2, motion(t, 6.0)).theta_dot
     peak = {c["joint"]: abs(c["peak"]) for c in data["checks"] if c["quantity"] == "motor_velocity"}
-    assert peak["j2"] == pytest.approx(np.abs(theta_dot[:, 1]).max(), rel=1e-3)
+    assert peak["j2"] == pytest.approx(np.abs(theta_dot[:, 1]).max(), rel=1e-6)
 
 
-def test_export_plot_and_reload(files, tmp_path, planar2):
+def test_npz_joint_names_reordered_says_so(run, files, tmp_path):
+    t = np.linspace(0, 2, 401)
+    qd = motion(t, 6.0)
+    np.savez(tmp_path / "rev.npz", t=t, q=qd[:, 0, ::-1], qd=qd[:, :, ::-1], joint_names=np.array(["j2", "j1"]))
+    a = json.loads(run("check", files / "fast_qd.npz", "--robot", "planar2", "--json").stdout)
+    b = json.loads(run("check", tmp_path / "rev.npz", "--robot", "planar2", "--json").stdout)
+    assert a["checks"] == b["checks"] and any("reordered" in n for n in b["notes"])
+
+
+def test_export_plot_and_reload(run, files, tmp_path, planar2):
     npz, csv, png = tmp_path / "ff.npz", tmp_path / "ff.csv", tmp_path / "ff.png"
     result = run("check", files / "slow.csv", "--robot", "planar2", "--export", npz,
-                 "--plot", png, "--rate", "500")
+                 "--plot", png, "--rate", "500", "--json")
     assert result.returncode == 0, result.stderr
+    uncertainty = json.loads(result.stdout)["trajectory"]["interpolation"]
     with np.load(npz) as z:
         assert set(z.files) == {"t", *FEEDFORWARD, "joint_names"}
         t = z["t"]
-        assert t.shape == (1001,) and np.allclose(np.diff(t), 1 / 500)
+        assert np.array_equal(t, np.arange(1001) / 500)  # t = k / rate exactly
         assert all(z[k].shape == (1001, 2) for k in FEEDFORWARD)
         assert list(z["joint_names"]) == ["j1", "j2"]
         reference = dynamics.inverse_dynamics(planar2, motion(t, 2.0))
-        np.testing.assert_allclose(z["tau"], reference.tau, atol=1e-4 * np.abs(reference.tau).max())
+        # natural spline ends: the motion is cut mid-way at t = 2 s; the error stays far
+        # below the uncertainty the check reports (and the limit)
+        assert "uncertainty" in uncertainty
+        limit = np.asarray(planar2.max_motor_torque)
+        assert np.max(np.abs(z["tau"] - reference.tau) / limit) < 1e-4
         np.testing.assert_allclose(z["q"], motion(t, 2.0)[:, 0], atol=1e-9)
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     image = matplotlib.image.imread(png)
@@ -140,9 +250,12 @@ def test_export_plot_and_reload(files, tmp_path, planar2):
     assert header == ["t"] + [f"{k}_{j}" for k in FEEDFORWARD for j in ("j1", "j2")]
     assert run("check", csv, "--robot", "planar2").returncode == 0  # the export checks as it is
     assert run("check", npz, "--robot", "planar2").returncode == 0
+    upper = tmp_path / "FF.NPZ"
+    assert run("check", files / "slow.csv", "--robot", "planar2", "--export", upper).returncode == 0
+    assert upper.is_file() and not (tmp_path / "FF.NPZ.npz").exists()
 
 
-def test_plan_json_and_export(tmp_path):
+def test_plan_json_and_export(run, tmp_path):
     out = tmp_path / "plan.npz"
     result = run("plan", "--robot", "planar2", "--goal", "1,1", "--json", "--export", out)
     assert result.returncode == 0, result.stderr
@@ -151,18 +264,26 @@ def test_plan_json_and_export(tmp_path):
     assert data["plan"]["evaluations"] >= 2 and data["duration"] == pytest.approx(data["plan"]["duration"])
     assert "feasible" in result.stderr  # progress lines
     with np.load(out) as z:
-        assert z["t"][-1] == pytest.approx(1.2 * data["duration"], rel=1e-6)
+        assert np.array_equal(z["t"], np.arange(len(z["t"])) / 1000.0)
+        assert 0 <= 1.2 * data["duration"] - z["t"][-1] < 1e-3
 
 
-def test_plan_with_waypoints_table(tmp_path):
+def test_plan_with_waypoints_by_name(run, tmp_path):
     waypoints = tmp_path / "w.csv"
-    waypoints.write_text("j1,j2\n0.5,0.2\n1.0,0.6\n")
-    result = run("plan", "--robot", "planar2", "--method", "toppra", "--waypoints", waypoints, "--quiet")
+    waypoints.write_text("j2,j1\n0.2,0.5\n0.6,1.0\n")
+    result = run("plan", "--robot", "planar2", "--method", "toppra", "--waypoints", waypoints, "--quiet", "--json")
     assert result.returncode == 0, result.stderr
-    assert "toppra" in result.stdout and "FEASIBLE" in result.stdout and result.stderr == ""
+    assert result.stderr == ""
+    data = json.loads(result.stdout)
+    assert data["feasible"] and data["plan"]["method"] == "toppra"
+    waypoints.write_text("x,y\n0.2,0.5\n")
+    assert_bad_input(run("plan", "--robot", "planar2", "--method", "toppra", "--waypoints", waypoints),
+                     ["header column 'x' names no joint", "j1, j2"])
+    assert_bad_input(run("plan", "--robot", "planar2", "--goal", "1,1", "--waypoints", waypoints),
+                     ["--waypoints needs --method toppra"])
 
 
-def test_plan_infeasible_goal():
+def test_plan_infeasible_goal(run):
     result = run("plan", "--robot", "planar2", "--goal", "3,0", "--json", "--quiet")
     assert result.returncode == 1
     assert "outside its range" in result.stderr and "Traceback" not in result.stderr
@@ -170,24 +291,37 @@ def test_plan_infeasible_goal():
     assert data["feasible"] is False and data["error"]
 
 
+# ---------------------------------------------------------------------------------------
+# bad files and arguments: one line, exit 2, naming the file, column, joint or option
+
+
 @pytest.mark.parametrize("content, words", [
-    ("t,j1\n0,0\n1,1\n", ["j2"]),                                 # missing column
-    ("t,j1,j2\n" + "".join(f"{k / 100},0,{'nan' if k == 5 else 0}\n" for k in range(20)), ["NaN"]),
+    ("t,j1\n0,0\n1,1\n", ["j2", "bad.csv"]),                                  # missing column
+    ("t,j1,j2\n" + "".join(f"{k / 100},0,{'nan' if k == 5 else 0}\n" for k in range(20)), ["joint j2", "nan"]),
     ("t,j1,j2\n" + "".join(f"{(k * 7) % 20 / 100},0,0\n" for k in range(20)), ["increase"]),
     ("t,j1,j2\n0,0,0\n0.1,1,1\n0.2,2,2\n", ["samples"]),           # too few for the spline
-    ("t,j1,j2\n0,0,x\n", ["number"]),
+    ("t,j1,j2\n0,0,x\n", ["column 'j2'", "not a number"]),
     ("t,j1,j2\n" + "".join(f"{k / 10},{float(k > 6)},0\n" for k in range(14)), ["too coarse"]),  # rings
+    ("t,j1,j2,j3\n0,0,0,0\n", ["column 'j3'", "j1, j2"]),
+    ("t,j1,j1\n0,0,0\n", ["column 'j1' appears twice"]),
+    ("\ufefft,j1,j2,q_dot_j1\n0,0,0,0\n", ["q_dot columns for joint(s) j1 only"]),  # BOM is fine
 ])
-def test_malformed_csv(tmp_path, content, words):
+def test_malformed_csv(run, tmp_path, content, words):
     path = tmp_path / "bad.csv"
-    path.write_text(content)
+    path.write_text(content, encoding="utf-8")
     assert_bad_input(run("check", path, "--robot", "planar2"), words)
 
 
-def test_wrong_joint_count_npz(tmp_path):
+def test_malformed_npz(run, tmp_path):
     t = np.linspace(0, 1, 50)
     np.savez(tmp_path / "three.npz", t=t, q=np.zeros((50, 3)))
-    assert_bad_input(run("check", tmp_path / "three.npz", "--robot", "planar2"), ["(T, 2)"])
+    assert_bad_input(run("check", tmp_path / "three.npz", "--robot", "planar2"), ["(50, 2)"])
+    np.savez(tmp_path / "s.npz", t=t, q=np.full((50, 2), "a"))
+    assert_bad_input(run("check", tmp_path / "s.npz", "--robot", "planar2"), ["array 'q'", "strings"])
+    np.savez(tmp_path / "n.npz", t=t, q=np.zeros((50, 2)), joint_names=np.array(["j1", "elbow"]))
+    assert_bad_input(run("check", tmp_path / "n.npz", "--robot", "planar2"), ["unknown elbow"])
+    (tmp_path / "x.npz").write_bytes(b"PK\x03\x04 broken")
+    assert_bad_input(run("check", tmp_path / "x.npz", "--robot", "planar2"), ["x.npz"])
 
 
 @pytest.mark.parametrize("args, words", [
@@ -195,20 +329,19 @@ def test_wrong_joint_count_npz(tmp_path):
     (["check", "missing.csv", "--robot", "planar2"], ["not found"]),
     (["check", ".", "--robot", "planar2"], ["directory"]),
     (["check", "slow.csv", "--robot", "nothere.yaml"], ["not found"]),
-    (["check", "slow.csv", "--robot", "planar2", "--margin", "2"], ["--margin"]),
     (["check", "slow.csv", "--robot", "planar2", "--export", "x.txt"], ["--export"]),
+    (["check", "slow.csv", "--robot", "planar2", "--export", "nodir/x.csv"], ["cannot write export file", "nodir"]),
     (["plan", "--robot", "planar2", "--goal", "1,2,3"], ["--goal", "2 joints"]),
     (["plan", "--robot", "planar2", "--goal", "1,a"], ["--goal"]),
+    (["plan", "--robot", "planar2", "--goal", "1,1", "--order", "3"], ["--order", ">= 7"]),
+    (["plan", "--robot", "planar2"], ["--goal"]),
 ])
-def test_bad_arguments(files, args, words):
-    args = [str(files / a) if a in ("slow.csv", "missing.csv", ".") else a for a in args]
+def test_bad_arguments(run, files, args, words):
+    args = [str(files / a) if a in ("slow.csv", "missing.csv", ".", "nodir/x.csv") else a for a in args]
     assert_bad_input(run(*args), words)
 
 
-def test_installed_script(files):
-    script = shutil.which("limit-check", path=str(Path(sys.executable).parent))
-    if script is None:
-        pytest.skip("limit-check is not installed next to this interpreter")
-    assert run("--help", script=script).returncode == 0
-    assert run("check", files / "slow.csv", "--robot", "planar2", script=script).returncode == 0
-    assert_bad_input(run("check", files / "missing.csv", "--robot", "planar2", script=script), [])
+def test_binary_waypoint_file(run, tmp_path):
+    (tmp_path / "w.csv").write_bytes(bytes(range(256)))
+    assert_bad_input(run("plan", "--robot", "planar2", "--method", "toppra", "--waypoints", tmp_path / "w.csv"),
+                     ["w.csv: not a text CSV file"])
