@@ -154,13 +154,25 @@ def _scaled(base: dict, x: float, keys: tuple[str, ...]) -> dict[str, np.ndarray
     return {k: base[k] / x ** power[k] for k in keys}
 
 
+# Default smoothing of planned Ruckig motions, as a fraction of the Ruckig profile's duration.
+# Short boxes make the high derivatives, and with them the elastic motor torques, spiky: on lbr2,
+# planar2 and arm3 the default per-phase smoothing of ruckig_trajectory gave elastic-minus-rigid
+# torque swings of 0.9-1.1 x the motor torque limit; 15 % of the profile gives 0.3-0.5 x and
+# plans 2-7 % shorter (the spikes were what bound the motor torque).
+PLAN_SMOOTHING = 0.15
+
+
 def _ruckig_family(robot, start, goal, base: dict, smoothing_time: float | None) -> Family:
     import planner
 
+    if smoothing_time is None:  # a fixed fraction of the unit member: the family is a time stretch
+        unit = planner.ruckig_trajectory(start, goal, smoothness=robot.required_order + 1,
+                                         **_scaled(base, 1.0, ("max_velocity", "max_acceleration", "max_jerk")))
+        smoothing_time = PLAN_SMOOTHING * unit.profile_duration
+
     def build(x: float):
         parameters = {"time_stretch": x, **_scaled(base, x, ("max_velocity", "max_acceleration", "max_jerk"))}
-        if smoothing_time is not None:
-            parameters["smoothing_time"] = smoothing_time * x
+        parameters["smoothing_time"] = smoothing_time * x
         traj = planner.ruckig_trajectory(start, goal, smoothness=robot.required_order + 1,
                                          **{k: v for k, v in parameters.items() if k != "time_stretch"})
         return traj, parameters
@@ -370,7 +382,8 @@ def plan(robot: Any, goal: np.ndarray | None = None, start: np.ndarray | None = 
     ``waypoints`` (M, N) [rad] are passed through in between (TOPP-RA only); with
     waypoints the goal defaults to the last one. ``order`` is the filter order of
     filtered steps (an integer > robot.required_order). ``smoothing_time`` (Ruckig only,
-    > 0 [s] or None for the default) is the smoothing added to the unit-slowness member.
+    > 0 [s]) is the smoothing added to the unit-slowness member; None: ``PLAN_SMOOTHING`` (15 %)
+    of its Ruckig profile's duration.
     ``rate`` [Hz] is the check grid (never below 1 kHz, see :func:`check_limits`).
     Raises :class:`InfeasibleError` when no duration is feasible, ValueError on bad input
     and :class:`SearchError` if the search cannot reach the tolerance.

@@ -92,9 +92,13 @@ def test_hermite_ruckig_at_1khz_matches_the_exact_check(robots, tmp_path):
 
 
 def test_hermite_too_coarse_for_unresolved_features_is_refused(robots, tmp_path):
-    """arm3's Ruckig motion at 1 kHz is not resolved (error 2 % of the peak): refused."""
+    """arm3's Ruckig motion with ruckig_trajectory's default smoothing (boxes of a few ms) is
+    not resolved at 1 kHz (error 2 % of the peak): refused."""
     robot = robots["arm3"]
-    exact = planner.plan(robot, GOALS["arm3"], method="ruckig").trajectory
+    goal = np.array(GOALS["arm3"])
+    base = planner.search.link_side_limits(robot, np.vstack([np.zeros(3), goal]))
+    exact = planner.ruckig_trajectory(np.zeros(3), goal, smoothness=robot.required_order + 1, **base)
+    assert exact.box_widths.max() < 4e-3
     t = grid(exact.duration, 1000.0)
     with pytest.raises(ValueError, match="too coarse .*every other sample"):
         from_file(tmp_path, t, exact.derivatives(t, robot.required_order), robot)

@@ -37,7 +37,8 @@ def faster(robot, plan, factor):
     v, a = p["max_velocity"] / factor, p["max_acceleration"] / factor**2
     if plan.method == "ruckig":
         return planner.ruckig_trajectory(start, goal, v, a, p["max_jerk"] / factor**3,
-                                         smoothness=robot.required_order + 1)
+                                         smoothness=robot.required_order + 1,
+                                         smoothing_time=factor * p["smoothing_time"])
     path = np.vstack([start, WAYPOINTS, goal])
     return planner.toppra_trajectory(path, v, a, smoothness=robot.required_order + 1)
 
