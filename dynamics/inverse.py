@@ -11,6 +11,7 @@ further in.  Motor torques follow from the rotor torque balance (eq. 32).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -137,7 +138,7 @@ def inverse_dynamics(robot: "ElasticRobot", qd: np.ndarray, rigid: bool = False)
         tau[:, j] = u[j][0] / model.reduction[j] + model.rotor_inertia[j] * (2.0 * theta[j][2] + w_dot)
 
     def column(series: list, k: int) -> np.ndarray:
-        return np.column_stack([s[k] for s in series]) * float(np.prod(np.arange(1, k + 1)))
+        return np.column_stack([s[k] for s in series]) * math.factorial(k)
 
     u0 = column(u, 0)
     return InverseDynamicsResult(

@@ -36,7 +36,7 @@ def _spatial_inertia(M6: np.ndarray) -> SpatialInertia:
     mc = np.array([M6[2, 4], M6[0, 5], M6[1, 3]])  # m c from the skew block m c~
     c = mc / m
     I_central = M6[:3, :3] - m * (np.dot(c, c) * np.eye(3) - np.outer(c, c))
-    I = I_central
+    I = I_central  # noqa: E741 (the inertia tensor)
     return SpatialInertia.MakeFromCentralInertia(
         m, c, RotationalInertia(I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]))
 

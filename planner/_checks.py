@@ -1,8 +1,13 @@
-"""Input validation shared by the trajectory generators (clear ValueErrors)."""
+"""Input validation shared by the planner (clear messages)."""
 
 from __future__ import annotations
 
 import numpy as np
+
+
+class InputError(ValueError):
+    """Bad input to the planner: a value, shape or option that the caller has to change
+    (the message names it).  Other exceptions from the planner are not the caller's fault."""
 
 
 def joint_vector(name: str, value, num_joints: int | None = None) -> np.ndarray:
@@ -10,29 +15,29 @@ def joint_vector(name: str, value, num_joints: int | None = None) -> np.ndarray:
     try:
         array = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as error:
-        raise ValueError(f"{name} must be a vector of joint values, got {value!r}") from error
+        raise InputError(f"{name} must be a vector of joint values, got {value!r}") from error
     if array.ndim != 1 or array.size == 0:
-        raise ValueError(f"{name} must be a non-empty 1-D vector of joint values, "
+        raise InputError(f"{name} must be a non-empty 1-D vector of joint values, "
                          f"got shape {array.shape}")
     if num_joints is not None and array.size != num_joints:
-        raise ValueError(f"{name} has {array.size} entries, expected {num_joints} (one per joint)")
+        raise InputError(f"{name} has {array.size} entries, expected {num_joints} (one per joint)")
     bad = np.flatnonzero(~np.isfinite(array))
     if bad.size:
-        raise ValueError(f"{name}[{bad[0]}] = {array[bad[0]]} is not finite")
+        raise InputError(f"{name}[{bad[0]}] = {array[bad[0]]} is not finite")
     return array
 
 
 def positive_limit(name: str, value, num_joints: int) -> np.ndarray:
     """A scalar or per-joint limit, broadcast to (num_joints,), finite and > 0."""
     if value is None:
-        raise ValueError(f"{name} is required (scalar or one value per joint)")
+        raise InputError(f"{name} is required (scalar or one value per joint)")
     array = np.asarray(value, dtype=float)
     if array.ndim == 0:
         array = np.full(num_joints, float(array))
     array = joint_vector(name, array, num_joints)
     bad = np.flatnonzero(array <= 0)
     if bad.size:
-        raise ValueError(f"{name}[{bad[0]}] = {array[bad[0]]} must be positive")
+        raise InputError(f"{name}[{bad[0]}] = {array[bad[0]]} must be positive")
     return array
 
 
@@ -41,9 +46,9 @@ def positive_scalar(name: str, value) -> float:
     try:
         number = float(value)
     except (TypeError, ValueError) as error:
-        raise ValueError(f"{name} must be a positive number, got {value!r}") from error
+        raise InputError(f"{name} must be a positive number, got {value!r}") from error
     if not np.isfinite(number) or number <= 0:
-        raise ValueError(f"{name} must be a positive finite number, got {value!r}")
+        raise InputError(f"{name} must be a positive finite number, got {value!r}")
     return number
 
 
@@ -54,7 +59,7 @@ def integer(name: str, value, minimum: int) -> int:
     except (TypeError, ValueError, OverflowError):
         ok = False
     if not ok:
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+        raise InputError(f"{name} must be an integer >= {minimum}, got {value!r}")
     return int(value)
 
 

@@ -13,6 +13,8 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from ._checks import InputError
+
 EPILOG = """\
 exit status: 0 every limit holds, 1 a limit is violated (or no motion is feasible),
 2 bad input: an option, robot or file that is wrong (one line on stderr:
@@ -226,13 +228,16 @@ def parse_vector(option: str, text: str, robot: Any) -> np.ndarray:
 
 
 @contextlib.contextmanager
-def _input(what: str):
-    """Errors of reading and validating input (``what``: the robot, a file) are bad input."""
+def _input(what: str, errors: tuple = (ValueError, OSError, KeyError)):
+    """``errors`` while reading and validating input (``what``: the robot, a file, a request)
+    are bad input; an infeasible request or an unreachable search tolerance is not."""
+    from .search import InfeasibleError, SearchError
+
     try:
         yield
-    except UsageError:
+    except (UsageError, InfeasibleError, SearchError):
         raise
-    except (ValueError, OSError, KeyError) as err:
+    except errors as err:
         message = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
         raise UsageError(f"missing {message} in {what}" if isinstance(err, KeyError) else message) from err
 
@@ -252,7 +257,8 @@ def _check(args: argparse.Namespace, robot: Any) -> tuple[Any, Any, dict]:
     with _input(f"trajectory file {args.trajectory}"):
         trajectory = load_trajectory(args.trajectory, robot)
     _refuse_large("", trajectory.duration, max(args.rate, 1000.0), "the trajectory's time span")
-    report = check_limits(robot, trajectory, margin=args.margin, rate=args.rate)
+    with _input("the check request", (InputError,)):
+        report = check_limits(robot, trajectory, margin=args.margin, rate=args.rate)
     shift = f", times relative to its first sample t = {trajectory.start_time:g} s" if trajectory.start_time else ""
     report.notes.append(f"trajectory {args.trajectory}: {len(trajectory.times)} samples over "
                         f"{trajectory.duration:g} s{shift}; {trajectory.method}")
@@ -289,9 +295,10 @@ def _plan(args: argparse.Namespace, robot: Any) -> tuple[Any, Any, dict]:
                   "--max-duration plus the 20 % tail")
     with _input(f"waypoint file {args.waypoints}"):
         waypoints = read_joint_vectors(args.waypoints, robot.joint_names) if args.waypoints else None
-    result = plan(robot, goal, start, method=args.method, waypoints=waypoints, margin=args.margin,
-                  order=args.order, rate=args.rate, tolerance=args.tolerance,
-                  max_duration=args.max_duration, progress=not args.quiet)
+    with _input("the plan request", (InputError,)):  # the library's validation of the options
+        result = plan(robot, goal, start, method=args.method, waypoints=waypoints, margin=args.margin,
+                      order=args.order, rate=args.rate, tolerance=args.tolerance,
+                      max_duration=args.max_duration, progress=not args.quiet)
     result.report.notes.append(
         f"plan: {result.method}, shortest feasible duration {result.duration:.4f} s "
         f"(to {100 * args.tolerance:g} %), {result.evaluations} inverse-dynamics evaluations")
@@ -324,7 +331,7 @@ def run(args: argparse.Namespace) -> int:
         trajectory, report, extra = (_check if args.command == "check" else _plan)(args, robot)
     except search.InfeasibleError as err:
         return _infeasible(args, robot, err)
-    except getattr(search, "SearchError", ()) as err:  # the tolerance cannot be reached
+    except search.SearchError as err:  # the tolerance cannot be reached
         raise UsageError(_one_line(err)) from err
     if args.export:
         with _input(f"--export {args.export}"):

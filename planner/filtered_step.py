@@ -25,6 +25,7 @@ import numpy as np
 from scipy.special import gammainc, gammainccinv, gammaln
 
 from . import _checks
+from ._checks import InputError
 from .trajectory import Trajectory
 
 
@@ -106,9 +107,9 @@ def filtered_step(q_start, q_goal, order: int = 16, duration: float | None = Non
     order = _checks.integer("order", order, 1)
     tolerance = _checks.positive_scalar("tolerance", tolerance)
     if tolerance >= 1:
-        raise ValueError(f"tolerance must be below 1 (a fraction of the step), got {tolerance}")
+        raise InputError(f"tolerance must be below 1 (a fraction of the step), got {tolerance}")
     if (duration is None) == (bandwidth is None):
-        raise ValueError("give exactly one of duration [s] or bandwidth [rad/s], "
+        raise InputError("give exactly one of duration [s] or bandwidth [rad/s], "
                          f"got duration={duration!r}, bandwidth={bandwidth!r}")
     settle = float(gammainccinv(order, tolerance))   # w * duration
     if duration is not None:

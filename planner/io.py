@@ -59,6 +59,7 @@ import numpy as np
 from scipy.interpolate import make_interp_spline
 
 import dynamics
+from dynamics import taylor
 
 from .limits import admissible_ranges, default_tail, signals
 from .trajectory import PiecewisePolynomial
@@ -84,10 +85,6 @@ def _order_of(prefix: str) -> int | None:
         return ("q", "q_dot", "q_ddot").index(prefix)
     match = re.fullmatch(r"q_d([1-9][0-9]*)", prefix)
     return int(match.group(1)) if match and int(match.group(1)) >= 3 else None
-
-
-def _factorials(n: int) -> np.ndarray:
-    return np.array([math.factorial(k) for k in range(n)], dtype=float)
 
 
 # ---------------------------------------------------------------------------------------
@@ -127,7 +124,7 @@ def hermite_pieces(t: np.ndarray, qd: np.ndarray, m: int) -> PiecewisePolynomial
     l = G - m
     h = np.diff(t)[:, None, None]
     power = np.arange(2 * m + 2)[None, :, None]
-    fac = _factorials(G + m + 2)[None, :, None]
+    fac = taylor.factorials(G + m + 2)[None, :, None]
     a = qd[:-1, l:] * h ** power[:, :m + 1] / fac[:, :m + 1]
     b = qd[1:, l:] * h ** power[:, :m + 1] / fac[:, :m + 1]
     r = np.einsum("sj,pjn->psn", _hermite_operator(m), np.concatenate([a, b], axis=1))
@@ -144,7 +141,7 @@ def spline_pieces(t: np.ndarray, qd: np.ndarray, degree: int) -> PiecewisePolyno
     c = (degree - 1) // 2
     ends = [(k, zero) for k in range(c + 1, degree)]
     spline = make_interp_spline(t, qd[:, G], k=degree, bc_type=(ends, ends) if ends else None, axis=0)
-    fac = _factorials(G + degree + 1)
+    fac = taylor.factorials(G + degree + 1)
     top = [spline(t[:-1], nu=j) / fac[G + j] for j in range(degree + 1)]
     return PiecewisePolynomial(t, np.concatenate([qd[:-1, :G] / fac[:G, None], np.stack(top, axis=1)], axis=1))
 

@@ -24,6 +24,8 @@ from typing import Any, Callable, Protocol
 
 import numpy as np
 
+from ._checks import InputError
+
 import dynamics
 
 # quantity -> (unit, label); the order is the order of the report
@@ -202,18 +204,18 @@ def _format_intervals(intervals: list[tuple[float, float]], shown: int = 3) -> s
 def number(name: str, value: Any) -> float:
     """``value`` as a float; strings, booleans and None are refused (ValueError naming ``name``)."""
     if value is None or isinstance(value, (str, bytes, bool, np.bool_)):
-        raise ValueError(f"{name} must be a number, got {value!r}")
+        raise InputError(f"{name} must be a number, got {value!r}")
     try:
         return float(value)
     except (TypeError, ValueError) as error:
-        raise ValueError(f"{name} must be a number, got {value!r}") from error
+        raise InputError(f"{name} must be a number, got {value!r}") from error
 
 
 def positive_number(name: str, value: Any, unit: str = "") -> float:
     """A finite number > 0."""
     x = number(name, value)
     if not (np.isfinite(x) and x > 0):
-        raise ValueError(f"{name} must be a positive finite number{unit and f' [{unit}]'}, got {value!r}")
+        raise InputError(f"{name} must be a positive finite number{unit and f' [{unit}]'}, got {value!r}")
     return x
 
 
@@ -221,31 +223,31 @@ def margin_fraction(value: Any) -> float:
     """The margin: a fraction in [0, 1) (0.1 allows 90 % of each motor/spring limit)."""
     x = number("margin", value)
     if not 0.0 <= x < 1.0:  # also refuses nan
-        raise ValueError(f"margin must be a fraction in [0, 1) (0.1 allows 90 % of each limit), "
+        raise InputError(f"margin must be a fraction in [0, 1) (0.1 allows 90 % of each limit), "
                          f"got {value!r}")
     return x
 
 
 def require_robot(robot: Any) -> None:
     if not all(hasattr(robot, a) for a in ("num_joints", "required_order", "joint_names")):
-        raise ValueError(f"robot must be an ElasticRobot (e.g. models.load('lbr2') or "
+        raise InputError(f"robot must be an ElasticRobot (e.g. models.load('lbr2') or "
                          f"dynamics.ElasticRobot.from_file(path)), got {robot!r}")
 
 
 def _require_trajectory(robot: Any, trajectory: Any) -> float:
     """Checks ``trajectory`` against ``robot``; returns its duration [s]."""
     if not all(hasattr(trajectory, a) for a in ("duration", "num_joints", "derivatives")):
-        raise ValueError(f"trajectory must have duration, num_joints and derivatives(t, order), "
+        raise InputError(f"trajectory must have duration, num_joints and derivatives(t, order), "
                          f"got {trajectory!r}")
     if trajectory.num_joints != robot.num_joints:
-        raise ValueError(f"trajectory has {trajectory.num_joints} joints, "
+        raise InputError(f"trajectory has {trajectory.num_joints} joints, "
                          f"robot {robot.name} has {robot.num_joints}")
     duration = number("trajectory.duration", trajectory.duration)
     if not (np.isfinite(duration) and duration >= 0):
-        raise ValueError(f"trajectory.duration must be finite and non-negative [s], got {duration}")
+        raise InputError(f"trajectory.duration must be finite and non-negative [s], got {duration}")
     smoothness = getattr(trajectory, "smoothness", None)
     if smoothness is not None and smoothness < robot.required_order:
-        raise ValueError(
+        raise InputError(
             f"the trajectory has derivatives up to order {smoothness} only (C^{smoothness - 1}), "
             f"but robot {robot.name} needs derivatives up to order {robot.required_order} for its "
             f"motor torques: use a trajectory of smoothness >= {robot.required_order + 1}")
@@ -458,7 +460,7 @@ def default_tail(trajectory: Trajectory) -> float:
 
 def _refuse_large(samples: float, duration: float, rate: float, name: str) -> None:
     if samples > MAX_SAMPLES:
-        raise ValueError(
+        raise InputError(
             f"{name}={rate:g} Hz over {duration:g} s would take {samples:.3g} samples, more than "
             f"the {MAX_SAMPLES:,} allowed: use a lower {name} (at most "
             f"{MAX_SAMPLES / max(duration, 1e-300):.4g} Hz here) or a shorter trajectory")
@@ -468,7 +470,7 @@ def time_grid(duration: float, rate: float, *, name: str = "rate") -> np.ndarray
     """Uniform grid on [0, duration] with at most 1/rate spacing [s] (at most MAX_SAMPLES)."""
     rate = positive_number(name, rate, "Hz")
     if not (np.isfinite(duration) and duration >= 0):
-        raise ValueError(f"duration must be finite and non-negative, got {duration}")
+        raise InputError(f"duration must be finite and non-negative, got {duration}")
     _refuse_large(duration * rate + 1, duration, rate, name)
     return np.linspace(0.0, duration, max(int(np.ceil(duration * rate - 1e-9)) + 1, 3))
 
@@ -496,7 +498,7 @@ def _grid(robot: Any, trajectory: Trajectory, end: float, rate: float) -> tuple[
                      f"at its {breaks.size} breakpoints (both sides checked)")
         breaks = np.union1d(breaks, breaks[breaks > 0] - _JUMP)
     if len(t) + len(breaks) + len(interior) > MAX_SAMPLES:
-        raise ValueError(f"the trajectory has {breaks.size} breakpoints: with the {len(t)}-sample "
+        raise InputError(f"the trajectory has {breaks.size} breakpoints: with the {len(t)}-sample "
                          f"grid that is more than the {MAX_SAMPLES:,} samples the check allows")
     return np.union1d(np.union1d(t, breaks), interior), notes
 
@@ -522,7 +524,7 @@ def check_limits(robot: Any, trajectory: Trajectory, *, margin: float = 0.0,
     if tail is not None:
         tail = number("tail", tail)
         if not (np.isfinite(tail) and tail >= 0):
-            raise ValueError(f"tail must be a finite non-negative time [s], got {tail!r}")
+            raise InputError(f"tail must be a finite non-negative time [s], got {tail!r}")
     notes = []
     if rate < MIN_RATE:
         notes.append(f"check grid {MIN_RATE:g} Hz (the {rate:g} Hz asked for is below the "

@@ -13,6 +13,7 @@ import numpy as np
 import ruckig
 
 from . import _checks
+from ._checks import InputError
 from .smoothing import smooth_rest_to_rest
 from .trajectory import PiecewisePolynomial, PiecewiseTrajectory, merge_breakpoints
 
@@ -127,7 +128,7 @@ def ruckig_trajectory(q_start, q_goal, max_velocity=None, max_acceleration=None,
         smoothing_time = _checks.positive_scalar("smoothing_time", smoothing_time)
 
     if np.array_equal(q_start, q_goal):
-        raise ValueError("q_goal equals q_start: there is no motion to plan")
+        raise InputError("q_goal equals q_start: there is no motion to plan")
     solution = _solve(q_start, q_goal, v, a, j)
     jerk = jerk_profile(solution)
     zero = np.zeros(n)

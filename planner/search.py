@@ -24,6 +24,7 @@ from typing import Any, Callable
 import numpy as np
 
 from . import _checks, limits
+from ._checks import InputError
 from .limits import LimitReport, check_limits
 
 METHODS = ("filtered_step", "ruckig", "toppra")
@@ -307,7 +308,7 @@ def _options(margin, rate, tolerance, max_duration) -> tuple[float, float, float
     rate = limits.positive_number("rate", rate, "Hz")
     tolerance = limits.number("tolerance", tolerance)
     if not 0.0 < tolerance < 1.0:  # also refuses nan
-        raise ValueError(f"tolerance must be a relative duration in (0, 1), e.g. 0.01 for 1 %, "
+        raise InputError(f"tolerance must be a relative duration in (0, 1), e.g. 0.01 for 1 %, "
                          f"got {tolerance!r}")
     max_duration = limits.positive_number("max_duration", max_duration, "s")
     return margin, rate, tolerance, max_duration
@@ -390,20 +391,20 @@ def plan(robot: Any, goal: np.ndarray | None = None, start: np.ndarray | None = 
     """
     limits.require_robot(robot)
     if not isinstance(method, str) or method not in METHODS:
-        raise ValueError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
+        raise InputError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
     margin, rate, tolerance, max_duration = _options(margin, rate, tolerance, max_duration)
     need = robot.required_order + 1
     try:
         order = _checks.integer("order", order, need)
     except ValueError:
-        raise ValueError(f"order must be an integer >= {need} (robot {robot.name} needs "
+        raise InputError(f"order must be an integer >= {need} (robot {robot.name} needs "
                          f"derivatives up to order {robot.required_order}, so the filter order "
                          f"must be at least {need} for continuous motor torques), got {order!r}") from None
     if smoothing_time is not None:
         if method != "ruckig":
-            raise ValueError(f"smoothing_time applies to method 'ruckig' only, not {method!r}")
+            raise InputError(f"smoothing_time applies to method 'ruckig' only, not {method!r}")
         if limits.number("smoothing_time", smoothing_time) == 0:
-            raise ValueError(
+            raise InputError(
                 f"smoothing_time=0 leaves the Ruckig profile unsmoothed, only C2 (piecewise "
                 f"constant jerk), but robot {robot.name} needs derivatives up to order "
                 f"{robot.required_order} (C^{robot.required_order} for continuous motor torques): "
@@ -435,24 +436,24 @@ def _path(n: int, goal, start, waypoints, method: str) -> np.ndarray:
     rows = [start]
     if waypoints is not None:
         if method != "toppra":
-            raise ValueError(f"waypoints need method 'toppra', not {method!r}")
+            raise InputError(f"waypoints need method 'toppra', not {method!r}")
         try:
             w = np.asarray(waypoints, dtype=float)
         except (TypeError, ValueError) as error:
-            raise ValueError(f"waypoints must be an (M, {n}) array of joint positions [rad], "
+            raise InputError(f"waypoints must be an (M, {n}) array of joint positions [rad], "
                              f"one row per waypoint; got {waypoints!r:.200}") from error
         if w.ndim != 2 or w.shape[0] == 0 or w.shape[1] != n:
-            raise ValueError(f"waypoints must be an (M, {n}) array of joint positions [rad] with "
+            raise InputError(f"waypoints must be an (M, {n}) array of joint positions [rad] with "
                              f"M >= 1, one row per waypoint; got shape {w.shape}")
         bad = np.argwhere(~np.isfinite(w))
         if bad.size:
-            raise ValueError(f"waypoints[{bad[0][0]}][{bad[0][1]}] = {w[tuple(bad[0])]} is not finite")
+            raise InputError(f"waypoints[{bad[0][0]}][{bad[0][1]}] = {w[tuple(bad[0])]} is not finite")
         rows += list(w)
     if goal is not None:
         rows.append(_checks.joint_vector("goal", goal, n))
     elif waypoints is None:
-        raise ValueError("a goal is required (or waypoints, whose last row is the goal)")
+        raise InputError("a goal is required (or waypoints, whose last row is the goal)")
     path = [rows[0]] + [r for prev, r in zip(rows, rows[1:]) if not np.allclose(r, prev, atol=1e-12)]
     if len(path) < 2:
-        raise ValueError("the goal equals the start: there is nothing to plan")
+        raise InputError("the goal equals the start: there is nothing to plan")
     return np.array(path)

@@ -60,6 +60,7 @@ from scipy.special import betainc, eval_jacobi
 from toppra.interpolator import AbstractGeometricPath
 
 from . import _checks
+from ._checks import InputError
 
 
 def waypoint_array(waypoints) -> np.ndarray:
@@ -67,13 +68,13 @@ def waypoint_array(waypoints) -> np.ndarray:
     try:
         array = np.asarray(waypoints, dtype=float)
     except (TypeError, ValueError) as error:
-        raise ValueError("waypoints must be a list of joint vectors of equal length "
+        raise InputError("waypoints must be a list of joint vectors of equal length "
                          f"(ragged or non-numeric input): {error}") from error
     if array.ndim != 2:
-        raise ValueError("waypoints must be a list of joint vectors, i.e. a 2-D array "
+        raise InputError("waypoints must be a list of joint vectors, i.e. a 2-D array "
                          f"(waypoints x joints), got shape {array.shape}")
     if array.shape[0] < 2 or array.shape[1] < 1:
-        raise ValueError(f"need at least 2 waypoints with at least one joint, got shape {array.shape}")
+        raise InputError(f"need at least 2 waypoints with at least one joint, got shape {array.shape}")
     for i, point in enumerate(array):
         _checks.joint_vector(f"waypoints[{i}]", point)
     return array
@@ -122,7 +123,7 @@ class SplinePath(AbstractGeometricPath):
         chords = np.linalg.norm(np.diff(points, axis=0), axis=1)
         repeated = np.flatnonzero(chords == 0)
         if repeated.size:
-            raise ValueError(f"waypoints {repeated[0]} and {repeated[0] + 1} coincide")
+            raise InputError(f"waypoints {repeated[0]} and {repeated[0] + 1} coincide")
         self.parameters = np.r_[0.0, np.cumsum(chords)] / chords.sum()
         self.parameters[-1] = 1.0
         self.points = points

@@ -24,6 +24,7 @@ import toppra.algorithm
 import toppra.constraint
 
 from . import _checks
+from ._checks import InputError
 from .smoothing import smooth_rest_to_rest
 from .spline_path import SplinePath, waypoint_array
 from dynamics import taylor
@@ -142,7 +143,7 @@ def toppra_trajectory(waypoints, max_velocity=None, max_acceleration=None, smoot
     torque = None
     if max_joint_torque is not None:
         if robot is None:
-            raise ValueError("max_joint_torque needs a robot (robot.rigid_joint_torque)")
+            raise InputError("max_joint_torque needs a robot (robot.rigid_joint_torque)")
         torque = _checks.positive_limit("max_joint_torque", max_joint_torque, n)
     smoothness = _checks.integer("smoothness", smoothness, 1)
     max_iterations = _checks.integer("max_iterations", max_iterations, 1)

@@ -13,6 +13,7 @@ from abc import ABC, abstractmethod
 import numpy as np
 
 from . import _checks
+from ._checks import InputError
 from dynamics import taylor
 
 
@@ -48,18 +49,18 @@ class Trajectory(ABC):
         """
         order = _checks.integer("order", order, 0)
         if order > self.smoothness:
-            raise ValueError(
+            raise InputError(
                 f"order {order} requested, but this trajectory is only smooth to order "
                 f"{self.smoothness} (derivatives 0..{self.smoothness - 1} continuous, "
                 f"derivative {self.smoothness} bounded)")
         if side not in ("right", "left"):
-            raise ValueError(f"side must be 'right' or 'left', got {side!r}")
+            raise InputError(f"side must be 'right' or 'left', got {side!r}")
         scalar = np.ndim(t) == 0
         times = np.atleast_1d(np.asarray(t, dtype=float))
         if times.ndim != 1:
-            raise ValueError(f"t must be a scalar or a 1-D array, got shape {times.shape}")
+            raise InputError(f"t must be a scalar or a 1-D array, got shape {times.shape}")
         if not np.all(np.isfinite(times)):
-            raise ValueError("t contains NaN or inf")
+            raise InputError("t contains NaN or inf")
         out = np.zeros((times.size, order + 1, self.num_joints))
         before, after = self._rest_masks(times, side)
         out[before, 0] = self.q_start
@@ -117,10 +118,10 @@ class PiecewisePolynomial:
         self.breakpoints = np.asarray(breakpoints, dtype=float)
         self.coeffs = np.asarray(coeffs, dtype=float)
         if self.coeffs.ndim != 3 or self.coeffs.shape[0] != self.breakpoints.size - 1:
-            raise ValueError("coeffs must have shape (pieces, degree+1, N) with pieces = "
+            raise InputError("coeffs must have shape (pieces, degree+1, N) with pieces = "
                              "len(breakpoints) - 1")
         if np.any(np.diff(self.breakpoints) <= 0):
-            raise ValueError("breakpoints must be strictly increasing")
+            raise InputError("breakpoints must be strictly increasing")
 
     @classmethod
     def piecewise_constant(cls, breakpoints, values) -> "PiecewisePolynomial":
@@ -180,7 +181,7 @@ class PiecewiseTrajectory(Trajectory):
 
     def __init__(self, q_start, q_goal, position: PiecewisePolynomial, smoothness: int) -> None:
         if position.breakpoints[0] != 0.0:
-            raise ValueError("the position polynomial must start at t = 0")
+            raise InputError("the position polynomial must start at t = 0")
         super().__init__(q_start, q_goal, position.breakpoints[-1], smoothness)
         self.position = position
 
