@@ -1,5 +1,6 @@
 """Smooth trajectories, elastic limit checks and fastest feasible plans for elastic-joint robots."""
 
+from ._checks import InputError
 from .trajectory import Trajectory
 from .filtered_step import filtered_step
 from .ruckig_profile import ruckig_trajectory
