@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 
@@ -41,15 +43,37 @@ def positive_limit(name: str, value, num_joints: int) -> np.ndarray:
     return array
 
 
-def positive_scalar(name: str, value) -> float:
-    """A finite number > 0."""
+def number(name: str, value: Any) -> float:
+    """``value`` as a float; strings, booleans and None are refused (ValueError naming ``name``)."""
+    if value is None or isinstance(value, (str, bytes, bool, np.bool_)):
+        raise InputError(f"{name} must be a number, got {value!r}")
     try:
-        number = float(value)
+        return float(value)
     except (TypeError, ValueError) as error:
-        raise InputError(f"{name} must be a positive number, got {value!r}") from error
-    if not np.isfinite(number) or number <= 0:
-        raise InputError(f"{name} must be a positive finite number, got {value!r}")
-    return number
+        raise InputError(f"{name} must be a number, got {value!r}") from error
+
+
+def positive_number(name: str, value: Any, unit: str = "") -> float:
+    """A finite number > 0."""
+    x = number(name, value)
+    if not (np.isfinite(x) and x > 0):
+        raise InputError(f"{name} must be a positive finite number{unit and f' [{unit}]'}, got {value!r}")
+    return x
+
+
+def margin_fraction(value: Any) -> float:
+    """The margin: a fraction in [0, 1) (0.1 allows 90 % of each motor/spring limit)."""
+    x = number("margin", value)
+    if not 0.0 <= x < 1.0:  # also refuses nan
+        raise InputError(f"margin must be a fraction in [0, 1) (0.1 allows 90 % of each limit), "
+                         f"got {value!r}")
+    return x
+
+
+def require_robot(robot: Any) -> None:
+    if not all(hasattr(robot, a) for a in ("num_joints", "required_order", "joint_names")):
+        raise InputError(f"robot must be an ElasticRobot (e.g. models.load('lbr2') or "
+                         f"dynamics.ElasticRobot.from_file(path)), got {robot!r}")
 
 
 def integer(name: str, value, minimum: int) -> int:

@@ -105,7 +105,7 @@ def filtered_step(q_start, q_goal, order: int = 16, duration: float | None = Non
     ``bandwidth`` w [rad/s]. The smoothness is ``order``.
     """
     order = _checks.integer("order", order, 1)
-    tolerance = _checks.positive_scalar("tolerance", tolerance)
+    tolerance = _checks.positive_number("tolerance", tolerance)
     if tolerance >= 1:
         raise InputError(f"tolerance must be below 1 (a fraction of the step), got {tolerance}")
     if (duration is None) == (bandwidth is None):
@@ -113,9 +113,9 @@ def filtered_step(q_start, q_goal, order: int = 16, duration: float | None = Non
                          f"got duration={duration!r}, bandwidth={bandwidth!r}")
     settle = float(gammainccinv(order, tolerance))   # w * duration
     if duration is not None:
-        duration = _checks.positive_scalar("duration", duration)
+        duration = _checks.positive_number("duration", duration)
         bandwidth = settle / duration
     else:
-        bandwidth = _checks.positive_scalar("bandwidth", bandwidth)
+        bandwidth = _checks.positive_number("bandwidth", bandwidth)
         duration = settle / bandwidth
     return FilteredStep(q_start, q_goal, order, bandwidth, tolerance, duration)

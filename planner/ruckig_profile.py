@@ -125,7 +125,7 @@ def ruckig_trajectory(q_start, q_goal, max_velocity=None, max_acceleration=None,
     j = _checks.positive_limit("max_jerk", max_jerk, n)
     smoothness = _checks.integer("smoothness", smoothness, 1)
     if smoothing_time is not None and smoothing_time != 0:
-        smoothing_time = _checks.positive_scalar("smoothing_time", smoothing_time)
+        smoothing_time = _checks.positive_number("smoothing_time", smoothing_time)
 
     if np.array_equal(q_start, q_goal):
         raise InputError("q_goal equals q_start: there is no motion to plan")

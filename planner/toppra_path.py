@@ -147,9 +147,9 @@ def toppra_trajectory(waypoints, max_velocity=None, max_acceleration=None, smoot
         torque = _checks.positive_limit("max_joint_torque", max_joint_torque, n)
     smoothness = _checks.integer("smoothness", smoothness, 1)
     max_iterations = _checks.integer("max_iterations", max_iterations, 1)
-    limit_tolerance = _checks.positive_scalar("limit_tolerance", limit_tolerance)
+    limit_tolerance = _checks.positive_number("limit_tolerance", limit_tolerance)
     if smoothing_time is not None and smoothing_time != 0:
-        smoothing_time = _checks.positive_scalar("smoothing_time", smoothing_time)
+        smoothing_time = _checks.positive_number("smoothing_time", smoothing_time)
     path = SplinePath(points, max(smoothness, 2))        # C^r, local, no overshoot
     gridpoints = None
     if num_gridpoints is not None:

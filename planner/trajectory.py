@@ -85,7 +85,7 @@ class Trajectory(ABC):
 
         Returns (t, derivatives(t, order)).
         """
-        rate_hz = _checks.positive_scalar("rate_hz", rate_hz)
+        rate_hz = _checks.positive_number("rate_hz", rate_hz)
         count = int(np.ceil(self.duration * rate_hz - 1e-9)) + 1
         t = np.linspace(0.0, self.duration, max(count, 2))
         return t, self.derivatives(t, order)
