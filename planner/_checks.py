@@ -7,6 +7,9 @@ from typing import Any
 import numpy as np
 
 
+MAX_SAMPLES = 2_000_000  # a check or export grid larger than this is refused (memory, time)
+
+
 class InputError(ValueError):
     """Bad input to the planner: a value, shape or option that the caller has to change
     (the message names it).  Other exceptions from the planner are not the caller's fault."""

@@ -13,7 +13,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from ._checks import InputError
+from ._checks import MAX_SAMPLES, InputError
 
 EPILOG = """\
 exit status: 0 every limit holds, 1 a limit is violated (or no motion is feasible),
@@ -84,7 +84,6 @@ examples:
 
 
 MIN_RATE, MAX_RATE = 10.0, 100_000.0  # [Hz] accepted by --rate
-MAX_SAMPLES = 2_000_000  # samples of one grid at --rate (memory and time)
 
 
 class UsageError(ValueError):

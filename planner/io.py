@@ -61,7 +61,8 @@ from scipy.interpolate import make_interp_spline
 import dynamics
 from dynamics import taylor
 
-from .limits import admissible_ranges, default_tail, signals
+from ._checks import MAX_SAMPLES
+from .limits import _CHUNK, admissible_ranges, default_tail, signals
 from .trajectory import PiecewisePolynomial
 
 FEEDFORWARD = ("q", "q_dot", "q_ddot", "theta", "theta_dot", "tau", "u")
@@ -70,8 +71,6 @@ OUTPUT_ONLY = ("theta", "theta_dot", "tau", "u")
 UNCERTAINTY = 0.02  # refuse when two admissible interpolants differ by more than 2 % of a limit
 CONSISTENCY = 0.01  # derivative columns: integration residual, fraction of one step's change
 EXTRA_ORDERS = 4  # derivative orders above the robot's K that the Hermite pieces still use
-MAX_SAMPLES = 2_000_000  # an export (or check) grid larger than this is refused
-_CHUNK = 10_000  # samples per inverse-dynamics call
 
 
 def derivative_name(k: int) -> str:

@@ -24,7 +24,7 @@ from typing import Any, Callable, Protocol
 
 import numpy as np
 
-from ._checks import InputError, margin_fraction, number, positive_number, require_robot  # noqa: F401 (re-exported)
+from ._checks import MAX_SAMPLES, InputError, margin_fraction, number, positive_number, require_robot  # noqa: F401 (re-exported)
 
 import dynamics
 
@@ -55,7 +55,6 @@ _PIECE_INTERVALS = 6  # a trajectory piece narrower than this many grid steps is
 _JUMP = 1e-9  # [s] a sample this long before a breakpoint gives the left-hand limit
 _CHUNK = 10_000  # samples per inverse-dynamics call (bounds the working memory)
 MIN_RATE = 1000.0  # [Hz] the check never samples coarser than this
-MAX_SAMPLES = 2_000_000  # a grid larger than this is refused (memory, time)
 
 
 class Trajectory(Protocol):
