@@ -1,10 +1,9 @@
 """Elastic recursive inverse dynamics: Algorithm 1 of the seed paper on truncated Taylor arrays.
 
 Every time-dependent quantity is carried as a Taylor array (``taylor.py``): coefficient k is its
-k-th time derivative / k!.  In body-fixed coordinates the derivative of a coordinate vector is
-the paper's local derivative (eq. 8), so the outboard sweep of V (eq. 12) carried to order K
-yields all local derivatives of eq. 17-21 at once, and the inboard sweep of f (eq. 14, 23) those
-of eq. 24-25.  The drivetrain closes the loop tip to base: u_i gives theta_i by eq. 3, whose
+k-th time derivative / k!.  The outboard sweep (``kinematics.outboard``, eq. 12, 17-21) gives the
+link velocities to order K; the inboard sweep here forms the link forces (eq. 14, 23-25) and
+closes the loop through the drivetrains tip to base: u_i gives theta_i by eq. 3, whose
 derivatives enter the rotor momentum on the carrier link (eq. 22) and so the forces of the links
 further in.  Motor torques follow from the rotor torque balance (eq. 32).
 """
@@ -13,23 +12,21 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from . import taylor
-from .operators import ChainModel
-from .spatial import crf, fixed_force_transpose, fixed_motion, rotz_force, rotz_motion
+from .errors import InputError
+from .kinematics import outboard
+from .model import ChainModel
+from .spatial import crf, fixed_force_transpose, rotz_force
 
-if TYPE_CHECKING:
-    from .robot import ElasticRobot
-
-__all__ = ["InverseDynamicsResult", "inverse_dynamics", "outboard"]
+__all__ = ["InverseDynamicsResult", "inverse_dynamics", "check_derivatives"]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class InverseDynamicsResult:
-    """Per-sample results, each ``(T, N)``, joint order of ``robot.joint_names``.
+    """Per-sample results, each ``(T, N)``, joint order of ``model.joint_names``.
 
     tau          motor torque at the motor shaft [Nm]
     theta        motor angle at the motor shaft, relative to the carrier link [rad]
@@ -46,93 +43,118 @@ class InverseDynamicsResult:
     deflection: np.ndarray
     rigid: bool
 
+    def __repr__(self) -> str:
+        T, n = np.shape(self.tau)
+        return f"InverseDynamicsResult({'rigid' if self.rigid else 'elastic'}, {T} samples x {n} joints)"
 
-def outboard(model: ChainModel, q: np.ndarray) -> tuple[list, list, list]:
-    """Outboard sweep (eq. 12, 17-21): link velocities V_i and gravity in link coordinates.
 
-    ``q`` is a Taylor array ``(K+1, T, N)``.  Returns per link the Taylor arrays of
-    ``exp(i q_i)`` (K+1), ``V_i`` (K, T, 6) and the base acceleration -g seen from link i
-    (K, T, 3: a free linear vector; the paper's accelerated-base treatment of gravity).
-    """
-    K1, T, n = q.shape
-    qdot = taylor.derivative(q)
-    rot, V, Vg = [], [], []
-    base_V = np.zeros((K1 - 1, T, 6))
-    base_g = np.zeros((K1 - 1, T, 3))
-    base_g[0] = model.base_acceleration
-    for i in range(n):
-        z = taylor.expi(q[:, :, i])
-        p = model.parent[i]
-        Vp, gp = (base_V, base_g) if p < 0 else (V[p], Vg[p])
-        # eq. 12: V_i = phi_{i,p} V_p + H_i qdot_i; the gravity vector rides along in the same rotation
-        moved = rotz_motion(z, np.concatenate([fixed_motion(model.E[i], model.r[i], Vp), gp @ model.E[i].T], -1))
-        Vi = moved[..., :6]
-        Vi[..., 2] += qdot[:, :, i]
-        rot.append(z)
-        V.append(Vi)
-        Vg.append(moved[..., 6:])
-    return rot, V, Vg
+def check_derivatives(model: ChainModel, qd, order: int) -> np.ndarray:
+    """Validate a derivative array ``qd`` (T, K+1, N) with K >= ``order``; returns it as floats."""
+    qd = np.asarray(qd, dtype=float)
+    n = model.num_joints
+    if qd.ndim != 3 or qd.shape[2] != n or qd.shape[0] < 1:
+        raise InputError(f"qd must have shape (T, K+1, {n}) for the joints {', '.join(model.joint_names)}; "
+                         f"got shape {qd.shape}")
+    if qd.shape[1] < order + 1:
+        raise InputError(f"the model needs derivatives of q up to order {order} "
+                         f"(qd.shape[1] >= {order + 1}); got up to order {qd.shape[1] - 1}")
+    bad = ~np.isfinite(qd[:, : order + 1])
+    if bad.any():
+        t, k, j = np.argwhere(bad)[0]
+        raise InputError(f"qd contains NaN or inf: sample {t}, derivative {k}, joint '{model.joint_names[j]}'")
+    return qd
 
 
 def _pad(x: np.ndarray, length: int) -> np.ndarray:
     """Truncate or zero-pad a Taylor array to ``length`` coefficients."""
     if len(x) >= length:
         return x[:length]
-    return np.concatenate([x, np.zeros((length - len(x),) + x.shape[1:])])
+    return np.concatenate([x, np.zeros((length - len(x),) + x.shape[1:], x.dtype)])
 
 
 def _rotor_torque(axis: np.ndarray, inertia: float, V_carrier: np.ndarray, theta: np.ndarray) -> np.ndarray:
     """d/dt of the rotor's relative angular momentum L = I n theta_dot, eq. 22:
-    ``I (n theta_ddot + w x n theta_dot)`` in carrier coordinates, Taylor array (.., T, 3)."""
+    ``I (n theta_ddot + (w x n) theta_dot)`` in carrier coordinates, Taylor array (L, T, 3).
+
+    Each term is carried as far as its factors go.  Where the order of theta_j is set by a
+    Coriolis-only coupling (o_j = o_i + 1), theta_ddot has one coefficient less than the
+    gyroscopic term needs; that coefficient of the axial term is multiplied by S_ij = 0 in every
+    spring torque that needs it (``structure.py``), so it is left zero, never cut from theta_dot.
+    """
     theta_dot = taylor.derivative(theta)
     theta_ddot = taylor.derivative(theta_dot)
-    m = min(len(theta_ddot), len(V_carrier))
-    w_cross_n = np.cross(V_carrier[:m, ..., :3], axis)
-    return inertia * (axis * theta_ddot[:m, ..., None] + taylor.mul(w_cross_n, theta_dot[:m, ..., None]))
+    gyroscopic = taylor.mul(np.cross(V_carrier[..., :3], axis), theta_dot[..., None])
+    axial = axis * theta_ddot[..., None]
+    length = max(len(gyroscopic), len(axial))
+    return inertia * (_pad(gyroscopic, length) + _pad(axial, length))
 
 
-def inverse_dynamics(robot: "ElasticRobot", qd: np.ndarray, rigid: bool = False) -> InverseDynamicsResult:
+def inverse_dynamics(model: ChainModel, qd: np.ndarray, *, rigid: bool = False,
+                     joint_orders: np.ndarray | None = None) -> InverseDynamicsResult:
     """Motor torques, motor angles and spring torques that realize the joint motion ``qd``.
 
-    qd     (T, K+1, N): ``qd[:, k, :]`` is the k-th time derivative of q [rad/s^k] at T samples;
-           K >= ``robot.required_order`` (elastic) or K >= 2 (``rigid=True``).
-    rigid  the same robot with infinitely stiff joints: theta = N q, rotor inertia and gyroscopic
-           terms kept (the baseline of the paper's Fig. 5).
+    model         the constant ``ChainModel`` (``robot.model``; an ``ElasticRobot`` is accepted too)
+    qd            (T, K+1, N): ``qd[:, k, :]`` is the k-th time derivative of q [rad/s^k] at T
+                  samples; K >= ``model.required_order`` (elastic) or K >= 2 (``rigid=True``)
+    rigid         the same robot with infinitely stiff joints: theta = N q, rotor inertia and
+                  gyroscopic terms kept (the baseline of the paper's Fig. 5)
+    joint_orders  o_j to carry instead of the model's (N,) ints >= the model's; K must then be
+                  >= max o_j + 2.  With every o_j = 2N this is the untruncated computation.
     """
-    order = 2 if rigid else robot.required_order
-    qd = robot.check_derivatives(qd, order)
-    model = robot.model
+    model = getattr(model, "model", model)  # an ElasticRobot bundles its model
+    if rigid:
+        orders = np.zeros(model.num_joints, dtype=int)
+    else:
+        orders = np.asarray(model.joint_orders if joint_orders is None else joint_orders, dtype=int)
+        if orders.shape != (model.num_joints,) or np.any(orders < model.joint_orders):
+            raise InputError(f"joint_orders must be {model.num_joints} integers >= the model's "
+                             f"{model.joint_orders.tolist()}, got {np.asarray(joint_orders).tolist()}")
+    order = 2 if rigid else int(orders.max()) + 2
+    qd = check_derivatives(model, qd, order)
     q = taylor.from_derivatives(qd[:, : order + 1, :])
     rot, V, Vg = outboard(model, q)
+    u, theta = _inboard(model, q, rot, V, Vg, orders, rigid)
+    return _result(model, q, V, u, theta, rigid)
 
+
+def _inboard(model: ChainModel, q: np.ndarray, rot: list, V: list, Vg: list,
+             orders: np.ndarray, rigid: bool) -> tuple[list, list]:
+    """Inboard sweep (eq. 14-15, 22-25): spring torques u_i and motor angles theta_i, tip to base,
+    each a Taylor array to the order its joint needs."""
     n = model.num_joints
-    joint_order = np.zeros(n, dtype=int) if rigid else robot.joint_orders
-    force_order = [max(joint_order[k] for k in model.path_to_base(i)) for i in range(n)]
+    qdot = taylor.derivative(q)
+    force_order = [max(orders[k] for k in model.path_to_base(i)) for i in range(n)]
     theta: list = [None] * n
     u: list = [None] * n
     f_in: list = [np.zeros((force_order[i] + 1,) + q.shape[1:2] + (6,)) for i in range(n)]
-    for i in reversed(range(n)):  # inboard sweep, eq. 14-15, 23-25
+    for i in reversed(range(n)):
         L = force_order[i] + 1
         Vi = V[i][: L + 1]
         a = taylor.derivative(Vi)  # local derivative of V (eq. 17) ...
         a[..., 3:] += Vg[i][:L]  # ... plus the base's fictitious -g
         M = model.inertia[i]
-        f = a @ M.T + crf(Vi[:L], Vi[:L] @ M.T) + f_in[i]
+        f = a @ M.T + crf(Vi[:L], Vi[:L] @ M.T) + f_in[i]  # eq. 14
         for j in model.children(i):  # rotors carried by link i (eq. 22)
             f[..., :3] += _pad(_rotor_torque(model.rotor_axis[j], model.rotor_inertia[j], Vi, theta[j]), L)
-        u[i] = f[..., 2]  # eq. 15: u_i = H_i^T f_i
+        u[i] = f[..., 2] + model.damping[i] * qdot[:L, :, i]  # eq. 15: u_i = H_i^T f_i (+ d qdot)
         if rigid:
             theta[i] = model.reduction[i] * q[:, :, i]
         else:  # eq. 3: theta = N (q + u / K), to the order joint i needs
-            o = joint_order[i] + 1
+            o = orders[i] + 1
             theta[i] = model.reduction[i] * (q[:o, :, i] + u[i][:o] / model.stiffness[i])
         p = model.parent[i]
         if p >= 0:
             f_p = fixed_force_transpose(model.E[i], model.r[i], rotz_force(rot[i], f))
             f_in[p] += f_p[: force_order[p] + 1]
+    return u, theta
 
+
+def _result(model: ChainModel, q: np.ndarray, V: list, u: list, theta: list, rigid: bool) -> InverseDynamicsResult:
+    """Motor torques by eq. 32, tau = u/N + I (theta_ddot + n . w_dot of the carrier), and the
+    Taylor coefficients turned into derivatives."""
+    n = model.num_joints
     tau = np.empty((q.shape[1], n))
-    for j in range(n):  # eq. 32: tau = u/N + I (theta_ddot + n . w_dot of the carrier)
+    for j in range(n):
         p = model.parent[j]
         w_dot = 0.0 if p < 0 else V[p][1, :, :3] @ model.rotor_axis[j]
         tau[:, j] = u[j][0] / model.reduction[j] + model.rotor_inertia[j] * (2.0 * theta[j][2] + w_dot)

@@ -1,8 +1,8 @@
 """``ElasticRobot``: a robot description (URDF/SDF) plus its elastic drivetrains (YAML).
 
-The robot is built once: the Drake plant, the constant spatial operators (``operators.py``), the
-structural zeros of the link-rotor coupling and the derivative orders (``structure.py``).  Results
-of computations live elsewhere (``inverse.py``), as Pinocchio keeps ``Model`` apart from ``Data``.
+The robot is built once: the Drake plant, the constant model (``model.py``), the structural zeros
+of the link-rotor coupling and the derivative orders (``structure.py``).  Results of computations
+live elsewhere (``inverse.py``), as Pinocchio keeps ``Model`` apart from ``Data``.
 See the README for the YAML format and its conventions.
 """
 
@@ -17,8 +17,8 @@ from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import MultibodyForces_
 
-from .operators import ChainModel, extract_chain
-from .structure import joint_orders, permanent_zeros
+from .model import ChainModel, extract_chain
+from .structure import analyse
 
 __all__ = ["ElasticRobot"]
 
@@ -165,13 +165,11 @@ class ElasticRobot:
             else d.frame_on_parent().GetFixedPoseInBodyFrame().rotation().matrix() @ d.revolute_axis()
             for j, d in zip(joints, drake_joints)
         ])
-        self.model: ChainModel = extract_chain(
+        self.model: ChainModel
+        self.model, self.S_zero, self.C_zero = analyse(extract_chain(
             self.plant, drake_joints, list(self.rotor_axis),
             self.reduction, self.stiffness, self.rotor_inertia,
-        )
-        self.S_zero, self.C_zero = permanent_zeros(self.model)
-        self.joint_orders = joint_orders(self.model, self.S_zero, self.C_zero)
-        self.required_order = int(self.joint_orders.max()) + 2
+        ))
         self._context = self.plant.CreateDefaultContext()
 
     @classmethod
@@ -203,25 +201,19 @@ class ElasticRobot:
                                  f"{self.description.name} has no drivetrain entry in the YAML")
 
     @property
+    def joint_orders(self) -> np.ndarray:
+        """o_j (N,): the highest derivative of theta_j the elastic solution needs."""
+        return self.model.joint_orders
+
+    @property
+    def required_order(self) -> int:
+        """Highest derivative of q the elastic inverse dynamics needs (``structure.py``)."""
+        return self.model.required_order
+
+    @property
     def generic_order(self) -> int:
         """2N + 2: the order a chain without structural zeros would need (Sec. III)."""
-        return 2 * self.num_joints + 2
-
-    def check_derivatives(self, qd, order: int) -> np.ndarray:
-        """Validate a derivative array (T, K+1, N) with K >= order; returns it as float array."""
-        qd = np.asarray(qd, dtype=float)
-        n = self.num_joints
-        if qd.ndim != 3 or qd.shape[2] != n or qd.shape[0] < 1:
-            raise ValueError(f"qd must have shape (T, K+1, {n}) for robot '{self.name}' with joints "
-                             f"{', '.join(self.joint_names)}; got shape {qd.shape}")
-        if qd.shape[1] < order + 1:
-            raise ValueError(f"robot '{self.name}' needs derivatives of q up to order {order} "
-                             f"(qd.shape[1] >= {order + 1}); got up to order {qd.shape[1] - 1}")
-        bad = ~np.isfinite(qd[:, : order + 1])
-        if bad.any():
-            t, k, j = np.argwhere(bad)[0]
-            raise ValueError(f"qd contains NaN or inf: sample {t}, derivative {k}, joint '{self.joint_names[j]}'")
-        return qd
+        return self.model.generic_order
 
     def _to_plant(self, x: np.ndarray) -> np.ndarray:
         out = np.zeros(self.plant.num_positions())

@@ -24,7 +24,7 @@ from pydrake.multibody.tree import (
 )
 from scipy.integrate import solve_ivp
 
-from .operators import _frame_with_z_along
+from .model import _frame_with_z_along
 from .robot import ElasticRobot, parse_description
 
 __all__ = ["RotorPlant"]

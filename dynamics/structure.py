@@ -23,13 +23,15 @@ vanishes at many random states vanishes identically, with probability one.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
-from .inverse import outboard
-from .operators import ChainModel
+from .kinematics import outboard
+from .model import ChainModel
 from .spatial import rotz_force
 
-__all__ = ["couplings", "permanent_zeros", "joint_orders"]
+__all__ = ["analyse", "couplings", "permanent_zeros", "joint_orders"]
 
 
 def couplings(model: ChainModel, q: np.ndarray, qdot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -74,3 +76,9 @@ def joint_orders(model: ChainModel, S_zero: np.ndarray, C_zero: np.ndarray) -> n
             elif not C_zero[i, j]:
                 o[j] = max(o[j], o[i] + 1)
     return o
+
+
+def analyse(model: ChainModel) -> tuple[ChainModel, np.ndarray, np.ndarray]:
+    """The model with its ``joint_orders`` set, and the permanent-zero patterns of S and C."""
+    S_zero, C_zero = permanent_zeros(model)
+    return dataclasses.replace(model, joint_orders=joint_orders(model, S_zero, C_zero)), S_zero, C_zero

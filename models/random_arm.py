@@ -140,6 +140,17 @@ def _orthogonal_axis(rng: np.random.Generator, previous: np.ndarray | None, R: n
     return np.rint(R.T @ in_parent) + 0.0  # + 0.0 turns -0.0 into 0.0
 
 
+def _parallel_axis(rng: np.random.Generator, previous: np.ndarray | None, R: np.ndarray) -> np.ndarray:
+    """The previous joint's axis (parent frame) in this joint's frame: consecutive axes parallel."""
+    if previous is None:
+        return _general_axis(rng)
+    return R.T @ previous / np.linalg.norm(previous)
+
+
+_AXES = {"general": lambda rng, previous, R: _general_axis(rng),
+         "orthogonal": _orthogonal_axis, "parallel": _parallel_axis}
+
+
 def _skewed_axis(rng: np.random.Generator, joint_axis: np.ndarray) -> np.ndarray:
     """Random unit vector at least 30 deg away from the line of ``joint_axis``."""
     while True:
@@ -164,7 +175,7 @@ def _drivetrain(rng: np.random.Generator, j: int, child: _Body, axis: np.ndarray
     return entry | {"max_motor_torque": 50.0, "max_motor_velocity": 1.0e4}
 
 
-def _chain(rng: np.random.Generator, num_joints: int, general_axes: bool, fixed_joint: bool,
+def _chain(rng: np.random.Generator, num_joints: int, axes: str, fixed_joint: bool,
            skewed_rotor: bool) -> tuple[list[_Body], list[_Joint]]:
     """Bodies and joints of the random arm, rotors lumped into their carriers."""
     mount = num_joints // 2 if fixed_joint else -1
@@ -174,18 +185,21 @@ def _chain(rng: np.random.Generator, num_joints: int, general_axes: bool, fixed_
         skewed.add(int(rng.integers(2, num_joints + 1)))
     carrier = _random_body(rng, "l0", None)
     bodies, joints = [carrier], []
-    previous = None  # previous revolute axis in the carrier frame (orthogonal arms only)
+    general_origins = axes != "orthogonal"  # orthogonal arms keep frame-aligned axes
+    previous = None  # previous revolute axis in the carrier frame
     for j in range(1, num_joints + 1):
         if j - 1 == mount:
-            xyz, rpy = _random_origin(rng, general_axes)
+            xyz, rpy = _random_origin(rng, general_origins)
             body = _random_body(rng, f"m{mount}", None)
             joints.append(_Joint(f"fix{mount}", carrier.name, body.name, xyz, rpy))
-            previous = None if previous is None else np.rint(_rotation(rpy).T @ previous)
+            if previous is not None:
+                previous = _rotation(rpy).T @ previous
+                previous = previous if general_origins else np.rint(previous)
             carrier = body
             bodies.append(body)
-        xyz, rpy = _random_origin(rng, general_axes)
+        xyz, rpy = _random_origin(rng, general_origins)
         R = _rotation(rpy)
-        axis = _general_axis(rng) if general_axes else _orthogonal_axis(rng, previous, R)
+        axis = _AXES[axes](rng, previous, R)
         child = _random_body(rng, f"l{j}", axis)
         entry = _drivetrain(rng, j, child, axis, R @ axis, j in skewed)
         u, I = np.array(entry.get("rotor_axis", R @ axis)), entry["rotor_inertia"]
@@ -196,15 +210,16 @@ def _chain(rng: np.random.Generator, num_joints: int, general_axes: bool, fixed_
     return bodies, joints
 
 
-def random_arm(num_joints: int, seed: int, directory: str | Path, *, general_axes: bool = True,
+def random_arm(num_joints: int, seed: int, directory: str | Path, *, axes: str = "general",
                fixed_joint: bool = True, skewed_rotor: bool = True) -> Path:
     """Write ``<directory>/arm<N>_<seed>.urdf`` and ``.yaml`` for a random serial elastic arm
     and return the YAML path. Deterministic in ``seed`` (and the flags, which the file names
     do not record).
 
     Revolute joints j1..jN join links l0..lN (l0 is the floating root; loaders weld it).
-    ``general_axes``: random joint axes off the frame axes, else frame-aligned axes with
-    consecutive axes orthogonal in every configuration. ``fixed_joint``: a body
+    ``axes``: "general" (random joint axes off the frame axes), "orthogonal" (frame-aligned
+    axes, consecutive axes orthogonal in every configuration, as on alternating-axis arms) or
+    "parallel" (every axis parallel to the first, a random direction: a planar-like chain). ``fixed_joint``: a body
     ``m<k>`` (k = N // 2) is welded to l<k> and carries joint j<k+1>. ``skewed_rotor``: some
     joints j >= 2 (at least one when N >= 2) get a ``rotor_axis`` off their joint axis.
     Drivetrains: reduction 50-160, rotor inertia 1e-5..1e-4 kg m^2, stiffness <= 3000 Nm/rad
@@ -212,8 +227,10 @@ def random_arm(num_joints: int, seed: int, directory: str | Path, *, general_axe
     """
     if num_joints < 1:
         raise ValueError(f"num_joints must be >= 1, got {num_joints}")
-    bodies, joints = _chain(np.random.default_rng(seed), num_joints, general_axes, fixed_joint, skewed_rotor)
-    call = (f"models.random_arm({num_joints}, {seed}, general_axes={general_axes}, "
+    if axes not in _AXES:
+        raise ValueError(f"axes must be one of {', '.join(_AXES)}, got {axes!r}")
+    bodies, joints = _chain(np.random.default_rng(seed), num_joints, axes, fixed_joint, skewed_rotor)
+    call = (f"models.random_arm({num_joints}, {seed}, axes={axes!r}, "
             f"fixed_joint={fixed_joint}, skewed_rotor={skewed_rotor})")
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)

@@ -4,6 +4,7 @@ simulation of it), and a hand-derived one-joint case."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -24,7 +25,7 @@ def random_arms(tmp_path_factory):
     not along its joint axis; plus one with consecutive axes orthogonal."""
     d = tmp_path_factory.mktemp("arms")
     paths = [models.random_arm(n, seed, d) for n, seed in ((2, 11), (4, 12), (6, 13))]
-    paths.append(models.random_arm(5, 14, d, general_axes=False))
+    paths.append(models.random_arm(5, 14, d, axes="orthogonal"))
     paths.append(heavy_rotor_arm(d))
     return [dynamics.ElasticRobot.from_file(p) for p in paths]
 
@@ -218,6 +219,7 @@ def test_tracking_needs_every_derivative_the_structure_asks_for(tmp_path):
     """The converse: one derivative fewer for theta_2 of the strongly coupled arm (its o_j
     lowered by one) and the simulated links leave the path by far more than 1e-7 rad."""
     robot = dynamics.ElasticRobot.from_file(heavy_rotor_arm(tmp_path))
-    robot.joint_orders = robot.joint_orders.copy()
-    robot.joint_orders[1] -= 1
-    assert simulate_tracking_error(robot, lambda qd: dynamics.inverse_dynamics(robot, qd)) > 1e-5
+    lowered = robot.joint_orders.copy()
+    lowered[1] -= 1
+    model = dataclasses.replace(robot.model, joint_orders=lowered)
+    assert simulate_tracking_error(robot, lambda qd: dynamics.inverse_dynamics(model, qd)) > 1e-5

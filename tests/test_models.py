@@ -33,7 +33,7 @@ def _yaml_path(case, arm_dir: Path) -> Path:
     if isinstance(case, str):
         return models.path(case)
     n, seed, general = case
-    return models.random_arm(n, seed, arm_dir, general_axes=general)
+    return models.random_arm(n, seed, arm_dir, axes="general" if general else "orthogonal")
 
 
 def _plant(path: Path):
@@ -255,7 +255,8 @@ def test_random_arm_rotor_axes(skewed, tmp_path):
 
 def test_random_arm_axes(tmp_path):
     for general in (True, False):
-        plant, _, joints = _plant(models.random_arm(8, 5, tmp_path / str(general), general_axes=general))
+        plant, _, joints = _plant(models.random_arm(8, 5, tmp_path / str(general),
+                                                    axes="general" if general else "orthogonal"))
         local = np.array([j.revolute_axis() for j in joints])
         assert np.all(np.abs(local).max(axis=1) < 0.99) if general else np.all(np.abs(local).max(axis=1) == 1.0)
         context = plant.CreateDefaultContext()
@@ -263,3 +264,12 @@ def test_random_arm_axes(tmp_path):
         axes = _world_axes(plant, context, joints)
         dots = [abs(a @ b) for a, b in zip(axes, axes[1:])]
         assert (max(dots) < 1e-9) != general
+
+
+def test_random_arm_parallel_axes(tmp_path):
+    """axes="parallel": every joint axis points the same way in the world, in any configuration."""
+    plant, _, joints = _plant(models.random_arm(6, 7, tmp_path, axes="parallel"))
+    context = plant.CreateDefaultContext()
+    plant.SetPositions(context, np.random.default_rng(2).uniform(-3, 3, plant.num_positions()))
+    axes = _world_axes(plant, context, joints)
+    assert min(abs(a @ axes[0]) for a in axes) > 1 - 1e-12

@@ -6,6 +6,9 @@ so the joint projection is ``H[i] = [e_z; 0]`` (eq. 12-16).  The transform from 
 frame to link frame i is the constant part ``(E_i, r_i)`` followed by a rotation by ``q_i`` about
 z; together they are the paper's ``phi_{i,i-1}``.  Bodies welded to a link (flanges, tools, the
 root welded to the world) are merged into its spatial inertia ``M[i]``.
+
+The model is constant, as Pinocchio's ``Model``: algorithms take it first
+(``inverse_dynamics(model, qd)``) and return their results in objects of their own.
 """
 
 from __future__ import annotations
@@ -20,17 +23,23 @@ from pydrake.multibody.tree import RevoluteJoint
 __all__ = ["ChainModel", "extract_chain"]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class ChainModel:
-    """Constant description of the chain (the Pinocchio ``Model`` part); N joints.
+    """Constant description of the chain or tree (the Pinocchio ``Model`` part); N joints.
 
-    parent[i]        index of the parent link (-1: the base, fixed to the world)
+    parent[i]        index of the parent link (-1: the base, fixed to the world); parents come
+                     before their children, so a tree is a parent array (spatial_v2's lambda)
     E[i], r[i]       parent-link coordinates -> joint frame J_i: rotation (3, 3), J_i origin [m]
                      in parent-link coordinates
     inertia[i]       spatial inertia (6, 6) of link i about its origin, link coordinates [kg, m]
     rotor_axis[i]    unit axis of rotor i in the coordinates of its carrier link parent[i]
     reduction, stiffness, rotor_inertia   N [-], K [Nm/rad], I [kg m^2], each (N,)
+    damping          d [Nm s/rad] (N,): viscous joint friction between the links, the
+                     description's ``<dynamics damping>``; the spring supplies ``d qdot`` on top
     base_acceleration   (3,) the base's fictitious linear acceleration -g [m/s^2], world coordinates
+    joint_names      (N,) names, base to tip
+    joint_orders     o_j (N,) ints: the highest derivative of theta_j the solution needs
+                     (``structure.joint_orders``); None until the structure is analysed
     """
 
     parent: np.ndarray
@@ -41,11 +50,30 @@ class ChainModel:
     reduction: np.ndarray
     stiffness: np.ndarray
     rotor_inertia: np.ndarray
+    damping: np.ndarray
     base_acceleration: np.ndarray
+    joint_names: tuple[str, ...]
+    joint_orders: np.ndarray | None = None
 
     @property
     def num_joints(self) -> int:
         return len(self.parent)
+
+    @property
+    def required_order(self) -> int:
+        """Highest derivative of q the elastic solution needs: max_j o_j + 2."""
+        if self.joint_orders is None:
+            raise ValueError("the model's joint orders are not analysed yet (structure.analyse)")
+        return int(np.max(self.joint_orders)) + 2
+
+    @property
+    def generic_order(self) -> int:
+        """2N + 2: the order a chain without structural zeros would need (Sec. III)."""
+        return 2 * self.num_joints + 2
+
+    def __repr__(self) -> str:
+        orders = "?" if self.joint_orders is None else self.required_order
+        return f"ChainModel({self.num_joints} joints, required_order={orders})"
 
     def children(self, i: int) -> list[int]:
         """Joints whose parent link is i (-1 for the base)."""
@@ -76,11 +104,13 @@ def extract_chain(
     reduction: np.ndarray,
     stiffness: np.ndarray,
     rotor_inertia: np.ndarray,
+    damping: np.ndarray | None = None,
 ) -> ChainModel:
     """Read the operators of eq. 9-16 from a finalized plant at its zero configuration.
 
     ``joints`` are listed base to tip (every joint's parent link comes before it);
-    ``rotor_axes[i]`` is the unit rotor axis in the frame of joint i's parent body.
+    ``rotor_axes[i]`` is the unit rotor axis in the frame of joint i's parent body;
+    ``damping`` [Nm s/rad] defaults to zero.  The joint orders are left to ``structure``.
     """
     ctx = plant.CreateDefaultContext()
     plant.SetPositions(ctx, np.zeros(plant.num_positions()))
@@ -133,5 +163,7 @@ def extract_chain(
         reduction=np.asarray(reduction, float),
         stiffness=np.asarray(stiffness, float),
         rotor_inertia=np.asarray(rotor_inertia, float),
+        damping=np.zeros(n) if damping is None else np.asarray(damping, float),
         base_acceleration=-plant.gravity_field().gravity_vector(),
+        joint_names=tuple(j.name() for j in joints),
     )
