@@ -1,0 +1,91 @@
+# Display name (intended, not a key yet): Franka Emika Panda (arm only, no hand)
+# Drivetrain data for the Drake model of the Franka Emika Panda arm (panda.urdf, copied from
+# RobotLocomotion/models franka_description/urdf/panda_arm.urdf, mesh paths made relative; the
+# Panda Hand with its two prismatic finger joints is not part of this model; see SOURCE.md).
+# Sources, per column:
+#   reduction          = the URDF <transmission> drake:gear_ratio (100 on every joint). Franka
+#                        does not publish its gear ratios; Drake picked 100 so that
+#                        rotor_inertia * reduction^2 equals the reflected inertia Franka gives
+#                        for the FR3 (README.upstream.md): estimate.
+#   rotor_inertia      = the URDF drake:rotor_inertia [kg m^2] = FR3 reflected inertia
+#                        (0.6057 / 0.4625 / 0.2055 kg m^2) / 100^2 (README.upstream.md). Only
+#                        the product I N^2 is manufacturer data.
+#   stiffness          estimate. Franka publishes no joint stiffness. Harmonic Drive CSF/CSG
+#                      catalogue, ratio-50 table, low-torque K1: size 20 1.3e4 Nm/rad (drive
+#                      class of the 87 Nm joints), size 14 0.34e4 Nm/rad (12 Nm joints). The
+#                      joint torque sensor in series is assumed about as stiff as the gear:
+#                      K = K1 / 2 = 6.5e3 (A1-A4), 1.7e3 (A5-A7).
+#   max_joint_torque   Franka Control Interface docs, "Limits for Panda": tau_max
+#                      87/87/87/87/12/12/12 Nm (= the URDF <limit effort>).
+#   max_motor_torque   estimate: tau_max / reduction [Nm at the motor shaft].
+#   max_motor_velocity estimate: Franka "Limits for Panda" dq_max (2.175 rad/s on A1-A4,
+#                      2.61 rad/s on A5-A7, = the URDF <limit velocity>) * reduction.
+#   max_deflection     estimate: 1.2 * max_joint_torque / stiffness [rad].
+# Rotor axes coincide with the joint axes (rotor_axis omitted). The toolkit's convention lumps
+# each rotor's mass/inertia into its carrier link; the upstream <inertial> values are left as
+# they are. NOTE: Drake reads the transmissions and adds rotor_inertia * reduction^2 to the
+# mass matrix itself; code that models the rotors must not count them twice.
+# The URDF has no <dynamics damping>.
+# Checked (models.load with the current code): gravity torque / reduction is at most 0.57 of
+# max_motor_torque (A2) over q = 0 and 2000 random in-range configurations; gravity deflection at
+# most 0.48 of max_deflection. 100 random quintic rest-to-rest moves whose peak joint speed is 0.8
+# of the limit (1.5-5.9 s) use at most 0.71 of max_motor_torque (A2; rigid model, rotors once).
+description: panda.urdf
+gravity: [0.0, 0.0, -9.81]
+joints:
+  - name: panda_joint1
+    reduction: 100
+    stiffness: 6.5e+3
+    rotor_inertia: 6.05721456e-5
+    max_motor_torque: 0.87       # 87 / 100
+    max_motor_velocity: 217.5    # 2.175 rad/s * 100
+    max_joint_torque: 87
+    max_deflection: 0.016
+  - name: panda_joint2
+    reduction: 100
+    stiffness: 6.5e+3
+    rotor_inertia: 6.05721456e-5
+    max_motor_torque: 0.87       # 87 / 100
+    max_motor_velocity: 217.5    # 2.175 rad/s * 100
+    max_joint_torque: 87
+    max_deflection: 0.016
+  - name: panda_joint3
+    reduction: 100
+    stiffness: 6.5e+3
+    rotor_inertia: 4.62474144e-5
+    max_motor_torque: 0.87       # 87 / 100
+    max_motor_velocity: 217.5    # 2.175 rad/s * 100
+    max_joint_torque: 87
+    max_deflection: 0.016
+  - name: panda_joint4
+    reduction: 100
+    stiffness: 6.5e+3
+    rotor_inertia: 4.62474144e-5
+    max_motor_torque: 0.87       # 87 / 100
+    max_motor_velocity: 217.5    # 2.175 rad/s * 100
+    max_joint_torque: 87
+    max_deflection: 0.016
+  - name: panda_joint5
+    reduction: 100
+    stiffness: 1.7e+3
+    rotor_inertia: 2.05544064e-5
+    max_motor_torque: 0.12       # 12 / 100
+    max_motor_velocity: 261.0    # 2.61 rad/s * 100
+    max_joint_torque: 12
+    max_deflection: 0.0085
+  - name: panda_joint6
+    reduction: 100
+    stiffness: 1.7e+3
+    rotor_inertia: 2.05544064e-5
+    max_motor_torque: 0.12       # 12 / 100
+    max_motor_velocity: 261.0    # 2.61 rad/s * 100
+    max_joint_torque: 12
+    max_deflection: 0.0085
+  - name: panda_joint7
+    reduction: 100
+    stiffness: 1.7e+3
+    rotor_inertia: 2.05544064e-5
+    max_motor_torque: 0.12       # 12 / 100
+    max_motor_velocity: 261.0    # 2.61 rad/s * 100
+    max_joint_torque: 12
+    max_deflection: 0.0085
