@@ -11,12 +11,9 @@ random arms the same way.
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import numpy as np
-
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))  # run from a plain checkout
 
 import dynamics
 import planner

@@ -13,13 +13,10 @@ out/paper_limits.png and out/paper_fastest_limits.png.
 
 from __future__ import annotations
 
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
-
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))  # run from a plain checkout
 
 import models
 import planner

@@ -12,17 +12,14 @@ Writes out/ruckig_plan.png and out/toppra_plan.png.
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))  # run from a plain checkout
-
 import models
 import planner
+from planner.planning import link_side_limits
 from planner.plotting import plot_report
-from planner.search import link_side_limits
 
 OUT = Path(__file__).resolve().parent.parent / "out"
 START = np.zeros(7)

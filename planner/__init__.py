@@ -1,9 +1,47 @@
-"""Smooth trajectories, elastic limit checks and fastest feasible plans for elastic-joint robots."""
+"""Smooth trajectories, elastic limit checks and fastest feasible plans for elastic-joint robots.
 
-from ._checks import InputError
-from .trajectory import Trajectory
-from .filtered_step import filtered_step
-from .ruckig_profile import ruckig_trajectory
-from .toppra_path import toppra_trajectory
-from .limits import LimitReport, check_limits
-from .search import InfeasibleError, Plan, SearchError, plan
+The public API is loaded on first use (PEP 562), so that ``import planner`` and the
+``limit-check`` command line stay cheap: ``planner.check_limits`` loads the check layer (and
+Drake), ``planner.filtered_step`` only the trajectory generators.
+
+Layers, each importing only the ones before it (``tests/test_layout.py``):
+``planner.trajectories`` < ``planner.limits`` < ``planner.planning`` < ``planner.io`` <
+``planner.plotting`` < ``planner.cli``.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from ._lazy import lazy_namespace
+
+if TYPE_CHECKING:
+    from dynamics.errors import InfeasibleError, InputError, SearchError
+
+    from .limits.check import check_limits
+    from .limits.report import LimitCheck, LimitReport
+    from .planning.request import plan
+    from .planning.search import Plan
+    from .trajectories.base import Trajectory
+    from .trajectories.filtered_step import filtered_step
+    from .trajectories.ruckig_profile import ruckig_trajectory
+    from .trajectories.toppra_path import toppra_trajectory
+
+_EXPORTS = {
+    "InputError": "_validate",
+    "InfeasibleError": "planning.search",
+    "SearchError": "planning.search",
+    "Trajectory": "trajectories.base",
+    "filtered_step": "trajectories.filtered_step",
+    "ruckig_trajectory": "trajectories.ruckig_profile",
+    "toppra_trajectory": "trajectories.toppra_path",
+    "LimitCheck": "limits.report",
+    "LimitReport": "limits.report",
+    "check_limits": "limits.check",
+    "Plan": "planning.search",
+    "plan": "planning.request",
+}
+_SUBPACKAGES = ("trajectories", "limits", "planning", "io", "plotting", "cli")
+
+__all__ = sorted(_EXPORTS)
+__getattr__, __dir__ = lazy_namespace(__name__, globals(), _EXPORTS, _SUBPACKAGES)

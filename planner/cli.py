@@ -9,11 +9,17 @@ import json
 import os
 import sys
 from pathlib import Path
-from typing import Any, Sequence
+from types import SimpleNamespace
+from typing import TYPE_CHECKING, Any, Callable, Sequence
 
 import numpy as np
 
-from ._checks import MAX_SAMPLES, InputError
+from dynamics.errors import InfeasibleError, InputError, SearchError
+
+from ._validate import MAX_SAMPLES, max_rate, parse_number, parse_vector, require_sample_budget
+
+if TYPE_CHECKING:
+    from dynamics.robot import ElasticRobot
 
 EPILOG = """\
 exit status: 0 every limit holds, 1 a limit is violated (or no motion is feasible),
@@ -83,31 +89,28 @@ examples:
 """
 
 
-MIN_RATE, MAX_RATE = 10.0, 100_000.0  # [Hz] accepted by --rate
-
-
-class UsageError(ValueError):
-    """Bad command-line input (exit status 2)."""
+RATE_RANGE = (10.0, 100_000.0)  # [Hz] accepted by --rate (the check grid itself is >= 1 kHz)
 
 
 class _Parser(argparse.ArgumentParser):
     """argparse with the one-line error format of limit-check (exit status 2)."""
 
     def error(self, message: str):
-        raise UsageError(message)
+        raise InputError(message)
 
 
 def _number(text: str) -> float:
+    """An argparse type: a finite number."""
     try:
-        value = float(text)
-    except ValueError:
+        value = parse_number("option", text)
+    except InputError:
         raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
     if not np.isfinite(value):
         raise argparse.ArgumentTypeError(f"must be a finite number, got {text!r}")
     return value
 
 
-def _ranged(low: float, high: float, closed_low: bool, what: str):
+def _ranged(low: float, high: float, closed_low: bool, what: str) -> Callable[[str], float]:
     """An argparse type: a number in [low, high) (or (low, high))."""
     def parse(text: str) -> float:
         value = _number(text)
@@ -120,8 +123,9 @@ def _ranged(low: float, high: float, closed_low: bool, what: str):
 
 def _rate(text: str) -> float:
     value = _number(text)
-    if not MIN_RATE <= value <= MAX_RATE:
-        raise argparse.ArgumentTypeError(f"must be a sampling rate in [{MIN_RATE:g}, {MAX_RATE:g}] Hz, got {text!r}")
+    low, high = RATE_RANGE
+    if not low <= value <= high:
+        raise argparse.ArgumentTypeError(f"must be a sampling rate in [{low:g}, {high:g}] Hz, got {text!r}")
     return value
 
 
@@ -145,7 +149,7 @@ def _common(parser: argparse.ArgumentParser) -> None:
                         help="safety margin in [0, 1): 0.1 allows 90 %% of every motor/spring "
                              "limit (default 0), e.g. --margin 0.1")
     parser.add_argument("--rate", type=_rate, default=1000.0, metavar="HZ",
-                        help=f"sampling rate in [{MIN_RATE:g}, {MAX_RATE:g}] Hz of --export and of the "
+                        help=f"sampling rate in [{RATE_RANGE[0]:g}, {RATE_RANGE[1]:g}] Hz of --export and of the "
                              f"check grid (default 1000); at most "
                              f"{MAX_SAMPLES:,} samples over the motion, e.g. --rate 4000")
     parser.add_argument("--json", action="store_true", help="print JSON instead of a table (schema below)")
@@ -198,113 +202,107 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def load_robot(spec: str) -> Any:
-    """A bundled model by name, or a robot YAML file by path."""
-    import dynamics
+def _library() -> SimpleNamespace:
+    """The commands' implementations: the one place where the command line loads the heavy
+    layers (the dynamics with Drake, the limit check, the planner, files, plots), so that
+    ``limit-check --help`` and argument errors do not wait for them."""
     import models
+    from dynamics.robot import ElasticRobot
 
-    if spec in models.names():
-        return models.load(spec)
+    from .io import export_feedforward, load_trajectory, read_joint_vectors
+    from .limits import check_limits
+    from .planning import plan
+    from .plotting import plot_report
+
+    return SimpleNamespace(models=models, ElasticRobot=ElasticRobot, load_trajectory=load_trajectory,
+                           read_joint_vectors=read_joint_vectors, check_limits=check_limits,
+                           plan=plan, export_feedforward=export_feedforward, plot_report=plot_report)
+
+
+def load_robot(spec: str, lib: SimpleNamespace | None = None) -> ElasticRobot:
+    """A bundled model by name, or a robot YAML file by path."""
+    lib = lib or _library()
+    if spec in lib.models.names():
+        return lib.models.load(spec)
     path = Path(spec)
     if path.suffix.lower() in (".yaml", ".yml") or path.exists():
-        return dynamics.ElasticRobot.from_file(path)
-    raise UsageError(f"unknown robot '{spec}': neither a bundled model "
-                     f"({', '.join(models.names())}) nor a YAML file")
-
-
-def parse_vector(option: str, text: str, robot: Any) -> np.ndarray:
-    """Comma-separated joint values [rad], one per joint of the robot."""
-    try:
-        values = np.array([float(v) for v in text.split(",")], dtype=float)
-    except ValueError:
-        raise UsageError(f"{option} must be comma-separated numbers, got '{text}'") from None
-    if values.size != robot.num_joints:
-        raise UsageError(f"{option} has {values.size} values; robot {robot.name} has "
-                         f"{robot.num_joints} joints ({', '.join(robot.joint_names)})")
-    if not np.all(np.isfinite(values)):
-        raise UsageError(f"{option} must be finite numbers, got '{text}'")
-    return values
+        return lib.ElasticRobot.from_file(path)
+    raise InputError(f"unknown robot '{spec}': neither a bundled model "
+                     f"({', '.join(lib.models.names())}) nor a YAML file")
 
 
 @contextlib.contextmanager
 def _input(what: str, errors: tuple = (ValueError, OSError, KeyError)):
     """``errors`` while reading and validating input (``what``: the robot, a file, a request)
-    are bad input; an infeasible request or an unreachable search tolerance is not."""
-    from .search import InfeasibleError, SearchError
-
+    are bad input (an :class:`InputError`); an infeasible request or an unreachable search
+    tolerance is not."""
     try:
         yield
-    except (UsageError, InfeasibleError, SearchError):
+    except (InputError, InfeasibleError, SearchError):
         raise
     except errors as err:
         message = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
-        raise UsageError(f"missing {message} in {what}" if isinstance(err, KeyError) else message) from err
+        raise InputError(f"missing {message} in {what}" if isinstance(err, KeyError) else message) from err
 
 
 def _refuse_large(option: str, span: float, rate: float, why: str) -> None:
-    samples = span * rate
-    if samples > MAX_SAMPLES:
-        raise UsageError(f"--rate {rate:g} Hz over {span:g} s ({why}) gives {samples:.3g} samples, "
-                         f"more than the {MAX_SAMPLES:,} allowed: use --rate <= "
-                         f"{MAX_SAMPLES / span:.4g}{option}")
+    require_sample_budget(span * rate, f"--rate {rate:g} Hz over {span:g} s ({why})",
+                          f"use --rate <= {max_rate(span):.4g}{option}")
 
 
-def _check(args: argparse.Namespace, robot: Any) -> tuple[Any, Any, dict]:
-    from .io import load_trajectory
-    from .limits import check_limits
-
+def _check(args: argparse.Namespace, robot: ElasticRobot, lib: SimpleNamespace) -> tuple[Any, Any, dict]:
     with _input(f"trajectory file {args.trajectory}"):
-        trajectory = load_trajectory(args.trajectory, robot)
+        trajectory = lib.load_trajectory(args.trajectory, robot)
     _refuse_large("", trajectory.duration, max(args.rate, 1000.0), "the trajectory's time span")
     with _input("the check request", (InputError,)):
-        report = check_limits(robot, trajectory, margin=args.margin, rate=args.rate)
+        report = lib.check_limits(robot, trajectory, margin=args.margin, rate=args.rate)
+    uncertainty = report.uncertainty
+    method = (f"{trajectory.method}; interpolation uncertainty {100 * uncertainty.value:.2g} % of a "
+              f"limit ({uncertainty.compared})")
     shift = f", times relative to its first sample t = {trajectory.start_time:g} s" if trajectory.start_time else ""
     report.notes.append(f"trajectory {args.trajectory}: {len(trajectory.times)} samples over "
-                        f"{trajectory.duration:g} s{shift}; {trajectory.method}")
+                        f"{trajectory.duration:g} s{shift}; {method}")
     report.notes.extend(trajectory.notes)
     headroom = min((c.margin_percent - (100 - c.allowed_percent) for c in report.checks
                     if c.quantity != "position"), default=np.inf)
-    if 100 * trajectory.uncertainty >= abs(headroom):
+    if 100 * uncertainty.value >= abs(headroom):
         report.notes.append(
-            f"caution: the interpolation uncertainty ({100 * trajectory.uncertainty:.2g} % of a limit) "
+            f"caution: the interpolation uncertainty ({100 * uncertainty.value:.2g} % of a limit) "
             f"is not smaller than the closest distance to an allowed limit ({abs(headroom):.2g} %): "
             f"the verdict may change with denser samples or more derivative columns")
     extra = {"trajectory": {"file": str(args.trajectory), "samples": len(trajectory.times),
-                            "interpolation": trajectory.method}, "plan": None}
+                            "interpolation": method}, "plan": None}
     return trajectory, report, extra
 
 
-def _plan(args: argparse.Namespace, robot: Any) -> tuple[Any, Any, dict]:
-    from .io import read_joint_vectors
-    from .search import plan
-
-    with _input("the joint vectors"):
-        goal = parse_vector("--goal", args.goal, robot) if args.goal else None
-        start = parse_vector("--start", args.start, robot) if args.start else None
+def _plan(args: argparse.Namespace, robot: ElasticRobot, lib: SimpleNamespace) -> tuple[Any, Any, dict]:
+    goal = parse_vector("--goal", args.goal, robot) if args.goal else None
+    start = parse_vector("--start", args.start, robot) if args.start else None
     if goal is None and args.waypoints is None:
-        raise UsageError("plan needs --goal (or --waypoints)")
+        raise InputError("plan needs --goal (or --waypoints)")
     if args.waypoints and args.method != "toppra":
-        raise UsageError(f"--waypoints needs --method toppra, not {args.method}")
+        raise InputError(f"--waypoints needs --method toppra, not {args.method}")
     if args.method == "filtered_step" and args.order <= robot.required_order:
-        raise UsageError(f"--order must be an integer >= {robot.required_order + 1}: robot "
+        raise InputError(f"--order must be an integer >= {robot.required_order + 1}: robot "
                          f"{robot.name} needs derivatives up to order {robot.required_order}, got "
                          f"{args.order}")
     # the search checks members up to --max-duration (+20 % tail) on a grid of --rate
     _refuse_large(" or a smaller --max-duration", 1.2 * args.max_duration, max(args.rate, 1000.0),
                   "--max-duration plus the 20 % tail")
     with _input(f"waypoint file {args.waypoints}"):
-        waypoints = read_joint_vectors(args.waypoints, robot.joint_names) if args.waypoints else None
+        waypoints = lib.read_joint_vectors(args.waypoints, robot.joint_names) if args.waypoints else None
     with _input("the plan request", (InputError,)):  # the library's validation of the options
-        result = plan(robot, goal, start, method=args.method, waypoints=waypoints, margin=args.margin,
-                      order=args.order, rate=args.rate, tolerance=args.tolerance,
-                      max_duration=args.max_duration, progress=not args.quiet)
+        result = lib.plan(robot, goal, start, method=args.method, waypoints=waypoints,
+                          margin=args.margin, order=args.order, rate=args.rate,
+                          tolerance=args.tolerance, max_duration=args.max_duration,
+                          progress=not args.quiet)
     result.report.notes.append(
         f"plan: {result.method}, shortest feasible duration {result.duration:.4f} s "
         f"(to {100 * args.tolerance:g} %), {result.evaluations} inverse-dynamics evaluations")
     return result.trajectory, result.report, {"trajectory": None, "plan": result.to_dict()}
 
 
-def _infeasible(args: argparse.Namespace, robot: Any, err: Exception) -> int:
+def _infeasible(args: argparse.Namespace, robot: ElasticRobot, err: InfeasibleError) -> int:
     report = getattr(err, "report", None)
     print(f"limit-check: infeasible: {_one_line(err)}", file=sys.stderr)
     if args.json:
@@ -317,31 +315,28 @@ def _infeasible(args: argparse.Namespace, robot: Any, err: Exception) -> int:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Carry out parsed arguments; returns the exit status (raises UsageError on bad input)."""
-    from . import search
-    from .io import export_feedforward
-
+    """Carry out parsed arguments; returns the exit status (raises InputError on bad input)."""
     for option, name, suffixes in (("--export", args.export, (".csv", ".npz")), ("--plot", args.plot, (".png",))):
         if name and Path(name).suffix.lower() not in suffixes:
-            raise UsageError(f"{option} file '{name}' must end in {' or '.join(suffixes)}")
+            raise InputError(f"{option} file '{name}' must end in {' or '.join(suffixes)}")
+    lib = _library()
     with _input(f"robot {args.robot}"):
-        robot = load_robot(args.robot)
+        robot = load_robot(args.robot, lib)
     try:
-        trajectory, report, extra = (_check if args.command == "check" else _plan)(args, robot)
-    except search.InfeasibleError as err:
+        trajectory, report, extra = (_check if args.command == "check" else _plan)(args, robot, lib)
+    except InfeasibleError as err:
         return _infeasible(args, robot, err)
-    except search.SearchError as err:  # the tolerance cannot be reached
-        raise UsageError(_one_line(err)) from err
+    except SearchError as err:  # the tolerance cannot be reached
+        raise InputError(_one_line(err)) from err
     if args.export:
-        with _input(f"--export {args.export}"):
-            export_feedforward(args.export, robot, trajectory, rate=args.rate, tail=report.tail)
+        with _input(f"--export {args.export}"):  # reuses the report's arrays where it can
+            lib.export_feedforward(args.export, robot, trajectory, rate=args.rate, tail=report.tail,
+                                   report=report)
         report.notes.append(f"feed-forward written to {args.export} at {args.rate:g} Hz "
                             f"(t = k / {args.rate:g} s)")
     if args.plot:
-        from .plotting import plot_report
-
         with _input(f"--plot {args.plot}"):
-            plot_report(report, args.plot)
+            lib.plot_report(report, args.plot)
         report.notes.append(f"plot written to {args.plot}")
     if args.json:
         print(json.dumps({**report.to_dict(), **extra, "error": None}, indent=2))
@@ -370,7 +365,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BrokenPipeError:  # the reader of stdout went away (e.g. `| head`)
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 141
-    except UsageError as err:
+    except InputError as err:
         print(f"limit-check: error: {_one_line(err)}", file=sys.stderr)
         return 2
     except Exception as err:  # a bug: say so, do not pass it off as bad input

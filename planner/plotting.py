@@ -1,17 +1,23 @@
-"""PNG plots of limit reports and torque curves (matplotlib, Agg backend)."""
+"""PNG plots of limit reports and torque curves.
+
+Figures are made with ``matplotlib.figure.Figure`` directly, not with pyplot: nothing here
+selects or needs a GUI backend (importing this module does not call ``matplotlib.use``), and
+saving a PNG always uses matplotlib's Agg canvas.
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
 from typing import Sequence
 
-import matplotlib
+import numpy as np
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+from ._validate import InputError
+from .limits.peaks import violation_intervals
+from .limits.report import LimitReport
 
-from .limits import LimitReport, violation_intervals  # noqa: E402
+__all__ = ["DPI", "plot_curves", "plot_report", "report_figure"]
 
 # (quantity, result attribute, label); each gets an elastic and a rigid column
 _PANELS = (("motor_torque", "tau", "motor torque [Nm]"),
@@ -20,7 +26,7 @@ _MODELS = (("elastic", "tab:blue"), ("rigid", "tab:orange"))
 DPI = 110
 
 
-def report_figure(report: LimitReport) -> plt.Figure:
+def report_figure(report: LimitReport) -> Figure:
     """The figure of :func:`plot_report`: one row per joint, four columns
 
         motor torque elastic | motor torque rigid | motor velocity elastic | motor velocity rigid
@@ -28,18 +34,21 @@ def report_figure(report: LimitReport) -> plt.Figure:
     each quantity's two columns sharing the y axis per joint; nominal limits (red),
     limits reduced by the margin (red, dotted), spans above the allowed value shaded
     (elastic: the report's violation intervals; rigid: where the rigid model exceeds it).
+    A report without the rigid model (``check_limits(..., rigid=False)``) gets the two
+    elastic columns only. Time t [s]; torques [Nm], velocities [rad/s] at the motor.
     """
     n = len(report.joints)
-    columns = [(q, a, label, model, colour) for q, a, label in _PANELS for model, colour in _MODELS]
-    fig, axes = plt.subplots(n, len(columns), figsize=(4.0 * len(columns), 1.7 * n + 1.3),
-                             sharex=True, squeeze=False)
+    models = [m for m in _MODELS if getattr(report, m[0]) is not None]
+    columns = [(q, a, label, model, colour) for q, a, label in _PANELS for model, colour in models]
+    fig = Figure(figsize=(4.0 * len(columns), 1.7 * n + 1.3))
+    axes = fig.subplots(n, len(columns), sharex=True, squeeze=False)
     checks = {(c.joint, c.quantity): c for c in report.checks}
     allowed = 1.0 - report.margin
     for k, (quantity, attribute, label, model, colour) in enumerate(columns):
         values = getattr(getattr(report, model), attribute)
         for j, joint in enumerate(report.joints):
             ax = axes[j, k]
-            if k % 2:  # the rigid column shares the y axis of the elastic one
+            if model == "rigid":  # the rigid column shares the y axis of the elastic one
                 ax.sharey(axes[j, k - 1])
             ax.plot(report.t, values[:, j], lw=1.1, color=colour)
             check = checks.get((joint, quantity))
@@ -78,7 +87,8 @@ def plot_curves(path: str | Path, t: np.ndarray, curves: np.ndarray, labels: Seq
                 inset_label: str = "q [rad]") -> Path:
     """Curves (T, M) over t [s] in one axes, optionally with a small inset (t, y)."""
     _require_png(path)
-    fig, ax = plt.subplots(figsize=(7.5, 4.5))
+    fig = Figure(figsize=(7.5, 4.5))
+    ax = fig.subplots()
     for k, label in enumerate(labels):
         ax.plot(t, curves[:, k], lw=1.3, label=label)
     ax.set_xlabel("t [s]")
@@ -98,13 +108,10 @@ def plot_curves(path: str | Path, t: np.ndarray, curves: np.ndarray, labels: Seq
 
 def _require_png(path: str | Path) -> None:
     if Path(path).suffix.lower() != ".png":
-        raise ValueError(f"plot file '{path}' must end in .png")
+        raise InputError(f"plot file '{path}' must end in .png")
 
 
-def _save(fig: plt.Figure, path: str | Path) -> Path:
+def _save(fig: Figure, path: str | Path) -> Path:
     path = Path(path)
-    try:
-        fig.savefig(path, dpi=DPI)
-    finally:
-        plt.close(fig)
+    fig.savefig(path, dpi=DPI)
     return path

@@ -154,7 +154,7 @@ def test_internal_errors_exit_3_not_bad_input(run, files, monkeypatch):
 
 
 def test_requests_the_library_refuses_are_bad_input(run):
-    """The planner's own validation (planner._checks.InputError) is exit 2, not an internal error."""
+    """The planner's own validation (planner.InputError) is exit 2, not an internal error."""
     assert_bad_input(run("plan", "--robot", "planar2", "--goal", "0,0"), ["the goal equals the start"])
     assert_bad_input(run("plan", "--robot", "planar2", "--goal", "1,1", "--start", "1,1"), ["goal equals"])
 

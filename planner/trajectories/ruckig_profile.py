@@ -9,13 +9,21 @@ acceleration or jerk, and keeps the exact start and goal at rest.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
 import ruckig
 
-from . import _checks
-from ._checks import InputError
+from .. import _validate
+from .._validate import InputError
+from .base import link_velocity_limit
+from .pieces import PiecewiseTrajectory, PolynomialPieces, merge_breakpoints
 from .smoothing import smooth_rest_to_rest
-from .trajectory import PiecewisePolynomial, PiecewiseTrajectory, merge_breakpoints
+
+if TYPE_CHECKING:
+    from dynamics.robot import ElasticRobot
+
+__all__ = ["RuckigTrajectory", "default_box_width", "jerk_profile", "ruckig_trajectory"]
 
 #: Ruckig's own smoothness: piecewise-constant jerk.
 PROFILE_SMOOTHNESS = 3
@@ -35,8 +43,29 @@ class RuckigTrajectory(PiecewiseTrajectory):
     with smoothness 3), ``profile_duration`` its duration [s],
     ``smoothing_time`` the added duration = sum of the box widths [s],
     ``box_widths`` [s], ``ruckig`` the ``ruckig.Trajectory``, and the
-    limits ``max_velocity``, ``max_acceleration``, ``max_jerk`` (N,).
+    limits ``max_velocity`` [rad/s], ``max_acceleration`` [rad/s^2], ``max_jerk``
+    [rad/s^3] (N,).
     """
+
+    profile: PiecewiseTrajectory
+    profile_duration: float
+    smoothing_time: float
+    box_widths: np.ndarray
+    ruckig: ruckig.Trajectory
+    max_velocity: np.ndarray
+    max_acceleration: np.ndarray
+    max_jerk: np.ndarray
+
+    def __init__(self, position: PolynomialPieces, smoothness: int, *, profile: PiecewiseTrajectory,
+                 solution: ruckig.Trajectory, box_widths: np.ndarray, max_velocity: np.ndarray,
+                 max_acceleration: np.ndarray, max_jerk: np.ndarray) -> None:
+        super().__init__(profile.q_start, profile.q_goal, position, smoothness)
+        self.profile = profile
+        self.profile_duration = float(solution.duration)
+        self.smoothing_time = float(np.sum(box_widths))
+        self.box_widths = box_widths
+        self.ruckig = solution
+        self.max_velocity, self.max_acceleration, self.max_jerk = max_velocity, max_acceleration, max_jerk
 
 
 def _phase_table(profile) -> tuple[np.ndarray, np.ndarray]:
@@ -46,7 +75,7 @@ def _phase_table(profile) -> tuple[np.ndarray, np.ndarray]:
     return np.r_[0.0, np.cumsum(durations)], jerks
 
 
-def jerk_profile(trajectory: ruckig.Trajectory) -> PiecewisePolynomial:
+def jerk_profile(trajectory: ruckig.Trajectory) -> PolynomialPieces:
     """The jerk of a one-section Ruckig trajectory as piecewise constants [rad/s^3]."""
     tables = [_phase_table(p) for p in trajectory.profiles[0]]
     duration = trajectory.duration
@@ -59,7 +88,7 @@ def jerk_profile(trajectory: ruckig.Trajectory) -> PiecewisePolynomial:
         phase = np.searchsorted(starts, middles, side="right") - 1
         valid = (phase >= 0) & (phase < jerks.size)
         values[valid, joint] = jerks[phase[valid]]
-    return PiecewisePolynomial.piecewise_constant(edges, values)
+    return PolynomialPieces.piecewise_constant(edges, values)
 
 
 def default_box_width(trajectory: ruckig.Trajectory) -> float:
@@ -85,7 +114,8 @@ def default_box_width(trajectory: ruckig.Trajectory) -> float:
     return float(min(candidates)) / BOXES_PER_PHASE
 
 
-def _solve(q_start, q_goal, v, a, j) -> ruckig.Trajectory:
+def _solve(q_start: np.ndarray, q_goal: np.ndarray, v: np.ndarray, a: np.ndarray,
+           j: np.ndarray) -> ruckig.Trajectory:
     dofs = q_start.size
     request = ruckig.InputParameter(dofs)
     request.current_position = q_start.tolist()
@@ -104,9 +134,10 @@ def _solve(q_start, q_goal, v, a, j) -> ruckig.Trajectory:
     return trajectory
 
 
-def ruckig_trajectory(q_start, q_goal, max_velocity=None, max_acceleration=None, max_jerk=None,
-                      smoothness: int = 10, smoothing_time: float | None = None,
-                      robot=None) -> RuckigTrajectory:
+def ruckig_trajectory(q_start: Any, q_goal: Any, max_velocity: Any = None,
+                      max_acceleration: Any = None, max_jerk: Any = None, smoothness: int = 10,
+                      smoothing_time: float | None = None,
+                      robot: ElasticRobot | None = None) -> RuckigTrajectory:
     """Time-optimal synchronized rest-to-rest motion, smoothed to ``smoothness``.
 
     q_start, q_goal: (N,) [rad]. Limits: scalar or (N,) [rad/s, rad/s^2,
@@ -117,15 +148,15 @@ def ruckig_trajectory(q_start, q_goal, max_velocity=None, max_acceleration=None,
     of the r-3 equal boxes (the added duration); None -> r-3 boxes of
     default_box_width each, 0 -> no smoothing (smoothness 3).
     """
-    q_start = _checks.joint_vector("q_start", q_start)
-    q_goal = _checks.joint_vector("q_goal", q_goal, q_start.size)
+    q_start = _validate.joint_vector("q_start", q_start)
+    q_goal = _validate.joint_vector("q_goal", q_goal, q_start.size)
     n = q_start.size
-    v = _checks.positive_limit("max_velocity", _checks.robot_velocity_limit(max_velocity, robot), n)
-    a = _checks.positive_limit("max_acceleration", max_acceleration, n)
-    j = _checks.positive_limit("max_jerk", max_jerk, n)
-    smoothness = _checks.integer("smoothness", smoothness, 1)
+    v = _validate.positive_limit("max_velocity", link_velocity_limit(max_velocity, robot), n)
+    a = _validate.positive_limit("max_acceleration", max_acceleration, n)
+    j = _validate.positive_limit("max_jerk", max_jerk, n)
+    smoothness = _validate.integer("smoothness", smoothness, 1)
     if smoothing_time is not None and smoothing_time != 0:
-        smoothing_time = _checks.positive_number("smoothing_time", smoothing_time)
+        smoothing_time = _validate.positive_number("smoothing_time", smoothing_time)
 
     if np.array_equal(q_start, q_goal):
         raise InputError("q_goal equals q_start: there is no motion to plan")
@@ -147,11 +178,7 @@ def ruckig_trajectory(q_start, q_goal, max_velocity=None, max_acceleration=None,
     widths = np.full(boxes, width)
     position = smooth_rest_to_rest(jerk, widths, [zero, zero, q_start])
 
-    trajectory = RuckigTrajectory(q_start, q_goal, position, PROFILE_SMOOTHNESS + boxes)
-    trajectory.profile = PiecewiseTrajectory(q_start, q_goal, profile, PROFILE_SMOOTHNESS)
-    trajectory.profile_duration = solution.duration
-    trajectory.smoothing_time = float(widths.sum())
-    trajectory.box_widths = widths
-    trajectory.ruckig = solution
-    trajectory.max_velocity, trajectory.max_acceleration, trajectory.max_jerk = v, a, j
-    return trajectory
+    return RuckigTrajectory(position, PROFILE_SMOOTHNESS + boxes,
+                            profile=PiecewiseTrajectory(q_start, q_goal, profile, PROFILE_SMOOTHNESS),
+                            solution=solution, box_widths=widths, max_velocity=v,
+                            max_acceleration=a, max_jerk=j)

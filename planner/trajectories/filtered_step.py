@@ -21,15 +21,19 @@ the smoothness is n.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from scipy.special import gammainc, gammainccinv, gammaln
 
-from . import _checks
-from ._checks import InputError
-from .trajectory import Trajectory
+from .. import _validate
+from .._validate import InputError
+from .base import Trajectory
+
+__all__ = ["FilteredStep", "filtered_step", "laguerre", "step_response"]
 
 
-def laguerre(degree, alpha, x) -> np.ndarray:
+def laguerre(degree: Any, alpha: Any, x: Any) -> np.ndarray:
     """Generalized Laguerre L_degree^(alpha)(x); degree, alpha, x broadcast together.
 
     L_0 = 1, L_1 = 1 + alpha - x,
@@ -47,7 +51,7 @@ def laguerre(degree, alpha, x) -> np.ndarray:
     return result
 
 
-def step_response(t, order: int, max_derivative: int, bandwidth: float) -> np.ndarray:
+def step_response(t: Any, order: int, max_derivative: int, bandwidth: float) -> np.ndarray:
     """y^(m)(t) for m = 0..max_derivative of (w/(s+w))^order; (len(t), max_derivative+1).
 
     t [s] (>= 0), bandwidth w [rad/s]; y^(m) in [1/s^m].
@@ -78,7 +82,11 @@ class FilteredStep(Trajectory):
     zero) so that every derivative stays continuous; before t = 0 it rests.
     """
 
-    def __init__(self, q_start, q_goal, order: int, bandwidth: float, tolerance: float,
+    order: int
+    bandwidth: float
+    tolerance: float
+
+    def __init__(self, q_start: Any, q_goal: Any, order: int, bandwidth: float, tolerance: float,
                  duration: float) -> None:
         self.order = order
         self.bandwidth = bandwidth
@@ -96,7 +104,7 @@ class FilteredStep(Trajectory):
         return out
 
 
-def filtered_step(q_start, q_goal, order: int = 16, duration: float | None = None,
+def filtered_step(q_start: Any, q_goal: Any, order: int = 16, duration: float | None = None,
                   bandwidth: float | None = None, tolerance: float = 1e-6) -> FilteredStep:
     """Step from q_start to q_goal (N,) [rad] through (w/(s+w))^order.
 
@@ -104,8 +112,8 @@ def filtered_step(q_start, q_goal, order: int = 16, duration: float | None = Non
     the step: w = gammainccinv(order, tolerance) / duration) or
     ``bandwidth`` w [rad/s]. The smoothness is ``order``.
     """
-    order = _checks.integer("order", order, 1)
-    tolerance = _checks.positive_number("tolerance", tolerance)
+    order = _validate.integer("order", order, 1)
+    tolerance = _validate.positive_number("tolerance", tolerance)
     if tolerance >= 1:
         raise InputError(f"tolerance must be below 1 (a fraction of the step), got {tolerance}")
     if (duration is None) == (bandwidth is None):
@@ -113,9 +121,9 @@ def filtered_step(q_start, q_goal, order: int = 16, duration: float | None = Non
                          f"got duration={duration!r}, bandwidth={bandwidth!r}")
     settle = float(gammainccinv(order, tolerance))   # w * duration
     if duration is not None:
-        duration = _checks.positive_number("duration", duration)
+        duration = _validate.positive_number("duration", duration)
         bandwidth = settle / duration
     else:
-        bandwidth = _checks.positive_number("bandwidth", bandwidth)
+        bandwidth = _validate.positive_number("bandwidth", bandwidth)
         duration = settle / bandwidth
     return FilteredStep(q_start, q_goal, order, bandwidth, tolerance, duration)

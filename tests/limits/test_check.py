@@ -280,7 +280,7 @@ def test_bad_robot_or_trajectory(arm3, deadline):
 
 def test_chunked_evaluation_joins_exactly(arm3, monkeypatch):
     motion = SineMotion([0.2, 0.5, -0.3], [0.9, 0.7, 0.8], [5.0, 6.5, 7.0], 0.5)
-    monkeypatch.setattr(planner.limits, "_CHUNK", 97)  # the 601-sample grid in 7 chunks
+    monkeypatch.setattr(planner.limits.evaluation, "CHUNK", 97)  # the 601-sample grid in 7 chunks
     report = planner.check_limits(arm3, motion)
     expected = dense(arm3, motion, report.t)
     for quantity, (attribute, _) in LIMITS.items():

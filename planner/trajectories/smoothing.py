@@ -19,10 +19,10 @@ from typing import Sequence
 import numpy as np
 
 from dynamics import taylor
-from .trajectory import PiecewisePolynomial, merge_breakpoints
+from .pieces import PolynomialPieces, merge_breakpoints
 
 
-def _local_integral(f: PiecewisePolynomial, piece: np.ndarray, valid: np.ndarray,
+def _local_integral(f: PolynomialPieces, piece: np.ndarray, valid: np.ndarray,
                     origins: np.ndarray, order: int) -> np.ndarray:
     """Coefficients in h of integral_{b_p}^{origin + h} f_p for piece p (0 where not valid)."""
     series = np.zeros((origins.size, order + 1, f.coeffs.shape[2]))
@@ -32,7 +32,7 @@ def _local_integral(f: PiecewisePolynomial, piece: np.ndarray, valid: np.ndarray
     return series
 
 
-def box_convolve(f: PiecewisePolynomial, width: float) -> PiecewisePolynomial:
+def box_convolve(f: PolynomialPieces, width: float) -> PolynomialPieces:
     """Exact moving average y(t) = (1/w) * integral_{t-w}^{t} f, f = 0 outside its range.
 
     The result lives on [b_0, b_P + w], on the union of the breakpoints b and
@@ -58,11 +58,11 @@ def box_convolve(f: PiecewisePolynomial, width: float) -> PiecewisePolynomial:
     for offset in range(int(np.max(stop - first, initial=0))):
         inner = first + offset < stop
         coeffs[inner, 0] += integrals[first[inner] + offset]
-    return PiecewisePolynomial(edges, coeffs / width)
+    return PolynomialPieces(edges, coeffs / width)
 
 
-def smooth_rest_to_rest(top: PiecewisePolynomial, widths: Sequence[float],
-                        start_values: Sequence[np.ndarray]) -> PiecewisePolynomial:
+def smooth_rest_to_rest(top: PolynomialPieces, widths: Sequence[float],
+                        start_values: Sequence[np.ndarray]) -> PolynomialPieces:
     """Smooth the top derivative of a rest-to-rest motion and integrate back up.
 
     ``top``: the highest derivative (zero outside its range, starting at 0);

@@ -1,53 +1,16 @@
-"""Trajectory files: interpolation against the exact trajectory, export round trips, joint
-mapping and the messages of refused files (planner.io)."""
+"""Trajectory files: interpolation against the exact trajectory, joint mapping and the
+messages of refused files (planner.io.files, planner.trajectories.sampled), and the
+interpolation uncertainty the check measures (planner.limits.uncertainty)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-import dynamics
-import models
 import planner
 from planner import io, limits
 
-QUANTITIES = ("motor_torque", "motor_velocity", "spring_torque")
-GOALS = {"lbr2": [1.2, -0.8, 1.0, 1.5, -1.0, 1.2, 0.8], "planar2": [1.0, 0.7], "arm3": [0.8, -0.5, 0.7]}
-
-
-@pytest.fixture(scope="module")
-def robots():
-    return {name: models.load(name) for name in GOALS}
-
-
-def grid(duration, rate):
-    return np.arange(int(np.floor(duration * rate + 1e-9)) + 1) / rate
-
-
-def signal_error(robot, sampled, exact, t):
-    """Largest |x_sampled - x_exact| / max|x_exact| over the limited quantities at t."""
-    K = robot.required_order
-    a = limits.signals(robot, sampled.derivatives(t, K))
-    b = limits.signals(robot, exact.derivatives(t, K))
-    return max(np.max(np.abs(a[q] - b[q]) / np.abs(b[q]).max(axis=0)) for q in QUANTITIES)
-
-
-def peaks(report):
-    """|peak| of every motor/spring check, in report order."""
-    return np.array([abs(c.peak) for c in report.checks if c.quantity != "position"])
-
-
-def from_file(tmp_path, t, qd, robot):
-    """The samples through an NPZ file (t, q, qd) and load_trajectory."""
-    np.savez(tmp_path / "samples.npz", t=t, q=qd[:, 0], qd=qd)
-    return io.load_trajectory(tmp_path / "samples.npz", robot)
-
-
-def write_csv(path, t, columns: dict):
-    header = ",".join(["t", *columns])
-    np.savetxt(path, np.column_stack([t, *columns.values()]), delimiter=",", header=header,
-               comments="", fmt="%.17g")
-    return path
+from .shared import GOALS, from_file, grid, peaks, signal_error, write_csv
 
 
 # ---------------------------------------------------------------------------------------
@@ -67,7 +30,7 @@ def test_hermite_reproduces_a_smooth_trajectory(robots, name, rate, tmp_path):
     sampled = from_file(tmp_path, t, exact.derivatives(t, K), robot)
     dense = np.linspace(0, t[-1], 7919)  # between the samples
     assert signal_error(robot, sampled, exact, dense) < 1e-9
-    assert sampled.uncertainty < 1e-9 and "Hermite" in sampled.method
+    assert limits.interpolation_uncertainty(robot, sampled).value < 1e-9 and "Hermite" in sampled.method
     reference = planner.check_limits(robot, exact, tail=0.0)
     np.testing.assert_allclose(peaks(planner.check_limits(robot, sampled)), peaks(reference), rtol=1e-6)
 
@@ -77,7 +40,7 @@ def test_hermite_ruckig_at_1khz_matches_the_exact_check(robots, tmp_path):
     derivatives to order 10 at 1 kHz: 101.3 % of the a2 limit, as the exact check says."""
     robot = robots["lbr2"]
     goal = np.array(GOALS["lbr2"])
-    base = planner.search.link_side_limits(robot, np.vstack([np.zeros(7), goal]))
+    base = planner.planning.link_side_limits(robot, np.vstack([np.zeros(7), goal]))
     exact = planner.ruckig_trajectory(np.zeros(7), goal, smoothness=11,
                                       **{k: v / 1.27**p for (k, v), p in zip(base.items(), (1, 2, 3))})
     t = grid(exact.duration, 1000.0)
@@ -88,7 +51,8 @@ def test_hermite_ruckig_at_1khz_matches_the_exact_check(robots, tmp_path):
     np.testing.assert_allclose(peaks(report), peaks(truth), rtol=2e-3)
     # the reported uncertainty bounds the actual error between the samples
     error = signal_error(robot, sampled, exact, np.linspace(0, t[-1], 5003))
-    assert error < 4 * sampled.uncertainty + 1e-9 and sampled.uncertainty < 0.02
+    uncertainty = report.uncertainty.value
+    assert error < 4 * uncertainty + 1e-9 and uncertainty < 0.02
 
 
 def test_hermite_too_coarse_for_unresolved_features_is_refused(robots, tmp_path):
@@ -96,69 +60,12 @@ def test_hermite_too_coarse_for_unresolved_features_is_refused(robots, tmp_path)
     not resolved at 1 kHz (error 2 % of the peak): refused."""
     robot = robots["arm3"]
     goal = np.array(GOALS["arm3"])
-    base = planner.search.link_side_limits(robot, np.vstack([np.zeros(3), goal]))
+    base = planner.planning.link_side_limits(robot, np.vstack([np.zeros(3), goal]))
     exact = planner.ruckig_trajectory(np.zeros(3), goal, smoothness=robot.required_order + 1, **base)
     assert exact.box_widths.max() < 4e-3
     t = grid(exact.duration, 1000.0)
     with pytest.raises(ValueError, match="too coarse .*every other sample"):
-        from_file(tmp_path, t, exact.derivatives(t, robot.required_order), robot)
-
-
-# ---------------------------------------------------------------------------------------
-# export -> check round trip with q, q_dot, q_ddot only (items 2, 7, 8)
-
-
-@pytest.fixture(scope="module")
-def lbr2_plan(robots):
-    return planner.plan(robots["lbr2"], GOALS["lbr2"], method="ruckig")
-
-
-@pytest.mark.parametrize("rate", [1000.0, 4000.0])
-def test_exported_feasible_plan_rechecks_feasible(robots, lbr2_plan, tmp_path, rate):
-    robot = robots["lbr2"]
-    path = io.export_feedforward(tmp_path / "plan.csv", robot, lbr2_plan.trajectory, rate=rate,
-                                 tail=lbr2_plan.report.tail) and tmp_path / "plan.csv"
-    sampled = io.load_trajectory(path, robot)
-    assert "spline" in sampled.method and "q_ddot" in sampled.method
-    report = planner.check_limits(robot, sampled)
-    assert lbr2_plan.report.feasible and report.feasible, report.summary()
-    np.testing.assert_allclose(peaks(report), peaks(lbr2_plan.report), rtol=0.01)
-    # the motor torque at rest (t = 0) is gravity, not a ringing spline (was 657 %)
-    start = dynamics.inverse_dynamics(robot, lbr2_plan.trajectory.derivatives(np.zeros(1), 10)).tau
-    at_zero = dynamics.inverse_dynamics(robot, sampled.derivatives(np.zeros(1), 10)).tau
-    assert np.abs(at_zero - start).max() < 0.01 * np.min(robot.max_motor_torque)
-
-
-def test_q_only_export_is_refused_not_ringing(robots, lbr2_plan, tmp_path):
-    robot = robots["lbr2"]
-    ff = io.feedforward(robot, lbr2_plan.trajectory, rate=1000.0, tail=lbr2_plan.report.tail)
-    path = write_csv(tmp_path / "q.csv", ff["t"], {f"q_{j}": ff["q"][:, k] for k, j in enumerate(robot.joint_names)})
-    with pytest.raises(ValueError, match=r"too coarse .* add the derivative columns q_dot_<joint>"):
-        io.load_trajectory(path, robot)
-
-
-@pytest.mark.parametrize("rate", [1000.0, 3000.0, 4096.0])
-def test_export_times_are_k_over_rate(robots, rate, tmp_path):
-    robot = robots["planar2"]
-    motion = planner.filtered_step([0, 0], [0.5, 0.3], order=12, duration=0.4337)
-    data = io.export_feedforward(tmp_path / "ff.npz", robot, motion, rate=rate)
-    span = motion.duration * 1.2
-    n = int(np.floor(span * rate + 1e-9)) + 1
-    assert np.array_equal(data["t"], np.arange(n) / rate)
-    with np.load(tmp_path / "ff.npz") as z:
-        assert np.array_equal(z["t"], np.arange(n) / rate)
-        np.testing.assert_allclose(z["q"], motion.derivatives(z["t"], 0)[:, 0], rtol=0, atol=1e-15)
-
-
-def test_export_writes_exactly_the_given_path(robots, tmp_path):
-    robot = robots["planar2"]
-    motion = planner.filtered_step([0, 0], [0.5, 0.3], order=12, duration=0.3)
-    io.export_feedforward(tmp_path / "FF.NPZ", robot, motion)
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["FF.NPZ"]
-    with np.load(tmp_path / "FF.NPZ") as z:
-        assert list(z["joint_names"]) == ["j1", "j2"]
-    with pytest.raises(OSError, match="cannot write export file .*nodir"):
-        io.export_feedforward(tmp_path / "nodir" / "ff.csv", robot, motion)
+        limits.interpolation_uncertainty(robot, from_file(tmp_path, t, exact.derivatives(t, robot.required_order), robot))
 
 
 # ---------------------------------------------------------------------------------------
@@ -283,7 +190,7 @@ def test_messages_name_the_array_column_and_joint(robots, tmp_path):
     coarse = "t,j1,j2\n" + "".join(f"{k / 10},{float(k > 6)},0\n" for k in range(14))
     (tmp_path / "coarse.csv").write_text(coarse)
     with pytest.raises(ValueError, match="too coarse .*of joint j[12] that differ by"):
-        io.load_trajectory(tmp_path / "coarse.csv", robot)
+        limits.interpolation_uncertainty(robot, io.load_trajectory(tmp_path / "coarse.csv", robot))
 
 
 # ---------------------------------------------------------------------------------------

@@ -17,41 +17,46 @@ by the measured overshoot and the problem is solved again.
 from __future__ import annotations
 
 import warnings
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import toppra
 import toppra.algorithm
 import toppra.constraint
 
-from . import _checks
-from ._checks import InputError
-from .smoothing import smooth_rest_to_rest
-from .spline_path import SplinePath, waypoint_array
 from dynamics import taylor
-from .trajectory import PiecewisePolynomial, Trajectory
+
+from .. import _validate
+from .._validate import InputError
+from .base import Trajectory, link_velocity_limit
+from .pieces import PolynomialPieces
+from .smoothing import smooth_rest_to_rest
+from .waypoint_path import WaypointPath
+
+if TYPE_CHECKING:
+    from dynamics.robot import ElasticRobot
+
+__all__ = ["PathMotion", "PathTrajectory", "path_parameter_profile", "toppra_trajectory"]
 
 #: TOPP-RA's own smoothness (piecewise-constant sddot).
 PROFILE_SMOOTHNESS = 2
 #: Default width of one box as a fraction of the TOPP-RA duration (8 boxes, r = 10: 10 %).
 DEFAULT_BOX_WIDTH = 0.0125
-#: Samples per check of the smoothed trajectory against the limits.
-CHECK_SAMPLES = 4000
+#: Samples of the smoothed motion on which its peak velocity/acceleration/torque are measured.
+PEAK_SAMPLES = 4000
 
 
+class PathMotion(Trajectory):
+    """q(t) = path(s(t)): a geometric path and a piecewise-polynomial path parameter s(t).
 
-class PathTrajectory(Trajectory):
-    """q(t) = path(s(t)) with a piecewise-polynomial path parameter s(t).
-
-    Attributes: ``path`` (:class:`SplinePath`), ``path_parameter`` s(t)
-    (:class:`PiecewisePolynomial`, one column), ``toppra_duration`` [s],
-    ``smoothing_time`` [s], ``box_widths`` [s], ``gridpoints``,
-    ``path_velocity`` (sdot at the gridpoints [1/s]), ``limit_scale`` (the
-    factors applied to the velocity / acceleration / torque limits handed to
-    TOPP-RA), ``iterations``, ``peak_ratio`` (peak |value| / limit of the
-    returned trajectory, per kind), and the limits.
+    Attributes: ``path`` (:class:`WaypointPath`), ``path_parameter`` s(t)
+    (:class:`PolynomialPieces`, one column, s from 0 to 1 over [0, duration] [s]).
     """
 
-    def __init__(self, path: SplinePath, path_parameter: PiecewisePolynomial,
+    path: WaypointPath
+    path_parameter: PolynomialPieces
+
+    def __init__(self, path: WaypointPath, path_parameter: PolynomialPieces,
                  smoothness: int) -> None:
         super().__init__(path.points[0], path.points[-1], path_parameter.breakpoints[-1],
                          smoothness)
@@ -69,16 +74,55 @@ class PathTrajectory(Trajectory):
         return taylor.to_derivatives(q)
 
 
-def path_parameter_profile(gridpoints: np.ndarray, path_velocity: np.ndarray) -> PiecewisePolynomial:
+class PathTrajectory(PathMotion):
+    """The smoothed TOPP-RA motion along a path, and the record of how it was made.
+
+    Attributes (besides those of :class:`PathMotion`): ``toppra_duration`` [s] of the
+    unsmoothed parametrization, ``smoothing_time`` [s] (the added duration) and
+    ``box_widths`` [s], ``gridpoints`` (TOPP-RA's s grid) and ``path_velocity`` (sdot there
+    [1/s]), ``limit_scale`` (the factors applied to the velocity / acceleration / torque
+    limits handed to TOPP-RA), ``iterations``, ``peak_ratio`` (peak |value| / limit of this
+    motion, per kind), and the limits ``max_velocity`` [rad/s], ``max_acceleration``
+    [rad/s^2], ``max_joint_torque`` [Nm] (None: no torque limit).
+    """
+
+    toppra_duration: float
+    smoothing_time: float
+    box_widths: np.ndarray
+    gridpoints: np.ndarray
+    path_velocity: np.ndarray
+    limit_scale: dict[str, float]
+    iterations: int
+    peak_ratio: dict[str, float]
+    max_velocity: np.ndarray
+    max_acceleration: np.ndarray
+    max_joint_torque: np.ndarray | None
+
+    def __init__(self, motion: PathMotion, *, toppra_duration: float, box_widths: np.ndarray,
+                 gridpoints: np.ndarray, path_velocity: np.ndarray, limit_scale: dict[str, float],
+                 iterations: int, peak_ratio: dict[str, float], max_velocity: np.ndarray,
+                 max_acceleration: np.ndarray, max_joint_torque: np.ndarray | None) -> None:
+        super().__init__(motion.path, motion.path_parameter, motion.smoothness)
+        self.toppra_duration = float(toppra_duration)
+        self.smoothing_time = float(np.sum(box_widths))
+        self.box_widths = box_widths
+        self.gridpoints, self.path_velocity = gridpoints, path_velocity
+        self.limit_scale, self.iterations, self.peak_ratio = limit_scale, iterations, peak_ratio
+        self.max_velocity, self.max_acceleration = max_velocity, max_acceleration
+        self.max_joint_torque = max_joint_torque
+
+
+def path_parameter_profile(gridpoints: np.ndarray, path_velocity: np.ndarray) -> PolynomialPieces:
     """sddot(t) (piecewise constant) of the exact piecewise-quadratic s(t)."""
     sd = np.clip(np.asarray(path_velocity, dtype=float), 0.0, None)
     ds = np.diff(gridpoints)
     dt = 2.0 * ds / (sd[:-1] + sd[1:])
     sdd = (sd[1:] ** 2 - sd[:-1] ** 2) / (2.0 * ds)
-    return PiecewisePolynomial.piecewise_constant(np.r_[0.0, np.cumsum(dt)], sdd[:, None])
+    return PolynomialPieces.piecewise_constant(np.r_[0.0, np.cumsum(dt)], sdd[:, None])
 
 
-def _parametrize(path: SplinePath, v, a, torque, robot, gridpoints) -> tuple[np.ndarray, np.ndarray]:
+def _parametrize(path: WaypointPath, v: np.ndarray, a: np.ndarray, torque: np.ndarray | None,
+                 robot: Any, gridpoints: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
     """TOPP-RA rest-to-rest: gridpoints and sdot there."""
     constraints = [toppra.constraint.JointVelocityConstraint(v),
                    toppra.constraint.JointAccelerationConstraint(a)]
@@ -102,9 +146,10 @@ def _box_widths(duration: float, boxes: int, smoothing_time: float | None) -> np
     return np.full(boxes, smoothing_time / max(boxes, 1))
 
 
-def _peak_ratios(trajectory: PathTrajectory, v, a, torque, robot) -> dict[str, float]:
+def _peak_ratios(trajectory: PathMotion, v: np.ndarray, a: np.ndarray, torque: np.ndarray | None,
+                 robot: Any) -> dict[str, float]:
     """Peak |qdot|/v, |qddot|/a (and |tau|/torque) over a dense sample."""
-    t = np.union1d(np.linspace(0.0, trajectory.duration, CHECK_SAMPLES), trajectory.breakpoints)
+    t = np.union1d(np.linspace(0.0, trajectory.duration, PEAK_SAMPLES), trajectory.breakpoints)
     d = trajectory.derivatives(t, 2)
     ratios = {"velocity": float(np.max(np.abs(d[:, 1]) / v)),
               "acceleration": float(np.max(np.abs(d[:, 2]) / a))}
@@ -114,8 +159,9 @@ def _peak_ratios(trajectory: PathTrajectory, v, a, torque, robot) -> dict[str, f
     return ratios
 
 
-def toppra_trajectory(waypoints, max_velocity=None, max_acceleration=None, smoothness: int = 10,
-                      robot=None, max_joint_torque=None, smoothing_time: float | None = None,
+def toppra_trajectory(waypoints: Any, max_velocity: Any = None, max_acceleration: Any = None,
+                      smoothness: int = 10, robot: ElasticRobot | None = None,
+                      max_joint_torque: Any = None, smoothing_time: float | None = None,
                       num_gridpoints: int | None = None, max_iterations: int = 8,
                       limit_tolerance: float = 0.01) -> PathTrajectory:
     """Time-optimal rest-to-rest motion through ``waypoints`` (M, N) [rad], smoothed.
@@ -125,7 +171,7 @@ def toppra_trajectory(waypoints, max_velocity=None, max_acceleration=None, smoot
     ``max_joint_torque`` (N,) [Nm] adds rigid-model torque limits
     (robot.rigid_joint_torque). ``smoothness`` r: C^(r-1), bounded r-th
     derivative (path: C^r local blend of parabolas inside the waypoints' box,
-    :mod:`planner.spline_path`). ``smoothing_time`` [s]:
+    :mod:`planner.trajectories.waypoint_path`). ``smoothing_time`` [s]:
     total width of the r-2 equal boxes (the added duration); default: boxes
     of 1.25 % of the TOPP-RA duration each (10 % in all for r = 10). There is
     no phase structure to size them by; the width per box, not the total, is
@@ -136,24 +182,24 @@ def toppra_trajectory(waypoints, max_velocity=None, max_acceleration=None, smoot
     and TOPP-RA rerun, at most ``max_iterations`` times (a warning reports
     failure to converge).
     """
-    points = waypoint_array(waypoints)
+    points = _validate.waypoints(waypoints)
     n = points.shape[1]
-    v = _checks.positive_limit("max_velocity", _checks.robot_velocity_limit(max_velocity, robot), n)
-    a = _checks.positive_limit("max_acceleration", max_acceleration, n)
+    v = _validate.positive_limit("max_velocity", link_velocity_limit(max_velocity, robot), n)
+    a = _validate.positive_limit("max_acceleration", max_acceleration, n)
     torque = None
     if max_joint_torque is not None:
         if robot is None:
             raise InputError("max_joint_torque needs a robot (robot.rigid_joint_torque)")
-        torque = _checks.positive_limit("max_joint_torque", max_joint_torque, n)
-    smoothness = _checks.integer("smoothness", smoothness, 1)
-    max_iterations = _checks.integer("max_iterations", max_iterations, 1)
-    limit_tolerance = _checks.positive_number("limit_tolerance", limit_tolerance)
+        torque = _validate.positive_limit("max_joint_torque", max_joint_torque, n)
+    smoothness = _validate.integer("smoothness", smoothness, 1)
+    max_iterations = _validate.integer("max_iterations", max_iterations, 1)
+    limit_tolerance = _validate.positive_number("limit_tolerance", limit_tolerance)
     if smoothing_time is not None and smoothing_time != 0:
-        smoothing_time = _checks.positive_number("smoothing_time", smoothing_time)
-    path = SplinePath(points, max(smoothness, 2))        # C^r, local, no overshoot
+        smoothing_time = _validate.positive_number("smoothing_time", smoothing_time)
+    path = WaypointPath(points, max(smoothness, 2))        # C^r, local, no overshoot
     gridpoints = None
     if num_gridpoints is not None:
-        gridpoints = np.linspace(0.0, 1.0, _checks.integer("num_gridpoints", num_gridpoints, 2))
+        gridpoints = np.linspace(0.0, 1.0, _validate.integer("num_gridpoints", num_gridpoints, 2))
 
     boxes = max(smoothness - PROFILE_SMOOTHNESS, 0) if smoothing_time != 0 else 0
     scale = {"velocity": 1.0, "acceleration": 1.0, "torque": 1.0}
@@ -165,8 +211,8 @@ def toppra_trajectory(waypoints, max_velocity=None, max_acceleration=None, smoot
         sdd = path_parameter_profile(grid, sd)
         widths = _box_widths(sdd.breakpoints[-1], boxes, smoothing_time)
         s = smooth_rest_to_rest(sdd, widths, [np.zeros(1), np.zeros(1)])
-        trajectory = PathTrajectory(path, s, PROFILE_SMOOTHNESS + boxes)
-        ratios = _peak_ratios(trajectory, v, a, torque, robot)
+        motion = PathMotion(path, s, PROFILE_SMOOTHNESS + boxes)
+        ratios = _peak_ratios(motion, v, a, torque, robot)
         if max(ratios.values()) <= 1.0 + limit_tolerance:
             break
         for kind, ratio in ratios.items():      # tighten what the smoothing overshot
@@ -176,13 +222,8 @@ def toppra_trajectory(waypoints, max_velocity=None, max_acceleration=None, smoot
         warnings.warn(f"smoothed TOPP-RA motion still exceeds its limits after {max_iterations} "
                       f"iterations: peak/limit = {ratios}", RuntimeWarning, stacklevel=2)
 
-    trajectory.toppra_duration = float(sdd.breakpoints[-1])
-    trajectory.smoothing_time = float(widths.sum())
-    trajectory.box_widths = widths
-    trajectory.gridpoints, trajectory.path_velocity = grid, sd
-    trajectory.limit_scale = {kind: used[kind] for kind in ratios}
-    trajectory.iterations = iteration
-    trajectory.peak_ratio = ratios
-    trajectory.max_velocity, trajectory.max_acceleration = v, a
-    trajectory.max_joint_torque = torque
-    return trajectory
+    return PathTrajectory(motion, toppra_duration=float(sdd.breakpoints[-1]), box_widths=widths,
+                          gridpoints=grid, path_velocity=sd,
+                          limit_scale={kind: used[kind] for kind in ratios}, iterations=iteration,
+                          peak_ratio=ratios, max_velocity=v, max_acceleration=a,
+                          max_joint_torque=torque)

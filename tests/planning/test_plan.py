@@ -180,14 +180,14 @@ def test_bad_robot(deadline):
 
 def test_search_stops_at_the_evaluation_cap(deadline, monkeypatch):
     planar2 = models.load("planar2")
-    monkeypatch.setattr(planner.search, "MAX_EVALUATIONS", 5)
-    with pytest.raises(planner.search.SearchError, match="tolerance=1e-06 after 5 evaluations.*cap"):
+    monkeypatch.setattr(planner.planning.search, "MAX_EVALUATIONS", 5)
+    with pytest.raises(planner.SearchError, match="tolerance=1e-06 after 5 evaluations.*cap"):
         planner.plan(planar2, [1.0, 1.0], tolerance=1e-6)
 
 
 def test_tolerance_below_float_resolution_ends(deadline):
     # 1 + 1e-17 == 1 in floating point: no bracket can ever be that narrow
-    with pytest.raises(planner.search.SearchError, match="tolerance=1e-17 after [0-9]+ evaluations"):
+    with pytest.raises(planner.SearchError, match="tolerance=1e-17 after [0-9]+ evaluations"):
         planner.plan(models.load("planar2"), [1.0, 1.0], tolerance=1e-17)
 
 
@@ -206,8 +206,8 @@ def test_search_keeps_only_the_fastest_feasible_member(deadline):
         alive.append(weakref.ref(trajectory))
         return trajectory, {"order": 16, "duration": duration}
 
-    family = planner.search.Family("filtered_step", build, 2.0)
-    result = planner.search.search(planar2, family)
+    family = planner.planning.Family("filtered_step", build, 2.0)
+    result = planner.planning.search.search(planar2, family)
     gc.collect()
     assert result.evaluations == len(alive) >= 4
     assert max(peak_alive) <= 1
@@ -219,8 +219,8 @@ def test_search_keeps_only_the_fastest_feasible_member(deadline):
 def test_evaluations_are_counted(monkeypatch):
     planar2 = models.load("planar2")
     calls = []
-    check = planner.search.check_limits
-    monkeypatch.setattr(planner.search, "check_limits", lambda *a, **k: calls.append(1) or check(*a, **k))
+    check = planner.planning.search.check_limits
+    monkeypatch.setattr(planner.planning.search, "check_limits", lambda *a, **k: calls.append(1) or check(*a, **k))
     result = planner.plan(planar2, [1.0, 1.0])
     assert result.evaluations == len(calls) == len(result.history)
 

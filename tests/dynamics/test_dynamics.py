@@ -16,6 +16,8 @@ import dynamics
 import models
 from dynamics.rotor_plant import RotorPlant
 
+from .shared import sinusoids
+
 BUNDLED = models.names()
 
 
@@ -44,22 +46,6 @@ def heavy_rotor_arm(directory):
 
 def robots(random_arms):
     return [models.load(name) for name in BUNDLED] + random_arms
-
-
-def sinusoids(n: int, seed: int):
-    """q_j(t) = b_j + a_j sin(w_j t + p_j) with its exact derivatives, ``qd(t, K)`` (T, K+1, n)."""
-    rng = np.random.default_rng(seed)
-    a, w = rng.uniform(0.2, 0.6, n), rng.uniform(1.5, 4.0, n)
-    p, b = rng.uniform(0, 2 * np.pi, n), rng.uniform(-0.5, 0.5, n)
-
-    def qd(t, K: int) -> np.ndarray:
-        t = np.atleast_1d(t)[:, None, None]
-        k = np.arange(K + 1)[None, :, None]
-        out = a * w**k * np.sin(w * t + p + k * np.pi / 2)
-        out[:, 0] += b
-        return out
-
-    return qd
 
 
 def random_states(robot, K: int, samples: int, seed: int) -> np.ndarray:

@@ -54,33 +54,19 @@ lose up to 8 digits at m = 27.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from scipy.special import betainc, eval_jacobi
 from toppra.interpolator import AbstractGeometricPath
 
-from . import _checks
-from ._checks import InputError
+from .. import _validate
+from .._validate import InputError
+
+__all__ = ["WaypointPath", "minmod", "smoothstep_taylor"]
 
 
-def waypoint_array(waypoints) -> np.ndarray:
-    """Waypoints as a finite (M, N) array with M >= 2, or a clear ValueError."""
-    try:
-        array = np.asarray(waypoints, dtype=float)
-    except (TypeError, ValueError) as error:
-        raise InputError("waypoints must be a list of joint vectors of equal length "
-                         f"(ragged or non-numeric input): {error}") from error
-    if array.ndim != 2:
-        raise InputError("waypoints must be a list of joint vectors, i.e. a 2-D array "
-                         f"(waypoints x joints), got shape {array.shape}")
-    if array.shape[0] < 2 or array.shape[1] < 1:
-        raise InputError(f"need at least 2 waypoints with at least one joint, got shape {array.shape}")
-    for i, point in enumerate(array):
-        _checks.joint_vector(f"waypoints[{i}]", point)
-    return array
-
-
-def smoothstep_taylor(u, m: int, order: int) -> np.ndarray:
+def smoothstep_taylor(u: Any, m: int, order: int) -> np.ndarray:
     """Taylor coefficients S^(k)(u)/k!, k = 0..order, of S(u) = I_u(m+1, m+1); (order+1, len(u)).
 
     u in [0, 1]. Accurate to ~1e-14 of max |S^(k)| for m up to at least 30.
@@ -107,7 +93,7 @@ def minmod(*values: np.ndarray) -> np.ndarray:
     return np.where(same, np.sign(stacked[0]) * np.min(np.abs(stacked), axis=0), 0.0)
 
 
-class SplinePath(AbstractGeometricPath):
+class WaypointPath(AbstractGeometricPath):
     """q(s), s in [0, 1], through ``waypoints`` (M, N) [rad], C^``smoothness`` (see module doc).
 
     Attributes: ``points`` (M, N), ``parameters`` s_i (M,), ``smoothness`` m,
@@ -117,9 +103,16 @@ class SplinePath(AbstractGeometricPath):
     sample leaves the waypoints' bounding box (zero up to rounding).
     """
 
-    def __init__(self, waypoints, smoothness: int) -> None:
-        points = waypoint_array(waypoints)
-        self.smoothness = m = _checks.integer("smoothness", smoothness, 1)
+    points: np.ndarray
+    parameters: np.ndarray
+    smoothness: int
+    degree: int
+    local: np.ndarray
+    overshoot: np.ndarray
+
+    def __init__(self, waypoints: Any, smoothness: int) -> None:
+        points = _validate.waypoints(waypoints)
+        self.smoothness = m = _validate.integer("smoothness", smoothness, 1)
         chords = np.linalg.norm(np.diff(points, axis=0), axis=1)
         repeated = np.flatnonzero(chords == 0)
         if repeated.size:
@@ -160,13 +153,13 @@ class SplinePath(AbstractGeometricPath):
     def waypoints(self):
         return self.parameters, self.points
 
-    def __call__(self, path_positions, order: int = 0) -> np.ndarray:
+    def __call__(self, path_positions: Any, order: int = 0) -> np.ndarray:
         """q^(order)(s) [rad]; (N,) for scalar s, else (len(s), N)."""
         s = np.asarray(path_positions, dtype=float)
         value = self.taylor(s.ravel(), order)[:, order] * math.factorial(order)
         return value[0] if s.ndim == 0 else value
 
-    def taylor(self, s, order: int, side: str = "right") -> np.ndarray:
+    def taylor(self, s: Any, order: int, side: str = "right") -> np.ndarray:
         """Taylor coefficients q^(k)(s)/k!, k = 0..order; (len(s), order+1, N).
 
         s is clipped to [0, 1]; at a waypoint, ``side`` picks the piece

@@ -1,0 +1,20 @@
+"""Files: sampled trajectories and waypoints in (no dynamics), the feed-forward out.
+Names load on first use."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from .._lazy import lazy_namespace
+
+if TYPE_CHECKING:
+    from .export import FEEDFORWARD, OUTPUT_ONLY, export_feedforward, feedforward
+    from .files import load_trajectory, read_joint_vectors
+
+_EXPORTS = {
+    "FEEDFORWARD": "export", "OUTPUT_ONLY": "export", "export_feedforward": "export",
+    "feedforward": "export", "load_trajectory": "files", "read_joint_vectors": "files",
+}
+_MODULES = ("export", "files")
+__all__ = sorted(_EXPORTS)
+__getattr__, __dir__ = lazy_namespace(__name__, globals(), _EXPORTS, _MODULES)

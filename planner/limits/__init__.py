@@ -1,0 +1,30 @@
+"""The limit check: admissible ranges, one evaluation per trajectory (elastic and rigid model
+from the same derivatives), peak refinement, the report, and the interpolation uncertainty of
+sampled trajectories. Names load on first use."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from .._lazy import lazy_namespace
+
+if TYPE_CHECKING:
+    from .check import MIN_RATE, AtRest, add_rigid_model, check_at_rest, check_grid, check_limits
+    from .evaluation import CHUNK, Evaluation, evaluate, signals
+    from .peaks import violation_intervals
+    from .ranges import QUANTITIES, AdmissibleRange, admissible_ranges
+    from .report import LimitCheck, LimitReport, Uncertainty
+    from .uncertainty import UNCERTAINTY, interpolation_uncertainty
+
+_EXPORTS = {
+    "MIN_RATE": "check", "AtRest": "check", "add_rigid_model": "check", "check_at_rest": "check",
+    "check_grid": "check", "check_limits": "check",
+    "CHUNK": "evaluation", "Evaluation": "evaluation", "evaluate": "evaluation", "signals": "evaluation",
+    "violation_intervals": "peaks",
+    "QUANTITIES": "ranges", "AdmissibleRange": "ranges", "admissible_ranges": "ranges",
+    "LimitCheck": "report", "LimitReport": "report", "Uncertainty": "report",
+    "UNCERTAINTY": "uncertainty", "interpolation_uncertainty": "uncertainty",
+}
+_MODULES = ("check", "evaluation", "peaks", "ranges", "report", "uncertainty")
+__all__ = sorted(_EXPORTS)
+__getattr__, __dir__ = lazy_namespace(__name__, globals(), _EXPORTS, _MODULES)

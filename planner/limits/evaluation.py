@@ -1,0 +1,97 @@
+"""One evaluation of a trajectory: derivatives once, the elastic and the rigid model from them.
+
+At a set of sample times the derivatives of q are computed once, to the order K =
+robot.required_order the elastic model needs; the elastic inverse dynamics uses all of them and
+the rigid model (theta = N q, rotor terms kept) the first three orders of the same array. Samples
+are processed in chunks of CHUNK (bounded working memory). This is the planner's only loop over
+``dynamics.inverse_dynamics``: the limit check, its peak refinement, the interpolation
+uncertainty of sampled files and the feed-forward export all evaluate through it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Callable
+
+import numpy as np
+
+from dynamics.inverse import InverseDynamicsResult, inverse_dynamics
+
+if TYPE_CHECKING:
+    from dynamics.robot import ElasticRobot
+
+__all__ = ["CHUNK", "Derivatives", "Evaluation", "evaluate", "rigid_model", "signals", "signals_of"]
+
+CHUNK = 10_000  # samples per inverse-dynamics call (bounds the working memory)
+
+#: (t [s], order) -> derivatives (len(t), order+1, N) [rad/s^k], e.g. ``trajectory.derivatives``
+Derivatives = Callable[[np.ndarray, int], np.ndarray]
+
+
+def signals_of(result: InverseDynamicsResult, q: np.ndarray) -> dict[str, np.ndarray]:
+    """The limited quantities of one result as {quantity: (T, N)} (``ranges.QUANTITIES``)."""
+    return {
+        "motor_torque": np.asarray(result.tau),
+        "motor_velocity": np.asarray(result.theta_dot),
+        "spring_torque": np.asarray(result.u),
+        "deflection": np.asarray(result.deflection),
+        "position": q,
+    }
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """The dynamics at sample times ``t`` (T,) [s]: ``motion`` (T, 3, N) holds q, q_dot,
+    q_ddot [rad, rad/s, rad/s^2]; ``elastic`` and ``rigid`` the inverse-dynamics results (None
+    where that model was not asked for)."""
+
+    t: np.ndarray
+    motion: np.ndarray
+    elastic: InverseDynamicsResult | None
+    rigid: InverseDynamicsResult | None
+
+    def signals(self, model: str = "elastic") -> dict[str, np.ndarray]:
+        """{quantity: (T, N)} of the ``"elastic"`` or ``"rigid"`` model."""
+        return signals_of(getattr(self, model), self.motion[:, 0])
+
+
+def _join(parts: list[InverseDynamicsResult]) -> InverseDynamicsResult:
+    if len(parts) == 1:
+        return parts[0]
+    joined = {f.name: np.concatenate([getattr(p, f.name) for p in parts])
+              for f in dataclasses.fields(parts[0]) if f.name != "rigid"}
+    return dataclasses.replace(parts[0], **joined)
+
+
+def evaluate(robot: ElasticRobot, derivatives: Derivatives, t: np.ndarray, *,
+             elastic: bool = True, rigid: bool = False) -> Evaluation:
+    """Evaluate ``derivatives`` at ``t`` once (order K if ``elastic``, else 2) and run the
+    elastic and/or the rigid model on that array, CHUNK samples at a time."""
+    t = np.asarray(t, dtype=float)
+    order = robot.required_order if elastic else 2
+    motion, elastic_parts, rigid_parts = [], [], []
+    for start in range(0, max(len(t), 1), CHUNK):
+        qd = derivatives(t[start:start + CHUNK], order)
+        motion.append(qd[:, :3])
+        if elastic:
+            elastic_parts.append(inverse_dynamics(robot.model, qd))
+        if rigid:
+            rigid_parts.append(inverse_dynamics(robot.model, qd[:, :3], rigid=True))
+    return Evaluation(t, np.concatenate(motion), _join(elastic_parts) if elastic else None,
+                      _join(rigid_parts) if rigid else None)
+
+
+def rigid_model(robot: ElasticRobot, motion: np.ndarray) -> InverseDynamicsResult:
+    """The rigid model on given q, q_dot, q_ddot samples ``motion`` (T, 3, N), in chunks (the
+    rigid column of a report whose elastic part was computed without it)."""
+    return _join([inverse_dynamics(robot.model, motion[start:start + CHUNK], rigid=True)
+                  for start in range(0, max(len(motion), 1), CHUNK)])
+
+
+def signals(robot: ElasticRobot, qd: np.ndarray, *, rigid: bool = False) -> dict[str, np.ndarray]:
+    """The inverse dynamics of the derivative samples ``qd`` (T, K+1, N) as {quantity: (T, N)}."""
+    qd = np.asarray(qd, dtype=float)
+    return evaluate(robot, lambda index, order: qd[index.astype(int), :order + 1],
+                    np.arange(len(qd)), elastic=not rigid, rigid=rigid).signals(
+                        "rigid" if rigid else "elastic")

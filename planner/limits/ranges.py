@@ -1,0 +1,83 @@
+"""What the limit check compares: the limited quantities and their admissible ranges.
+
+For every joint i and quantity x the check measures the *utilisation*
+
+    rho(t) = |x(t) - c| / h,
+
+the distance from the centre c of the admissible range in units of its half width h
+(c = 0, h = limit for the symmetric limits |tau| <= tau_max [Nm], |theta_dot| <= omega_max
+[rad/s], |u| <= u_max [Nm], |q - theta/N| <= delta_max [rad]; c, h from
+[joint_lower, joint_upper] [rad] for q). A quantity passes when max_t rho <= 1 - margin (joint
+ranges are hard geometric limits and take no margin).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from .._validate import margin_fraction
+
+if TYPE_CHECKING:
+    from dynamics.robot import ElasticRobot
+
+__all__ = ["LIMIT_ATTRIBUTE", "QUANTITIES", "AdmissibleRange", "admissible_ranges"]
+
+#: quantity -> (unit, label); the order is the order of the report
+QUANTITIES: dict[str, tuple[str, str]] = {
+    "motor_torque": ("Nm", "motor torque"),
+    "motor_velocity": ("rad/s", "motor velocity"),
+    "spring_torque": ("Nm", "spring torque"),
+    "deflection": ("rad", "deflection"),
+    "position": ("rad", "joint position"),
+}
+#: quantity -> the ElasticRobot attribute (N,) holding its limit (positions: the joint range)
+LIMIT_ATTRIBUTE = {
+    "motor_torque": "max_motor_torque",
+    "motor_velocity": "max_motor_velocity",
+    "spring_torque": "max_joint_torque",
+    "deflection": "max_deflection",
+}
+
+
+@dataclass(frozen=True)
+class AdmissibleRange:
+    """Admissible range of one quantity for all joints: centre c, half width h (N,) in the
+    quantity's unit, and the allowed utilisation 1 - margin (1 for positions)."""
+
+    quantity: str
+    centre: np.ndarray
+    half: np.ndarray
+    allowed: float
+
+    def utilization(self, x: np.ndarray) -> np.ndarray:
+        """rho = |x - c| / h for values x (..., N)."""
+        return np.abs(x - self.centre) / self.half
+
+    def limit(self, joint: int, value: float) -> float:
+        """The nominal limit of ``joint`` on the side of ``value`` (a magnitude, or for
+        positions the bound itself)."""
+        if self.quantity == "position":
+            return float(self.centre[joint] + np.copysign(self.half[joint], value - self.centre[joint]))
+        return float(self.half[joint])
+
+
+def admissible_ranges(robot: ElasticRobot, margin: float = 0.0) -> list[AdmissibleRange]:
+    """The ranges the check compares against, in QUANTITIES order; joints without a limit get
+    h = inf. ``margin`` is a fraction in [0, 1)."""
+    margin = margin_fraction(margin)
+    n = robot.num_joints
+    ranges = []
+    for quantity, attribute in LIMIT_ATTRIBUTE.items():
+        limit = np.asarray(getattr(robot, attribute), dtype=float).reshape(n)
+        half = np.where(np.isfinite(limit) & (limit > 0), limit, np.inf)
+        ranges.append(AdmissibleRange(quantity, np.zeros(n), half, 1.0 - margin))
+    lower = np.asarray(robot.joint_lower, dtype=float).reshape(n)
+    upper = np.asarray(robot.joint_upper, dtype=float).reshape(n)
+    bounded = np.isfinite(lower) & np.isfinite(upper) & (upper > lower)
+    centre = np.where(bounded, 0.5 * (lower + upper), 0.0)
+    half = np.where(bounded, 0.5 * (upper - lower), np.inf)
+    ranges.append(AdmissibleRange("position", centre, half, 1.0))
+    return ranges

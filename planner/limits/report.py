@@ -1,0 +1,178 @@
+"""The limit report: one :class:`LimitCheck` per joint and limited quantity, and the grid data.
+
+A "check" in this toolkit is always the limit check of a trajectory: ``check_limits`` makes a
+:class:`LimitReport`, whose :meth:`LimitReport.check` is the entry of one joint and quantity.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from .ranges import QUANTITIES
+
+if TYPE_CHECKING:
+    from dynamics.inverse import InverseDynamicsResult
+
+__all__ = ["LimitCheck", "LimitReport", "Uncertainty"]
+
+
+@dataclass(frozen=True)
+class LimitCheck:
+    """One joint and quantity: peak, its time [s], the limit, headroom and violations.
+
+    ``peak`` is the signed value where the utilisation is largest, in ``unit``; ``limit`` is
+    the nominal magnitude (for positions: the bound on the side of the peak);
+    ``margin_percent`` = 100 (1 - rho_peak) is the headroom to the nominal limit;
+    ``allowed_percent`` = 100 (1 - margin) (100 for positions); ``violations`` are the
+    intervals [t0, t1] [s] where the allowed utilisation is exceeded; ``rigid_peak`` is the
+    rigid model's peak of the same quantity (None where the rigid model was not evaluated).
+    """
+
+    joint: str
+    quantity: str
+    unit: str
+    peak: float
+    time: float
+    limit: float
+    margin_percent: float
+    allowed_percent: float
+    violations: list[tuple[float, float]]
+    rigid_peak: float | None
+
+    @property
+    def utilization(self) -> float:
+        """Peak utilisation relative to the allowed value (> 1: violated)."""
+        return (100.0 - self.margin_percent) / self.allowed_percent
+
+    @property
+    def feasible(self) -> bool:
+        return not self.violations
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "joint": self.joint,
+            "quantity": self.quantity,
+            "unit": self.unit,
+            "peak": self.peak,
+            "time": self.time,
+            "limit": self.limit,
+            "margin_percent": self.margin_percent,
+            "violations": [[t0, t1] for t0, t1 in self.violations],
+            "rigid_peak": self.rigid_peak,
+        }
+
+
+@dataclass(frozen=True)
+class Uncertainty:
+    """Interpolation uncertainty of a sampled trajectory: the largest difference ``value``
+    (a fraction of the limit, or of the value where that is larger) between two admissible
+    interpolants in the limited quantities, and ``compared`` (which two)."""
+
+    value: float
+    compared: str
+
+
+@dataclass
+class LimitReport:
+    """Result of ``check_limits``.
+
+    ``t`` (T,) [s] is the check grid; ``motion`` (T, 3, N) holds q, q_dot, q_ddot there;
+    ``elastic`` and ``rigid`` are the inverse-dynamics results on it (``rigid`` None when the
+    rigid model was not evaluated: ``check_limits(..., rigid=False)``); ``samples`` counts the
+    elastic samples including the peak refinement; ``uncertainty`` is set for sampled
+    trajectories (files). ``tail`` [s] was evaluated after ``duration`` [s], on a grid of at
+    least ``rate`` [Hz]; ``margin`` is the fraction of each motor/spring limit held back.
+    """
+
+    robot: str
+    joints: list[str]
+    duration: float
+    tail: float
+    rate: float
+    margin: float
+    checks: list[LimitCheck]
+    t: np.ndarray
+    motion: np.ndarray
+    elastic: InverseDynamicsResult
+    rigid: InverseDynamicsResult | None
+    samples: int = 0
+    notes: list[str] = field(default_factory=list)
+    uncertainty: Uncertainty | None = None
+
+    @property
+    def q(self) -> np.ndarray:
+        """Joint positions (T, N) [rad] on :attr:`t`."""
+        return self.motion[:, 0]
+
+    @property
+    def feasible(self) -> bool:
+        return all(c.feasible for c in self.checks)
+
+    @property
+    def worst(self) -> LimitCheck:
+        """The check with the largest utilisation relative to its allowed value."""
+        return max(self.checks, key=lambda c: c.utilization)
+
+    @property
+    def violated(self) -> list[LimitCheck]:
+        return [c for c in self.checks if not c.feasible]
+
+    def check(self, joint: str, quantity: str) -> LimitCheck:
+        """The entry of ``joint`` and ``quantity`` (a key of ``QUANTITIES``)."""
+        for c in self.checks:
+            if c.joint == joint and c.quantity == quantity:
+                return c
+        raise KeyError(f"no {quantity} check for joint {joint}")
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "feasible": self.feasible,
+            "robot": self.robot,
+            "duration": self.duration,
+            "tail": self.tail,
+            "rate": self.rate,
+            "margin": self.margin,
+            "joints": list(self.joints),
+            "checks": [c.to_dict() for c in self.checks],
+            "notes": list(self.notes),
+        }
+
+    def summary(self) -> str:
+        """One line: feasible, or the worst violation."""
+        if self.feasible:
+            w = self.worst
+            return (f"FEASIBLE: smallest headroom {w.margin_percent:.1f} % "
+                    f"({w.joint} {QUANTITIES[w.quantity][1]})")
+        parts = [f"{c.joint} {QUANTITIES[c.quantity][1]} {100 - c.margin_percent:.1f} % of limit "
+                 f"at {c.time:.4f} s" for c in self.violated]
+        return f"VIOLATED ({len(parts)} of {len(self.checks)} checks): " + "; ".join(parts)
+
+    def table(self) -> str:
+        """Readable table: one row per joint and quantity."""
+        head = (f"robot {self.robot}: trajectory {self.duration:.4g} s (+{self.tail:.3g} s tail), "
+                f"grid {self.rate:.0f} Hz + peak refinement, margin {100 * self.margin:.3g} %"
+                + (f" (violation: above {100 * (1 - self.margin):.3g} % of a motor/spring limit)"
+                   if self.margin else ""))
+        columns = ("joint", "quantity", "peak", "at [s]", "limit", "headroom", "rigid peak",
+                   "violations")
+        rows = [columns] + [
+            (c.joint, QUANTITIES[c.quantity][1], f"{c.peak:.5g} {c.unit}", f"{c.time:.4f}",
+             f"{c.limit:.5g}", f"{c.margin_percent:.1f} %",
+             "-" if c.rigid_peak is None else f"{c.rigid_peak:.5g}",
+             _format_intervals(c.violations) if c.violations else "-")
+            for c in self.checks]
+        widths = [max(len(r[k]) for r in rows) for k in range(len(columns))]
+        lines = ["  ".join(s.ljust(w) for s, w in zip(r, widths)).rstrip() for r in rows]
+        lines.insert(1, "  ".join("-" * w for w in widths))
+        return "\n".join([head, *self.notes, "", *lines, "", self.summary()])
+
+    def __str__(self) -> str:
+        return self.table()
+
+
+def _format_intervals(intervals: list[tuple[float, float]], shown: int = 3) -> str:
+    text = ", ".join(f"[{a:.4f}, {b:.4f}]" for a, b in intervals[:shown])
+    return text + (f" +{len(intervals) - shown} more" if len(intervals) > shown else "")

@@ -1,0 +1,24 @@
+"""Fastest feasible plans: trajectory families over a time scale, the search, ``plan``.
+Names load on first use (the search function is ``planner.planning.search.search``: the
+package attribute ``search`` is its module)."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from .._lazy import lazy_namespace
+
+if TYPE_CHECKING:
+    from .families import PLAN_SMOOTHING, Family, link_side_limits
+    from .request import METHODS, plan
+    from .search import MAX_EVALUATIONS, Candidate, InfeasibleError, Plan, SearchError
+
+_EXPORTS = {
+    "PLAN_SMOOTHING": "families", "Family": "families", "link_side_limits": "families",
+    "METHODS": "request", "plan": "request",
+    "MAX_EVALUATIONS": "search", "Candidate": "search", "InfeasibleError": "search", "Plan": "search",
+    "SearchError": "search",
+}
+_MODULES = ("families", "request", "search")
+__all__ = sorted(_EXPORTS)
+__getattr__, __dir__ = lazy_namespace(__name__, globals(), _EXPORTS, _MODULES)
