@@ -159,6 +159,7 @@ def test_requests_the_library_refuses_are_bad_input(run):
     assert_bad_input(run("plan", "--robot", "planar2", "--goal", "1,1", "--start", "1,1"), ["goal equals"])
 
 
+@pytest.mark.slow
 def test_exit_statuses_in_a_subprocess(files):
     ok = subprocess_run("check", files / "slow.csv", "--robot", "planar2")
     assert ok.returncode == 0 and "FEASIBLE" in ok.stdout, ok.stderr
@@ -168,6 +169,7 @@ def test_exit_statuses_in_a_subprocess(files):
     assert "limit-check" in subprocess_run("--help").stdout
 
 
+@pytest.mark.slow
 def test_installed_script(files):
     script = shutil.which("limit-check", path=str(Path(sys.executable).parent))
     if script is None:

@@ -28,7 +28,7 @@ def play(robot, trajectory, duration: float, rigid: bool = False) -> float:
     return float(np.max(np.abs(sol.y[: robot.num_joints].T - trajectory.derivatives(t_eval, 0)[:, 0])))
 
 
-@pytest.mark.parametrize("name", ["planar2", "arm3", "lbr2"])
+@pytest.mark.parametrize("name", ["planar2", "arm3", pytest.param("lbr2", marks=pytest.mark.slow)])
 def test_fastest_plan_is_tracked_by_the_simulated_elastic_robot(name):
     robot = models.load(name)
     goal = np.full(robot.num_joints, 1.0)

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import os
 import struct
+import subprocess
+import sys
 
 import matplotlib.image
 import numpy as np
@@ -34,7 +37,7 @@ def planar2_report():
                                 margin=0.1)
 
 
-@pytest.mark.parametrize("name", ["planar2", "lbr2"])
+@pytest.mark.parametrize("name", ["planar2", pytest.param("lbr2", marks=pytest.mark.slow)])
 def test_png_has_four_columns_per_joint(tmp_path, name):
     robot = models.load(name)
     n = robot.num_joints
@@ -87,3 +90,19 @@ def test_plot_needs_png(tmp_path, planar2_report):
     with pytest.raises(ValueError, match="must end in .png"):
         plotting.plot_report(planar2_report, tmp_path / "limits.jpg")
     assert not (tmp_path / "limits.jpg").exists()
+
+
+def test_importing_plotting_chooses_no_backend(tmp_path, planar2_report):
+    """No matplotlib.use() on import and no pyplot: the caller's backend stays as it is, and a
+    PNG is written with any backend (here without MPLBACKEND)."""
+    code = ("import sys, matplotlib\n"
+            "calls = []\n"
+            "matplotlib.use = lambda *a, **k: calls.append(a)\n"
+            "import planner.plotting\n"
+            "print(calls, 'matplotlib.pyplot' in sys.modules)")
+    env = {k: v for k, v in os.environ.items() if k != "MPLBACKEND"}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
+                         timeout=120, check=True).stdout
+    assert out.split() == ["[]", "False"], out
+    path = plotting.plot_report(planar2_report, tmp_path / "r.png")
+    assert png_size(path)[0] > 200

@@ -122,7 +122,7 @@ def path_parameter_profile(gridpoints: np.ndarray, path_velocity: np.ndarray) ->
 
 
 def _parametrize(path: WaypointPath, v: np.ndarray, a: np.ndarray, torque: np.ndarray | None,
-                 robot: Any, gridpoints: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+                 robot: ElasticRobot | None, gridpoints: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
     """TOPP-RA rest-to-rest: gridpoints and sdot there."""
     constraints = [toppra.constraint.JointVelocityConstraint(v),
                    toppra.constraint.JointAccelerationConstraint(a)]
@@ -147,7 +147,7 @@ def _box_widths(duration: float, boxes: int, smoothing_time: float | None) -> np
 
 
 def _peak_ratios(trajectory: PathMotion, v: np.ndarray, a: np.ndarray, torque: np.ndarray | None,
-                 robot: Any) -> dict[str, float]:
+                 robot: ElasticRobot | None) -> dict[str, float]:
     """Peak |qdot|/v, |qddot|/a (and |tau|/torque) over a dense sample."""
     t = np.union1d(np.linspace(0.0, trajectory.duration, PEAK_SAMPLES), trajectory.breakpoints)
     d = trajectory.derivatives(t, 2)

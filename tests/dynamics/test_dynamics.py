@@ -148,6 +148,7 @@ def simulate_tracking_error(robot, torques_from, duration: float = 2.0, rtol: fl
     return float(np.max(np.abs(sol.y[: robot.num_joints].T - qd(t_eval, 0)[:, 0])))
 
 
+@pytest.mark.slow
 def test_elastic_torques_make_the_simulated_robot_follow_the_path(random_arms):
     """Forward simulation of the rotor plant driven by the computed tau(t), started in the state
     the solution gives at t = 0, with exactly ``required_order`` derivatives: the links follow

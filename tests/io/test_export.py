@@ -22,6 +22,7 @@ def lbr2_plan(robots):
     return planner.plan(robots["lbr2"], GOALS["lbr2"], method="ruckig")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("rate", [1000.0, 4000.0])
 def test_exported_feasible_plan_rechecks_feasible(robots, lbr2_plan, tmp_path, rate):
     robot = robots["lbr2"]
@@ -38,6 +39,7 @@ def test_exported_feasible_plan_rechecks_feasible(robots, lbr2_plan, tmp_path, r
     assert np.abs(at_zero - start).max() < 0.01 * np.min(robot.max_motor_torque)
 
 
+@pytest.mark.slow
 def test_q_only_export_is_refused_not_ringing(robots, lbr2_plan, tmp_path):
     robot = robots["lbr2"]
     ff = io.feedforward(robot, lbr2_plan.trajectory, rate=1000.0, tail=lbr2_plan.report.tail)
@@ -68,3 +70,32 @@ def test_export_writes_exactly_the_given_path(robots, tmp_path):
         assert list(z["joint_names"]) == ["j1", "j2"]
     with pytest.raises(OSError, match="cannot write export file .*nodir"):
         io.export_feedforward(tmp_path / "nodir" / "ff.csv", robot, motion)
+
+
+def test_export_reuses_the_check_on_the_same_grid(robots, tmp_path, monkeypatch):
+    """A file checked and exported at its own rate: the export takes the report's arrays (no
+    dynamics runs), equal to the inverse dynamics of the file's interpolant at t = k / rate."""
+    robot = robots["planar2"]
+    motion = planner.filtered_step([0, 0], [0.5, 0.3], order=12, duration=0.5)
+    path = io.export_feedforward(tmp_path / "ff.csv", robot, motion, rate=1000.0) and tmp_path / "ff.csv"
+    sampled = io.load_trajectory(path, robot)
+    report = planner.check_limits(robot, sampled, rate=1000.0)
+
+    def forbidden(*args, **kwargs):
+        raise AssertionError("the export ran the inverse dynamics again")
+
+    with monkeypatch.context() as patch:
+        patch.setattr(limits.evaluation, "inverse_dynamics", forbidden)
+        data = io.export_feedforward(tmp_path / "again.npz", robot, sampled, rate=1000.0,
+                                     tail=report.tail, report=report)
+    t = np.arange(len(data["t"])) / 1000.0
+    assert np.array_equal(data["t"], t) and t[-1] == pytest.approx(sampled.duration)
+    reference = dynamics.inverse_dynamics(robot, sampled.derivatives(t, robot.required_order))
+    for name in ("theta", "theta_dot", "tau", "u"):
+        scale = np.abs(getattr(reference, name)).max()
+        np.testing.assert_allclose(data[name], getattr(reference, name), rtol=0, atol=1e-12 * scale)
+    # another rate is not on the grid: evaluated afresh
+    with monkeypatch.context() as patch:
+        patch.setattr(limits.evaluation, "inverse_dynamics", forbidden)
+        with pytest.raises(AssertionError, match="again"):
+            io.export_feedforward(tmp_path / "other.npz", robot, sampled, rate=700.0, report=report)

@@ -17,7 +17,7 @@ from .shared import GOALS, from_file, grid, peaks, signal_error, write_csv
 # interpolation of files that carry every derivative (item 1)
 
 
-@pytest.mark.parametrize("name", ["lbr2", "planar2", "arm3"])
+@pytest.mark.parametrize("name", [pytest.param("lbr2", marks=pytest.mark.slow), "planar2", "arm3"])
 @pytest.mark.parametrize("rate", [1000.0, 10000.0])
 def test_hermite_reproduces_a_smooth_trajectory(robots, name, rate, tmp_path):
     """All derivatives to K at 1 and 10 kHz: the dynamics between the samples equals the
@@ -221,3 +221,25 @@ def test_bad_waypoint_files(tmp_path, content, words):
         io.read_joint_vectors(tmp_path / "w.csv", ["j1", "j2"])
     for word in words:
         assert word in str(err.value)
+
+
+# ---------------------------------------------------------------------------------------
+# reading runs no dynamics: the interpolation uncertainty is the check's
+
+
+def test_reading_a_file_runs_no_dynamics(robots, tmp_path, monkeypatch):
+    robot = robots["planar2"]
+    motion = planner.filtered_step([0, 0], [0.5, 0.3], order=12, duration=0.5)
+    t = grid(0.6, 1000.0)
+    path = write_csv(tmp_path / "m.csv", t, {"j1": motion.derivatives(t, 0)[:, 0, 0],
+                                             "j2": motion.derivatives(t, 0)[:, 0, 1]})
+
+    def forbidden(*args, **kwargs):
+        raise AssertionError("the inverse dynamics ran while reading a file")
+
+    with monkeypatch.context() as patch:
+        patch.setattr(limits.evaluation, "inverse_dynamics", forbidden)
+        sampled = io.load_trajectory(path, robot)
+    report = planner.check_limits(robot, sampled)  # the check measures the uncertainty
+    assert report.uncertainty.value == limits.interpolation_uncertainty(robot, sampled).value
+    assert report.uncertainty.value < 1e-3 and "spline" in report.uncertainty.compared

@@ -142,6 +142,7 @@ def kinked_motion(robot):
     return SplineMotion(t, q, robot.required_order + 1)
 
 
+@pytest.mark.slow
 def test_peak_at_kinks_is_an_evaluated_value(tmp_path):
     planar2 = models.load("planar2")
     motion = kinked_motion(planar2)
@@ -179,6 +180,7 @@ def brute_force_peaks(robot, motion, quantity):
     return peaks
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("extra_smoothness", [1, 0])
 def test_features_shorter_than_the_grid_step_are_found(extra_smoothness):
     planar2 = models.load("planar2")

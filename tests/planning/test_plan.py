@@ -54,18 +54,21 @@ def lbr2_plan(request, lbr2):
     return planner.plan(lbr2, GOAL, method=request.param, waypoints=waypoints)
 
 
+@pytest.mark.slow
 def test_plan_is_feasible_on_a_finer_grid(lbr2, lbr2_plan):
     assert lbr2_plan.report.feasible
     assert utilization(lbr2, lbr2_plan.trajectory) <= 1.0 + 1e-3
     np.testing.assert_allclose(lbr2_plan.trajectory.q_goal, GOAL)
 
 
+@pytest.mark.slow
 def test_plan_two_percent_faster_is_infeasible(lbr2, lbr2_plan):
     shorter = faster(lbr2, lbr2_plan, 0.98)
     assert shorter.duration == pytest.approx(0.98 * lbr2_plan.duration, rel=5e-3)
     assert utilization(lbr2, shorter) > 1.0
 
 
+@pytest.mark.slow
 def test_plan_result_is_the_inverse_dynamics_of_its_trajectory(lbr2, lbr2_plan):
     t = lbr2_plan.t
     assert np.diff(t).max() <= 1e-3 * (1 + 1e-9) and t[-1] >= lbr2_plan.duration
@@ -75,6 +78,7 @@ def test_plan_result_is_the_inverse_dynamics_of_its_trajectory(lbr2, lbr2_plan):
                                    rtol=1e-9, atol=1e-12)
 
 
+@pytest.mark.slow
 def test_margin_keeps_headroom():
     arm3 = models.load("arm3")
     goal = np.array([1.5, 1.0, -1.5])

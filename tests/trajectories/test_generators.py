@@ -272,6 +272,7 @@ def test_toppra_torque_limits_and_drivetrain_velocity():
     assert np.max(np.abs(tau) / torque) > 0.9
 
 
+@pytest.mark.slow
 def test_toppra_through_many_random_waypoints_stays_in_their_box():
     points = np.random.default_rng(12).uniform(-2, 2, (12, 7))
     traj = planner.toppra_trajectory(points, max_velocity=2.0, max_acceleration=8.0,
