@@ -141,24 +141,25 @@ _tolerance = _ranged(0.0, 1.0, False, "a fraction in (0, 1), e.g. 0.01 for 1 %")
 _duration = _ranged(0.0, np.inf, False, "a positive duration [s]")
 
 
+def _option(parser: argparse.ArgumentParser, flag: str, text: str, example: str, **kwargs: Any) -> None:
+    """Add option ``flag`` whose help is ``text`` followed by an example (every option has one)."""
+    parser.add_argument(flag, help=f"{text}, e.g. {example}", **kwargs)
+
+
 def _common(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--robot", required=True, metavar="NAME|YAML",
-                        help="a bundled model (lbr2, planar2, arm3, ...) or a robot YAML file, "
-                             "e.g. --robot lbr2 or --robot my_arm/robot.yaml")
-    parser.add_argument("--margin", type=_margin, default=0.0, metavar="FRACTION",
-                        help="safety margin in [0, 1): 0.1 allows 90 %% of every motor/spring "
-                             "limit (default 0), e.g. --margin 0.1")
-    parser.add_argument("--rate", type=_rate, default=1000.0, metavar="HZ",
-                        help=f"sampling rate in [{RATE_RANGE[0]:g}, {RATE_RANGE[1]:g}] Hz of --export and of the "
-                             f"check grid (default 1000); at most "
-                             f"{MAX_SAMPLES:,} samples over the motion, e.g. --rate 4000")
+    low, high = RATE_RANGE
+    _option(parser, "--robot", "a bundled model (lbr2, planar2, arm3, ...) or a robot YAML file",
+            "--robot lbr2 or --robot my_arm/robot.yaml", required=True, metavar="NAME|YAML")
+    _option(parser, "--margin", "safety margin in [0, 1): 0.1 allows 90 %% of every motor/spring "
+            "limit (default 0)", "--margin 0.1", type=_margin, default=0.0, metavar="FRACTION")
+    _option(parser, "--rate", f"sampling rate in [{low:g}, {high:g}] Hz of --export and of the check "
+            f"grid (default 1000); at most {MAX_SAMPLES:,} samples over the motion", "--rate 4000",
+            type=_rate, default=1000.0, metavar="HZ")
     parser.add_argument("--json", action="store_true", help="print JSON instead of a table (schema below)")
-    parser.add_argument("--export", metavar="OUT.csv|OUT.npz",
-                        help="write the feed-forward (q, derivatives, motor angle/velocity/torque, "
-                             "spring torque) at --rate, e.g. --export ff.npz")
-    parser.add_argument("--plot", metavar="OUT.png",
-                        help="plot motor torques and velocities, elastic beside rigid, with the "
-                             "limits, e.g. --plot motion.png")
+    _option(parser, "--export", "write the feed-forward (q, derivatives, motor angle/velocity/torque, "
+            "spring torque) at --rate", "--export ff.npz", metavar="OUT.csv|OUT.npz")
+    _option(parser, "--plot", "plot motor torques and velocities, elastic beside rigid, with the "
+            "limits", "--plot motion.png", metavar="OUT.png")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -176,28 +177,21 @@ def build_parser() -> argparse.ArgumentParser:
     plan = sub.add_parser("plan", help="plan the fastest feasible motion and check it",
                           formatter_class=formatter, description=PLAN_HELP, epilog=EPILOG)
     _common(plan)
-    plan.add_argument("--goal", metavar="Q1,Q2,...", help="goal joint positions [rad]; "
-                      "optional with --waypoints (then the last waypoint is the goal), e.g. "
-                      "--goal 1,0.5")
-    plan.add_argument("--start", metavar="Q1,Q2,...", help="start joint positions [rad] (default "
-                      "zeros), e.g. --start=-0.5,0")
-    plan.add_argument("--method", choices=("filtered_step", "ruckig", "toppra"),
-                      default="filtered_step", help="trajectory family (default filtered_step), "
-                      "e.g. --method ruckig")
-    plan.add_argument("--waypoints", metavar="FILE",
-                      help="CSV (one joint vector per row; a header row naming the joints maps "
-                           "the columns by name, without one by position) or NPY (M, N) of "
-                           "intermediate positions [rad]; needs --method toppra, e.g. "
-                           "--waypoints path.csv")
-    plan.add_argument("--order", type=_integer, default=16,
-                      help="filter order of filtered_step, above the robot's required derivative "
-                           "order (default 16), e.g. --order 20")
-    plan.add_argument("--tolerance", type=_tolerance, default=0.01, metavar="FRACTION",
-                      help="relative accuracy of the shortest duration, in (0, 1) (default 0.01), "
-                           "e.g. --tolerance 0.005")
-    plan.add_argument("--max-duration", type=_duration, default=120.0, metavar="S",
-                      help="give up beyond this duration [s], positive (default 120), e.g. "
-                           "--max-duration 10")
+    _option(plan, "--goal", "goal joint positions [rad]; optional with --waypoints (then the last "
+            "waypoint is the goal)", "--goal 1,0.5", metavar="Q1,Q2,...")
+    _option(plan, "--start", "start joint positions [rad] (default zeros)", "--start=-0.5,0",
+            metavar="Q1,Q2,...")
+    _option(plan, "--method", "trajectory family (default filtered_step)", "--method ruckig",
+            choices=("filtered_step", "ruckig", "toppra"), default="filtered_step")
+    _option(plan, "--waypoints", "CSV (one joint vector per row; a header row naming the joints "
+            "maps the columns by name, without one by position) or NPY (M, N) of intermediate "
+            "positions [rad]; needs --method toppra", "--waypoints path.csv", metavar="FILE")
+    _option(plan, "--order", "filter order of filtered_step, above the robot's required derivative "
+            "order (default 16)", "--order 20", type=_integer, default=16)
+    _option(plan, "--tolerance", "relative accuracy of the shortest duration, in (0, 1) (default "
+            "0.01)", "--tolerance 0.005", type=_tolerance, default=0.01, metavar="FRACTION")
+    _option(plan, "--max-duration", "give up beyond this duration [s], positive (default 120)",
+            "--max-duration 10", type=_duration, default=120.0, metavar="S")
     plan.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     return parser
 

@@ -13,7 +13,7 @@ adds it to a report afterwards, from the report's own q, q_dot, q_ddot.
 from __future__ import annotations
 
 import dataclasses
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Sequence
 
 import numpy as np
 
@@ -24,7 +24,7 @@ from ..trajectories.sampled import SampledTrajectory
 from .evaluation import Evaluation, evaluate, rigid_model
 from .peaks import JUMP, refined_peaks, sampled_peak, violation_intervals
 from .ranges import QUANTITIES, AdmissibleRange, admissible_ranges
-from .report import LimitCheck, LimitReport
+from .report import LimitCheck, LimitReport, Uncertainty
 from .uncertainty import interpolation_uncertainty
 
 if TYPE_CHECKING:
@@ -124,10 +124,7 @@ def check_limits(robot: ElasticRobot, trajectory: Trajectory, *, margin: float =
     uncertainty = None
     if isinstance(trajectory, SampledTrajectory):
         uncertainty = interpolation_uncertainty(robot, trajectory)
-    report = _check(robot, trajectory, margin, rate, tail, bool(refine), bool(rigid))
-    report.notes[:0] = notes
-    report.uncertainty = uncertainty
-    return report
+    return _check(robot, trajectory, margin, rate, tail, bool(refine), bool(rigid), notes, uncertainty)
 
 
 def _peaks(robot: ElasticRobot, trajectory: Any, evaluation: Evaluation, ranges: list[AdmissibleRange],
@@ -154,11 +151,13 @@ def _rigid_peaks(evaluation: Evaluation, ranges: list[AdmissibleRange],
 
 
 def _check(robot: ElasticRobot, trajectory: Any, margin: float, rate: float,
-           tail: float | None, refine: bool, rigid: bool) -> LimitReport:
-    """check_limits on validated arguments, at any grid ``rate`` (also below MIN_RATE)."""
+           tail: float | None, refine: bool, rigid: bool, notes: Sequence[str] = (),
+           uncertainty: Uncertainty | None = None) -> LimitReport:
+    """check_limits on validated arguments, at any grid ``rate`` (also below MIN_RATE);
+    ``notes`` come first in the report."""
     ranges = admissible_ranges(robot, margin)
     tail = default_tail(trajectory) if tail is None else float(tail)
-    t, notes = check_grid(robot, trajectory, float(trajectory.duration) + tail, rate)
+    t, grid_notes = check_grid(robot, trajectory, float(trajectory.duration) + tail, rate)
     grid = evaluate(robot, trajectory.derivatives, t, elastic=True, rigid=rigid)
     elastic = grid.signals("elastic")
     peaks, extra = _peaks(robot, trajectory, grid, ranges, "elastic") if refine else ({}, 0)
@@ -184,7 +183,7 @@ def _check(robot: ElasticRobot, trajectory: Any, margin: float, rate: float,
         robot=robot.name, joints=list(robot.joint_names), duration=float(trajectory.duration),
         tail=tail, rate=float(rate), margin=float(margin), checks=checks, t=t,
         motion=grid.motion, elastic=grid.elastic, rigid=grid.rigid, samples=len(t) + extra,
-        notes=notes)
+        notes=[*notes, *grid_notes], uncertainty=uncertainty)
 
 
 def add_rigid_model(robot: ElasticRobot, trajectory: Any, report: LimitReport, *,

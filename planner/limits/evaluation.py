@@ -82,16 +82,19 @@ def evaluate(robot: ElasticRobot, derivatives: Derivatives, t: np.ndarray, *,
                       _join(rigid_parts) if rigid else None)
 
 
+def _given(qd: np.ndarray) -> Derivatives:
+    """Derivative samples as a :data:`Derivatives` source over their indices."""
+    return lambda index, order: qd[index.astype(int), :order + 1]
+
+
 def rigid_model(robot: ElasticRobot, motion: np.ndarray) -> InverseDynamicsResult:
-    """The rigid model on given q, q_dot, q_ddot samples ``motion`` (T, 3, N), in chunks (the
-    rigid column of a report whose elastic part was computed without it)."""
-    return _join([inverse_dynamics(robot.model, motion[start:start + CHUNK], rigid=True)
-                  for start in range(0, max(len(motion), 1), CHUNK)])
+    """The rigid model on given q, q_dot, q_ddot samples ``motion`` (T, 3, N) (the rigid
+    column of a report whose elastic part was computed without it)."""
+    return evaluate(robot, _given(motion), np.arange(len(motion)), elastic=False, rigid=True).rigid
 
 
 def signals(robot: ElasticRobot, qd: np.ndarray, *, rigid: bool = False) -> dict[str, np.ndarray]:
     """The inverse dynamics of the derivative samples ``qd`` (T, K+1, N) as {quantity: (T, N)}."""
     qd = np.asarray(qd, dtype=float)
-    return evaluate(robot, lambda index, order: qd[index.astype(int), :order + 1],
-                    np.arange(len(qd)), elastic=not rigid, rigid=rigid).signals(
-                        "rigid" if rigid else "elastic")
+    return evaluate(robot, _given(qd), np.arange(len(qd)), elastic=not rigid,
+                    rigid=rigid).signals("rigid" if rigid else "elastic")

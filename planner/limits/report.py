@@ -6,7 +6,7 @@ A "check" in this toolkit is always the limit check of a trajectory: ``check_lim
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -52,17 +52,10 @@ class LimitCheck:
         return not self.violations
 
     def to_dict(self) -> dict[str, Any]:
-        return {
-            "joint": self.joint,
-            "quantity": self.quantity,
-            "unit": self.unit,
-            "peak": self.peak,
-            "time": self.time,
-            "limit": self.limit,
-            "margin_percent": self.margin_percent,
-            "violations": [[t0, t1] for t0, t1 in self.violations],
-            "rigid_peak": self.rigid_peak,
-        }
+        """The JSON entry: every field but ``allowed_percent``, violations as [t0, t1] lists."""
+        data = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "allowed_percent"}
+        data["violations"] = [[t0, t1] for t0, t1 in self.violations]
+        return data
 
 
 @dataclass(frozen=True)

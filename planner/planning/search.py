@@ -31,6 +31,7 @@ from ..trajectories.base import Trajectory
 from .families import Family
 
 if TYPE_CHECKING:
+    from dynamics.inverse import InverseDynamicsResult
     from dynamics.robot import ElasticRobot
 
 __all__ = ["MAX_EVALUATIONS", "Candidate", "InfeasibleError", "Plan", "SearchError", "explain",
@@ -83,7 +84,7 @@ class Plan:
         return self.report.t
 
     @property
-    def result(self) -> Any:
+    def result(self) -> InverseDynamicsResult:
         """Elastic inverse-dynamics result on :attr:`t`."""
         return self.report.elastic
 
