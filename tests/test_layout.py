@@ -148,3 +148,16 @@ def test_public_entry_points_load_lazily():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT,
                          timeout=120, check=True).stdout
     assert out.strip() == "[]", out
+
+
+def test_readme_layout_names_every_module():
+    """The README's layout block lists every module of the packages, and nothing else."""
+    text = (ROOT / "README.md").read_text()
+    block = text[text.index("## Layout"):]
+    block = block[block.index("```") + 3:]
+    block = block[:block.index("```")]
+    listed = {word for word in block.replace("/", " ").split() if word.endswith(".py")}
+    files = {path.name for path in MODULES.values()}
+    tests = {path.name for path in (ROOT / "tests").glob("test_*.py")}
+    assert files - listed == set(), f"modules missing from the README layout: {sorted(files - listed)}"
+    assert listed - files - tests == set(), f"README layout names no such module: {sorted(listed - files - tests)}"
