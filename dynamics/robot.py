@@ -8,47 +8,50 @@ See the README for the YAML format and its conventions.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 
 import numpy as np
 import yaml
-from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import MultibodyForces_
 
+from .description import SUPPORTED_JOINTS, Description, frame_names, load_description
+from .errors import InputError
 from .model import ChainModel, extract_chain
+from .payload import Payload, make_payload
 from .structure import analyse
+from .values import number
 
-__all__ = ["ElasticRobot"]
+__all__ = ["ElasticRobot", "parse_description"]
 
-_REQUIRED = ("name", "reduction", "stiffness", "rotor_inertia", "max_motor_torque", "max_motor_velocity")
-_OPTIONAL = ("rotor_axis", "max_joint_torque", "max_deflection")
-_TOP_LEVEL = ("description", "gravity", "joints")
-
-
-def _number(value) -> float | None:
-    """A finite float, or None.  Accepts numeric strings: YAML 1.1 reads ``1e-4`` (no dot) as text."""
-    if isinstance(value, bool):
-        return None
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        return None
-    return x if math.isfinite(x) else None
+_REQUIRED = ("name", "stiffness", "max_motor_torque", "max_motor_velocity")
+_DRIVE = ("reduction", "rotor_inertia")  # required unless the description's transmission gives them
+_OPTIONAL = _DRIVE + ("rotor_axis", "max_joint_torque", "max_deflection", "damping")
+_TOP_LEVEL = ("name", "description", "gravity", "joints", "payload")
+_PAYLOAD_KEYS = ("mass", "com", "inertia", "frame")
+_TRANSMISSION = {"reduction": "drake:gear_ratio", "rotor_inertia": "drake:rotor_inertia"}
 
 
 def _positive(where: str, key: str, value) -> float:
-    x = _number(value)
+    x = number(value)
     if x is None or x <= 0:
-        raise ValueError(f"{where}: '{key}' must be a positive number, got {value!r}")
+        raise InputError(f"{where}: '{key}' must be a positive number, got {value!r}")
+    return x
+
+
+def _non_negative(where: str, key: str, value) -> float:
+    x = number(value)
+    if x is None or x < 0:
+        raise InputError(f"{where}: '{key}' must be a number >= 0, got {value!r}")
     return x
 
 
 def _vector3(where: str, key: str, value) -> np.ndarray:
-    xs = [_number(x) for x in value] if isinstance(value, (list, tuple)) and len(value) == 3 else [None]
+    xs = [number(x) for x in value] if isinstance(value, (list, tuple)) and len(value) == 3 else [None]
     if None in xs:
-        raise ValueError(f"{where}: '{key}' must be a list of 3 finite numbers, got {value!r}")
+        raise InputError(f"{where}: '{key}' must be a list of 3 finite numbers, got {value!r}")
     return np.asarray(xs, dtype=float)
 
 
@@ -60,17 +63,19 @@ def _read_yaml(path: Path) -> dict:
     except (OSError, UnicodeDecodeError) as err:
         raise OSError(f"robot file '{path}' cannot be read: {err}") from None
     except yaml.YAMLError as err:
-        raise ValueError(f"{path}: not valid YAML: {str(err).splitlines()[0]}") from None
+        raise InputError(f"{path}: not valid YAML: {str(err).splitlines()[0]}") from None
     if not isinstance(data, dict):
-        raise ValueError(f"{path}: expected a mapping with keys {', '.join(_TOP_LEVEL)}")
+        raise InputError(f"{path}: expected a mapping with keys {', '.join(_TOP_LEVEL)}")
     unknown = set(data) - set(_TOP_LEVEL)
     if unknown:
-        raise ValueError(f"{path}: unknown key(s) {sorted(unknown)}; expected {', '.join(_TOP_LEVEL)}")
+        raise InputError(f"{path}: unknown key(s) {sorted(unknown)}; expected {', '.join(_TOP_LEVEL)}")
     if not isinstance(data.get("description"), str):
-        raise ValueError(f"{path}: 'description' must name the URDF or SDF file")
+        raise InputError(f"{path}: 'description' must name the URDF or SDF file")
+    if "name" in data and not (isinstance(data["name"], str) and data["name"].strip()):
+        raise InputError(f"{path}: 'name' must be a non-empty string, got {data['name']!r}")
     joints = data.get("joints")
     if not isinstance(joints, list) or not joints or not all(isinstance(j, dict) for j in joints):
-        raise ValueError(f"{path}: 'joints' must be a non-empty list of joint entries")
+        raise InputError(f"{path}: 'joints' must be a non-empty list of joint entries")
     return data
 
 
@@ -78,85 +83,130 @@ def _parse_joint(path: Path, index: int, entry: dict) -> dict:
     where = f"{path}: joint {index + 1}" + (f" '{entry['name']}'" if "name" in entry else "")
     missing = [k for k in _REQUIRED if k not in entry]
     if missing:
-        raise ValueError(f"{where}: missing {', '.join(missing)}")
+        raise InputError(f"{where}: missing {', '.join(missing)}")
     unknown = set(entry) - set(_REQUIRED) - set(_OPTIONAL)
     if unknown:
-        raise ValueError(f"{where}: unknown key(s) {sorted(unknown)}; expected {', '.join(_REQUIRED + _OPTIONAL)}")
+        raise InputError(f"{where}: unknown key(s) {sorted(unknown)}; expected "
+                         f"{', '.join(_REQUIRED + _OPTIONAL)}")
     if not isinstance(entry["name"], str):
-        raise ValueError(f"{where}: 'name' must be a string")
-    joint = {"name": entry["name"]}
-    for key in _REQUIRED[1:] + _OPTIONAL[1:]:
+        raise InputError(f"{where}: 'name' must be a string")
+    joint = {"name": entry["name"], "where": where}
+    for key in _REQUIRED[1:] + _DRIVE + ("max_joint_torque", "max_deflection"):
         joint[key] = _positive(where, key, entry[key]) if key in entry else math.nan
+    joint["damping"] = _non_negative(where, "damping", entry["damping"]) if "damping" in entry else None
     joint["rotor_axis"] = None
     if "rotor_axis" in entry:
         axis = _vector3(where, "rotor_axis", entry["rotor_axis"])
         if abs(np.linalg.norm(axis) - 1.0) > 1e-6:
-            raise ValueError(f"{where}: 'rotor_axis' must be a unit vector, got norm {np.linalg.norm(axis):.6g}")
+            raise InputError(f"{where}: 'rotor_axis' must be a unit vector, got norm {np.linalg.norm(axis):.6g}")
         joint["rotor_axis"] = axis
     return joint
 
 
+def _parse_payload(path: Path, entry) -> Payload:
+    where = f"{path}: payload"
+    if not isinstance(entry, dict):
+        raise InputError(f"{where} must be a mapping with keys {', '.join(_PAYLOAD_KEYS)}, got {entry!r}")
+    unknown = set(entry) - set(_PAYLOAD_KEYS)
+    if unknown:
+        raise InputError(f"{where}: unknown key(s) {sorted(unknown)}; expected {', '.join(_PAYLOAD_KEYS)}")
+    if "mass" not in entry:
+        raise InputError(f"{where}: missing mass")
+    return make_payload(str(path), entry["mass"], entry.get("com", (0.0, 0.0, 0.0)), entry.get("inertia"),
+                        entry.get("frame"))
+
+
+def _agree(a: float, b: float) -> bool:
+    return abs(a - b) <= 1e-9 * max(abs(a), abs(b))
+
+
+def _resolve_drive(source: Path, description: Path, joint: dict, read: Description) -> dict:
+    """The joint entry with reduction, rotor_inertia and damping from the YAML or the description;
+    a value given in both places must agree."""
+    joint = dict(joint)
+    name = joint["name"]
+    for key, table in (("reduction", read.gear_ratio), ("rotor_inertia", read.rotor_inertia)):
+        given, described = joint[key], table.get(name)
+        if described is None:
+            if math.isnan(given):
+                raise InputError(f"{joint['where']}: missing {key} (the YAML does not give it and "
+                                 f"{description.name} has no transmission {_TRANSMISSION[key]} for this joint)")
+        elif math.isnan(given):
+            joint[key] = described
+        elif not _agree(given, described):
+            raise InputError(f"{joint['where']}: {key} {given:g} in {source.name} differs from "
+                             f"{_TRANSMISSION[key]} {described:g} in {description.name}; give it in one place "
+                             f"or make both agree")
+    described = read.damping.get(name, 0.0)
+    if joint["damping"] is None:
+        joint["damping"] = described
+    elif described != 0.0 and not _agree(joint["damping"], described):
+        raise InputError(f"{joint['where']}: damping {joint['damping']:g} in {source.name} differs from "
+                         f"<dynamics damping> {described:g} in {description.name}; give it in one place "
+                         f"or make both agree")
+    return joint
+
+
 def parse_description(description: Path, gravity: np.ndarray) -> MultibodyPlant:
-    """Parse the description into a new plant and weld a floating root link to the world;
-    the plant is not finalized yet."""
-    if not description.is_file():
-        raise FileNotFoundError(f"robot description '{description}' not found")
-    if description.suffix.lower() not in (".urdf", ".sdf"):
-        raise ValueError(f"robot description '{description}' must be a .urdf or .sdf file")
-    plant = MultibodyPlant(time_step=0.0)
-    try:
-        instances = Parser(plant).AddModels(str(description))
-    except Exception as err:  # Drake raises RuntimeError with a long message
-        raise ValueError(f"{description}: Drake cannot parse it: {str(err).splitlines()[0]}") from None
-    children = {plant.get_joint(j).child_body().index() for j in plant.GetJointIndices()}
-    roots = [
-        plant.get_body(b)
-        for inst in instances
-        for b in plant.GetBodyIndices(inst)
-        if b not in children and b != plant.world_body().index()
-    ]
-    if len(roots) > 1:
-        names = ", ".join(b.name() for b in roots)
-        raise ValueError(f"{description}: more than one root link ({names}); expected one chain")
-    for root in roots:
-        plant.WeldFrames(plant.world_frame(), root.body_frame())
-    plant.mutable_gravity_field().set_gravity_vector(gravity)
-    return plant
+    """The description's plant as ``description.load_description`` builds it (transmissions
+    neutralised, root welded, gravity set), not finalized."""
+    return load_description(Path(description), np.asarray(gravity, dtype=float)).plant
 
 
 class ElasticRobot:
     """A robot with rigid links, linear joint springs and motor rotors on the carrier links.
 
-    Attributes: ``name``, ``source`` (YAML path), ``description`` (URDF/SDF path), ``plant`` (the
-    Drake MultibodyPlant of the rigid links), ``num_joints``, ``joint_names`` (base to tip),
+    Attributes: ``name`` (the YAML's ``name:``, default the file name), ``source`` (YAML path),
+    ``description`` (URDF/SDF path), ``plant`` (the Drake MultibodyPlant of the rigid links, with
+    the payloads, without reflected rotor inertia), ``num_joints``, ``joint_names`` (base to tip),
     per joint (N,) arrays ``reduction`` [-], ``stiffness`` [Nm/rad], ``rotor_inertia`` [kg m^2],
-    ``max_motor_torque`` [Nm], ``max_motor_velocity`` [rad/s], ``max_joint_torque`` [Nm] and
-    ``max_deflection`` [rad] (NaN where not given), ``joint_lower``/``joint_upper`` [rad],
-    ``gravity`` (3,) [m/s^2], ``rotor_axis`` (N, 3) unit axes in the carrier (parent) body frames;
-    ``model`` (the constant operators), ``S_zero``/``C_zero`` (the
+    ``damping`` [Nm s/rad], ``max_motor_torque`` [Nm], ``max_motor_velocity`` [rad/s],
+    ``max_joint_torque`` [Nm] and ``max_deflection`` [rad] (NaN where not given),
+    ``joint_lower``/``joint_upper`` [rad], ``gravity`` (3,) [m/s^2], ``rotor_axis`` (N, 3) unit axes
+    in the carrier (parent) body frames; ``payloads`` (``payload.Payload``), ``notes`` (what was
+    read from the description); ``model`` (the constant operators), ``S_zero``/``C_zero`` (the
     permanent zeros of eq. 29/30), ``joint_orders`` and ``required_order`` (``structure.py``).
     """
 
-    def __init__(self, source: Path, description: Path, gravity: np.ndarray, joints: list[dict]):
-        self.source = source
-        self.name = source.stem
-        self.description = description
-        self.gravity = gravity
-        self.plant = parse_description(description, gravity)
-        self.plant.Finalize()
+    def __init__(self, source: Path, description: Path, gravity: np.ndarray, joints: list[dict], *,
+                 name: str | None = None, payloads: tuple[Payload, ...] = ()):
+        self.source = Path(source)
+        self.name = name if name else self.source.stem
+        self.description = Path(description)
+        self.gravity = np.asarray(gravity, dtype=float)
+        self._entries = [dict(j) for j in joints]
         self.joint_names = [j["name"] for j in joints]
         if len(set(self.joint_names)) != len(self.joint_names):
-            raise ValueError(f"{source}: a joint is listed twice in {self.joint_names}")
-        drake_joints = [self._revolute(name) for name in self.joint_names]
-        self._check_all_joints_listed()
+            raise InputError(f"{source}: a joint is listed twice in {self.joint_names}")
+        read = load_description(self.description, self.gravity)
+        probe = read.plant
+        probe.Finalize()
+        for joint_name in self.joint_names:
+            self._revolute(probe, joint_name)
+        self._check_all_joints_listed(probe)
+        joints = [_resolve_drive(self.source, self.description, j, read) for j in joints]
         self.num_joints = len(joints)
 
         def column(key: str) -> np.ndarray:
             return np.array([j[key] for j in joints], dtype=float)
 
-        self.reduction, self.stiffness, self.rotor_inertia = (column(k) for k in _REQUIRED[1:4])
+        self.reduction, self.stiffness, self.rotor_inertia = (column(k) for k in ("reduction", "stiffness",
+                                                                                  "rotor_inertia"))
+        self.damping = column("damping")
         self.max_motor_torque, self.max_motor_velocity = column("max_motor_torque"), column("max_motor_velocity")
         self.max_joint_torque, self.max_deflection = column("max_joint_torque"), column("max_deflection")
+        self.payloads = tuple(self._place(probe, p) for p in payloads)
+        self.notes = list(read.notes)
+        if np.any(self.damping > 0):
+            self.notes.append("viscous joint damping d [Nm s/rad] "
+                              + ", ".join(f"{n} {d:g}" for n, d in zip(self.joint_names, self.damping) if d > 0)
+                              + ": u = H^T f + d qdot in the elastic model, -d qdot on Drake's joints")
+        if self.payloads or any(read.damping.get(n, 0.0) != d for n, d in zip(self.joint_names, self.damping)):
+            self.plant = self.build_plant()
+            self.plant.Finalize()
+        else:
+            self.plant = probe
+        drake_joints = [self.plant.GetJointByName(n) for n in self.joint_names]
         self.joint_lower = np.array([j.position_lower_limits()[0] for j in drake_joints])
         self.joint_upper = np.array([j.position_upper_limits()[0] for j in drake_joints])
         self.position_index = np.array([j.position_start() for j in drake_joints])
@@ -168,7 +218,7 @@ class ElasticRobot:
         self.model: ChainModel
         self.model, self.S_zero, self.C_zero = analyse(extract_chain(
             self.plant, drake_joints, list(self.rotor_axis),
-            self.reduction, self.stiffness, self.rotor_inertia,
+            self.reduction, self.stiffness, self.rotor_inertia, self.damping,
         ))
         self._context = self.plant.CreateDefaultContext()
 
@@ -179,25 +229,65 @@ class ElasticRobot:
         data = _read_yaml(path)
         gravity = _vector3(str(path), "gravity", data.get("gravity", [0.0, 0.0, -9.81]))
         joints = [_parse_joint(path, i, e) for i, e in enumerate(data["joints"])]
-        return cls(path, (path.parent / data["description"]).resolve(), gravity, joints)
+        payloads = (_parse_payload(path, data["payload"]),) if "payload" in data else ()
+        return cls(path, (path.parent / data["description"]).resolve(), gravity, joints,
+                   name=data.get("name"), payloads=payloads)
 
-    def _revolute(self, name: str):
-        if not self.plant.HasJointNamed(name):
-            known = [self.plant.get_joint(j).name() for j in self.plant.GetJointIndices()
-                     if self.plant.get_joint(j).num_positions() > 0]
-            raise ValueError(f"{self.source}: joint '{name}' is not in {self.description.name}; "
+    def build_plant(self) -> MultibodyPlant:
+        """A new, unfinalized plant of the description as this robot uses it: transmissions
+        neutralised, the robot's joint damping, the payloads welded, the root welded, gravity
+        (for plants that add bodies of their own, as the rotor plant does)."""
+        return load_description(self.description, self.gravity, damping=dict(zip(self.joint_names, self.damping)),
+                                payloads=self.payloads).plant
+
+    def with_payload(self, mass: float, com=(0.0, 0.0, 0.0), inertia=None, frame: str | None = None) -> "ElasticRobot":
+        """A new robot that also carries a payload (the original is unchanged).
+
+        mass [kg] > 0; com (3,) [m] its centre of mass in ``frame``; inertia (3, 3) [kg m^2] about
+        the centre of mass in the axes of ``frame`` (default zero: a point mass); frame the name of
+        a link or ``<frame>`` of the description (default: the tip link, the child link of the
+        last joint; a tree needs it named).  Payloads add up: a YAML payload stays.
+        """
+        payload = make_payload(f"{self.name}.with_payload", mass, com, inertia, frame)
+        return ElasticRobot(self.source, self.description, self.gravity, self._entries, name=self.name,
+                            payloads=self.payloads + (payload,))
+
+    def _place(self, plant: MultibodyPlant, payload: Payload) -> Payload:
+        """The payload with its frame checked, or the default tip frame filled in."""
+        if payload.frame is None:
+            bodies = [plant.GetJointByName(n).child_body() for n in self.joint_names]
+            carriers = {b.index() for n in self.joint_names
+                        for b in plant.GetBodiesWeldedTo(plant.GetJointByName(n).parent_body())}
+            tips = [b.name() for b in bodies if b.index() not in carriers]
+            if len(tips) != 1:
+                raise InputError(f"{self.source}: the robot has {len(tips)} tip links ({', '.join(tips)}); "
+                                 f"name the payload's frame")
+            return dataclasses.replace(payload, frame=tips[0])
+        frames = frame_names(plant)
+        if payload.frame not in frames:
+            raise InputError(f"{self.source}: payload frame '{payload.frame}' is not a frame of "
+                             f"{self.description.name}; its frames are {', '.join(frames)}")
+        return payload
+
+    @staticmethod
+    def _movable(plant: MultibodyPlant) -> list:
+        return [plant.get_joint(j) for j in plant.GetJointIndices() if plant.get_joint(j).num_positions() > 0]
+
+    def _revolute(self, plant: MultibodyPlant, name: str):
+        if not plant.HasJointNamed(name):
+            known = [j.name() for j in self._movable(plant)]
+            raise InputError(f"{self.source}: joint '{name}' is not in {self.description.name}; "
                              f"its movable joints are {', '.join(known)}")
-        joint = self.plant.GetJointByName(name)
+        joint = plant.GetJointByName(name)
         if joint.type_name() != "revolute":
-            raise ValueError(f"{self.source}: joint '{name}' is {joint.type_name()} in "
-                             f"{self.description.name}; only revolute joints can be elastic")
+            raise InputError(f"{self.source}: joint '{name}' is {joint.type_name()} in "
+                             f"{self.description.name}; {SUPPORTED_JOINTS}")
         return joint
 
-    def _check_all_joints_listed(self) -> None:
-        for index in self.plant.GetJointIndices():
-            joint = self.plant.get_joint(index)
-            if joint.num_positions() > 0 and joint.name() not in self.joint_names:
-                raise ValueError(f"{self.source}: joint '{joint.name()}' ({joint.type_name()}) of "
+    def _check_all_joints_listed(self, plant: MultibodyPlant) -> None:
+        for joint in self._movable(plant):
+            if joint.name() not in self.joint_names:
+                raise InputError(f"{self.source}: joint '{joint.name()}' ({joint.type_name()}) of "
                                  f"{self.description.name} has no drivetrain entry in the YAML")
 
     @property
@@ -234,5 +324,6 @@ class ElasticRobot:
         return out
 
     def __repr__(self) -> str:
+        payload = f", payloads={list(self.payloads)}" if self.payloads else ""
         return (f"ElasticRobot('{self.name}', joints={self.joint_names}, "
-                f"required_order={self.required_order})")
+                f"required_order={self.required_order}{payload})")

@@ -3,7 +3,9 @@
 This is the elastic-joint robot of eq. 2-5 without the gyrostat shortcut: rotor j is a rigid body
 spinning about ``rotor_axis_j`` on its carrier link, the spring and the gear act as generalized
 forces (``u_j = K_j (theta_j/N_j - q_j)`` on joint j, ``tau_j - u_j/N_j`` on rotor j), and Drake
-computes everything else (mass matrix, Coriolis, gravity).  The rotor's mass and inertia are
+computes everything else (mass matrix, Coriolis, gravity, the joint damping ``-d qdot`` of the
+description, payloads).  It is built from ``robot.build_plant()``: like the robot's plant it
+never carries the reflected inertia N^2 I of the description's transmissions.  The rotor's mass and inertia are
 lumped into the carrier link in the description, so here they are taken out of the carrier
 again and given to the rotor body.  Used to verify ``inverse_dynamics`` and to simulate.
 """
@@ -25,7 +27,7 @@ from pydrake.multibody.tree import (
 from scipy.integrate import solve_ivp
 
 from .model import _frame_with_z_along
-from .robot import ElasticRobot, parse_description
+from .robot import ElasticRobot
 
 __all__ = ["RotorPlant"]
 
@@ -47,7 +49,7 @@ class RotorPlant:
 
     def __init__(self, robot: ElasticRobot, rotor_mass: float = 0.05):
         self.robot = robot
-        plant = parse_description(robot.description, robot.gravity)
+        plant = robot.build_plant()  # no reflected inertia; the robot's damping and payloads
         joints = [plant.GetJointByName(name) for name in robot.joint_names]
         rotors, carriers = [], []
         for j, joint in enumerate(joints):
@@ -118,6 +120,8 @@ class RotorPlant:
         n = r.num_joints
         order = np.concatenate([self.q_index, self.theta_index])
         plant, ctx = self.plant, self.context
+        forces = MultibodyForces_[float](plant)
+        zero = np.zeros(plant.num_velocities())
 
         def rhs(t: float, x: np.ndarray) -> np.ndarray:
             q, theta, v = x[:n], x[n:2 * n], x[2 * n:]
@@ -125,7 +129,9 @@ class RotorPlant:
             u = r.stiffness * (theta / r.reduction - q)
             applied = np.concatenate([u, tau(t) - u / r.reduction])
             M = plant.CalcMassMatrix(ctx)[np.ix_(order, order)]
-            bias = plant.CalcBiasTerm(ctx)[order] - plant.CalcGravityGeneralizedForces(ctx)[order]
+            # everything but M vdot: Coriolis, gravity and Drake's joint damping (force elements)
+            plant.CalcForceElementsContribution(ctx, forces)
+            bias = plant.CalcInverseDynamics(ctx, zero, forces)[order]
             return np.concatenate([v, np.linalg.solve(M, applied - bias)])
 
         return solve_ivp(rhs, (0.0, t_final), x0, method="DOP853", t_eval=t_eval, rtol=rtol, atol=atol)

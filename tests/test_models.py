@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -14,13 +15,18 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import (MultibodyForces_, RevoluteJoint, RotationalInertia, SpatialInertia,
                                     UnitInertia, WeldJoint)
 
+import dynamics
 import models
 
-BUNDLED = ["arm3", "lbr2", "planar2"]
+BUNDLED = ["arm3", "iiwa14", "lbr2", "panda", "planar2", "torso2arms", "ur3e"]
+REAL = ["iiwa14", "panda", "ur3e"]  # from Drake's model repository; the others are representative
+CHAINS = [name for name in BUNDLED if name != "torso2arms"]  # torso2arms is a tree (tests/test_trees.py)
 RANDOM = [(1, 0, True), (2, 1, True), (5, 2, True), (4, 3, False), (12, 4, True)]  # N, seed, general axes
-REQUIRED = ("name", "reduction", "stiffness", "rotor_inertia", "max_motor_torque", "max_motor_velocity")
-OPTIONAL = ("rotor_axis", "max_joint_torque", "max_deflection")
-STEP = {"lbr2": 2.0, "planar2": 1.0, "arm3": 1.0}  # [rad] filtered step on every joint
+REQUIRED = ("name", "stiffness", "max_motor_torque", "max_motor_velocity")
+DRIVE = ("reduction", "rotor_inertia")  # required unless the description's transmission gives them
+OPTIONAL = DRIVE + ("rotor_axis", "max_joint_torque", "max_deflection", "damping")
+STEP = {"lbr2": 2.0, "planar2": 1.0, "arm3": 1.0}  # [rad] filtered step on every joint of the arms
+# made for the paper's experiment (the real robots have their own tests, tests/test_real_robots.py)
 ROTOR_MASS = 0.05  # [kg] what a rotor model takes out of the carrier body
 
 
@@ -49,6 +55,12 @@ def _plant(path: Path):
     return plant, spec, [plant.GetJointByName(j["name"]) for j in spec["joints"]]
 
 
+def _drive(case, arm_dir: Path) -> tuple[np.ndarray, np.ndarray]:
+    """Reduction and rotor inertia per joint as the robot uses them (YAML or transmission)."""
+    robot = dynamics.ElasticRobot.from_file(_yaml_path(case, arm_dir))
+    return robot.reduction, robot.rotor_inertia
+
+
 def _axis_in_parent(joint) -> np.ndarray:
     return joint.frame_on_parent().GetFixedPoseInBodyFrame().rotation() @ joint.revolute_axis()
 
@@ -69,7 +81,7 @@ def test_names_and_paths():
 
 
 def test_unknown_robot_names_the_bundled_ones():
-    with pytest.raises(ValueError, match=r"^unknown robot 'nope'; bundled robots: arm3, lbr2, planar2$"):
+    with pytest.raises(ValueError, match=r"^unknown robot 'nope'; bundled robots: arm3, iiwa14, lbr2, panda, planar2, torso2arms, ur3e$"):
         models.path("nope")
 
 
@@ -77,11 +89,18 @@ def test_unknown_robot_names_the_bundled_ones():
 def test_yaml_schema(name):
     path = models.path(name)
     spec = yaml.safe_load(path.read_text())
-    assert set(spec) <= {"description", "gravity", "joints"}
+    assert set(spec) <= {"name", "description", "gravity", "joints", "payload"}
+    assert isinstance(spec.get("name", name), str)
+    text = (path.parent / spec["description"]).read_text()
     assert (path.parent / spec["description"]).is_file()
     assert len(spec.get("gravity", [0, 0, 0])) == 3 and all(map(_is_number, spec.get("gravity", [])))
     for joint in spec["joints"]:
         assert set(REQUIRED) <= set(joint) <= set(REQUIRED + OPTIONAL), joint
+        for key, tag in zip(DRIVE, ("drake:gear_ratio", "drake:rotor_inertia")):
+            if key not in joint:  # then the description's transmission for this joint gives it
+                block = re.search(rf"<transmission\b(?:(?!</transmission>).)*<joint name=\"{joint['name']}\""
+                                  rf"(?:(?!</transmission>).)*</transmission>", text, flags=re.S)
+                assert block and tag in block.group(0), (joint["name"], key)
         for key in set(joint) - {"name", "rotor_axis"}:
             assert _is_number(joint[key]) and joint[key] > 0, (joint["name"], key, joint[key])
         if "rotor_axis" in joint:
@@ -89,7 +108,7 @@ def test_yaml_schema(name):
             assert np.linalg.norm(joint["rotor_axis"]) == pytest.approx(1.0, abs=1e-9)
 
 
-@pytest.mark.parametrize("case", BUNDLED + RANDOM)
+@pytest.mark.parametrize("case", CHAINS + RANDOM)
 def test_description_is_a_serial_chain_of_the_yaml_joints(case, arm_dir):
     plant, spec, joints = _plant(_yaml_path(case, arm_dir))
     assert all(isinstance(j, RevoluteJoint) for j in joints)
@@ -99,14 +118,15 @@ def test_description_is_a_serial_chain_of_the_yaml_joints(case, arm_dir):
         assert outer.parent_body() in plant.GetBodiesWeldedTo(inner.child_body())
 
 
-@pytest.mark.parametrize("case", BUNDLED + RANDOM)
+@pytest.mark.parametrize("case", [name for name in BUNDLED if name not in REAL] + RANDOM)
 def test_inertias_stay_valid_without_the_lumped_rotors(case, arm_dir):
-    """Carrier body minus a rotor (ROTOR_MASS at the joint origin, axial I, transverse I/2)."""
+    """Carrier body minus a rotor (ROTOR_MASS at the joint origin, axial I, transverse I/2).
+    (The real robots' upstream inertials do not lump rotors at the joint origins; the rotor plant
+    takes its rotors out at the carriers' centres of mass, tests/test_real_robots.py.)"""
     plant, spec, joints = _plant(_yaml_path(case, arm_dir))
     for b in plant.GetBodyIndices(joints[0].model_instance()):
         assert plant.get_body(b).default_spatial_inertia().IsPhysicallyValid()
-    for joint, entry in zip(joints, spec["joints"]):
-        I = entry["rotor_inertia"]
+    for joint, entry, I in zip(joints, spec["joints"], _drive(case, arm_dir)[1]):
         axis = np.array(entry.get("rotor_axis", _axis_in_parent(joint)))
         rotor = SpatialInertia.MakeFromCentralInertia(ROTOR_MASS, np.zeros(3), RotationalInertia(I / 2, I / 2, I))
         rotor = rotor.ReExpress(RotationMatrix.MakeFromOneVector(axis, 2)).Shift(
@@ -122,11 +142,13 @@ def test_inertias_stay_valid_without_the_lumped_rotors(case, arm_dir):
 
 @pytest.mark.parametrize("case", BUNDLED + RANDOM)
 def test_elastic_frequencies_are_moderate(case, arm_dir):
-    """sqrt(K_j / M_jj(q)) (link side) and sqrt(K_j / (I_j N_j^2)) (motor side)."""
+    """sqrt(K_j / M_jj(q)) (link side) and sqrt(K_j / (I_j N_j^2)) (motor side); the real
+    robots' wrists (small links on stiff drives) are allowed more."""
     plant, spec, joints = _plant(_yaml_path(case, arm_dir))
-    limit = 2000.0 if isinstance(case, str) else 300.0  # [rad/s]
+    limit = (4000.0 if case in REAL else 2000.0) if isinstance(case, str) else 300.0  # [rad/s]
     K = np.array([j["stiffness"] for j in spec["joints"]])
-    reflected = np.array([j["rotor_inertia"] * j["reduction"] ** 2 for j in spec["joints"]])
+    N, I = _drive(case, arm_dir)
+    reflected = I * N**2
     assert np.all(np.sqrt(K / reflected) < limit)
     context = plant.CreateDefaultContext()
     rng = np.random.default_rng(0)
@@ -188,7 +210,7 @@ def _limits(name: str, key: str) -> np.ndarray:
     return np.array([j.get(key, np.inf) for j in yaml.safe_load(models.path(name).read_text())["joints"]])
 
 
-@pytest.mark.parametrize("name", BUNDLED)
+@pytest.mark.parametrize("name", sorted(STEP))
 def test_paper_step_is_inside_the_joint_limits(name):
     q, qd, _ = _filtered_step(np.arange(0.0, 2.51, 0.01), STEP[name], 17.05)
     assert q[-1] == pytest.approx(STEP[name], abs=1e-5)  # settled after 2.5 s
@@ -198,7 +220,7 @@ def test_paper_step_is_inside_the_joint_limits(name):
         assert joint.velocity_upper_limits()[0] >= qd.max()
 
 
-@pytest.mark.parametrize("name", BUNDLED)
+@pytest.mark.parametrize("name", sorted(STEP))
 def test_paper_step_keeps_margins_to_the_drivetrain_limits(name):
     """Rigid approximation tau = u/N + I N qddot; the elastic model adds some, hence margins."""
     peaks = _step_peaks(name, 2.5)
@@ -208,7 +230,7 @@ def test_paper_step_keeps_margins_to_the_drivetrain_limits(name):
     assert np.all(peaks["u"] / _limits(name, "stiffness") <= 0.8 * _limits(name, "max_deflection"))
 
 
-@pytest.mark.parametrize("name", BUNDLED)
+@pytest.mark.parametrize("name", sorted(STEP))
 def test_faster_step_violates_a_motor_limit(name):
     """The limits are not absurdly loose: the same step settled in 1.2 s is infeasible."""
     peaks = _step_peaks(name, 1.2)

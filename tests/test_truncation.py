@@ -10,6 +10,7 @@ derivatives), and theta_ddot with a finite difference of theta_dot in time.
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -26,7 +27,12 @@ OUTPUTS = ("tau", "theta", "theta_dot", "theta_ddot", "u")
 def soft_copy(path: Path, directory: Path) -> dynamics.ElasticRobot:
     """The robot of the YAML ``path`` with every drive replaced by ``SOFT``."""
     data = yaml.safe_load(path.read_text())
-    data["description"] = str((path.parent / data["description"]).resolve())
+    description = (path.parent / data["description"]).resolve()
+    text = description.read_text()
+    if "<transmission" in text:  # the soft drive replaces the description's gear ratio and rotor inertia
+        description = directory / f"soft_{description.name}"
+        description.write_text(re.sub(r"<transmission\b.*?</transmission>", "", text, flags=re.S))
+    data["description"] = str(description)
     for joint in data["joints"]:
         joint.update(SOFT)
     soft = directory / f"soft_{path.name}"

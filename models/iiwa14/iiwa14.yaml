@@ -1,4 +1,3 @@
-# Display name (intended, not a key yet): KUKA LBR iiwa 14 R820
 # Drivetrain data for the Drake model of the KUKA LBR iiwa 14 (iiwa14.urdf, copied unchanged
 # from RobotLocomotion/models iiwa_description/urdf/iiwa14_spheres_collision.urdf except for the
 # mesh paths; see SOURCE.md). Sources, per column:
@@ -25,68 +24,57 @@
 # Rotor axes coincide with the joint axes (rotor_axis omitted). The toolkit's convention lumps
 # each rotor's mass/inertia into its carrier link; the upstream <inertial> values are left as
 # they are (they are Drake's link estimates and do not model the rotors separately).
-# NOTE: Drake itself reads the URDF transmissions (gear ratio, rotor inertia) and adds the
-# reflected inertia rotor_inertia * reduction^2 to the mass matrix, and <dynamics damping="0.5">
-# to every joint; code that models the rotors itself must not count them twice.
+# reduction and rotor_inertia are therefore not repeated below: the toolkit reads them from the
+# URDF transmissions and sets Drake's actuators to gear ratio 1, rotor inertia 0, so the rotors
+# are counted once (by the elastic model), never as Drake's reflected inertia N^2 I as well.
+# The URDF's <dynamics damping="0.5"> [Nm s/rad] on every joint is used as viscous damping
+# between the links, by Drake's plant and by the elastic model alike (README "Robot model files").
 # Checked (models.load with the current code): gravity torque / reduction is at most 0.25 of
 # max_motor_torque (A2) over q = 0 and 2000 random in-range configurations; gravity deflection at
 # most 0.21 of max_deflection. 100 random quintic rest-to-rest moves whose peak joint speed is 0.8
 # of the limit (2.5-8.7 s) use at most 0.28 of max_motor_torque (rigid model, rotors counted once).
+name: KUKA LBR iiwa 14 R820
 description: iiwa14.urdf
 gravity: [0.0, 0.0, -9.81]
 joints:
   - name: iiwa_joint_1     # CSG-32-160 (Drake estimate), ILM 85x23
-    reduction: 160
     stiffness: 2.7e+4
-    rotor_inertia: 1.321e-4
     max_motor_torque: 2.0        # 320 / 160
     max_motor_velocity: 237.4    # 85 deg/s * 160
     max_joint_torque: 320
     max_deflection: 0.014
   - name: iiwa_joint_2     # CSG-32-160 (Drake estimate), ILM 85x23
-    reduction: 160
     stiffness: 2.7e+4
-    rotor_inertia: 1.321e-4
     max_motor_torque: 2.0        # 320 / 160
     max_motor_velocity: 237.4    # 85 deg/s * 160
     max_joint_torque: 320
     max_deflection: 0.014
   - name: iiwa_joint_3     # CSG-32-160 (Drake estimate), ILM 70x18
-    reduction: 160
     stiffness: 2.7e+4
-    rotor_inertia: 1.321e-4
     max_motor_torque: 1.1        # 176 / 160
     max_motor_velocity: 279.3    # 100 deg/s * 160
     max_joint_torque: 176
     max_deflection: 0.0078
   - name: iiwa_joint_4     # CSG-32-160 (Drake estimate), ILM 70x18
-    reduction: 160
     stiffness: 2.7e+4
-    rotor_inertia: 1.321e-4
     max_motor_torque: 1.1        # 176 / 160
     max_motor_velocity: 209.4    # 75 deg/s * 160
     max_joint_torque: 176
     max_deflection: 0.0078
   - name: iiwa_joint_5     # CSG-32-100 (Drake estimate), ILM 70x18
-    reduction: 100
     stiffness: 2.7e+4
-    rotor_inertia: 1.321e-4
     max_motor_torque: 1.1        # 110 / 100
     max_motor_velocity: 226.9    # 130 deg/s * 100
     max_joint_torque: 110
     max_deflection: 0.0049
   - name: iiwa_joint_6     # CSG-20-160 (Drake estimate), ILM 50x08
-    reduction: 160
     stiffness: 6.5e+3
-    rotor_inertia: 4.54e-5
     max_motor_torque: 0.25       # 40 / 160
     max_motor_velocity: 377.0    # 135 deg/s * 160
     max_joint_torque: 40
     max_deflection: 0.0074
   - name: iiwa_joint_7     # CSG-20-160 (Drake estimate), ILM 50x08
-    reduction: 160
     stiffness: 6.5e+3
-    rotor_inertia: 4.54e-5
     max_motor_torque: 0.25       # 40 / 160
     max_motor_velocity: 377.0    # 135 deg/s * 160
     max_joint_torque: 40

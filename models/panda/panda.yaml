@@ -1,4 +1,3 @@
-# Display name (intended, not a key yet): Franka Emika Panda (arm only, no hand)
 # Drivetrain data for the Drake model of the Franka Emika Panda arm (panda.urdf, copied from
 # RobotLocomotion/models franka_description/urdf/panda_arm.urdf, mesh paths made relative; the
 # Panda Hand with its two prismatic finger joints is not part of this model; see SOURCE.md).
@@ -23,68 +22,56 @@
 #   max_deflection     estimate: 1.2 * max_joint_torque / stiffness [rad].
 # Rotor axes coincide with the joint axes (rotor_axis omitted). The toolkit's convention lumps
 # each rotor's mass/inertia into its carrier link; the upstream <inertial> values are left as
-# they are. NOTE: Drake reads the transmissions and adds rotor_inertia * reduction^2 to the
-# mass matrix itself; code that models the rotors must not count them twice.
+# they are. reduction and rotor_inertia are not repeated below: the toolkit reads them from the
+# URDF transmissions and sets Drake's actuators to gear ratio 1, rotor inertia 0, so the rotors
+# are counted once (by the elastic model), never as Drake's reflected inertia N^2 I as well.
 # The URDF has no <dynamics damping>.
 # Checked (models.load with the current code): gravity torque / reduction is at most 0.57 of
 # max_motor_torque (A2) over q = 0 and 2000 random in-range configurations; gravity deflection at
 # most 0.48 of max_deflection. 100 random quintic rest-to-rest moves whose peak joint speed is 0.8
 # of the limit (1.5-5.9 s) use at most 0.71 of max_motor_torque (A2; rigid model, rotors once).
+name: Franka Emika Panda
 description: panda.urdf
 gravity: [0.0, 0.0, -9.81]
 joints:
   - name: panda_joint1
-    reduction: 100
     stiffness: 6.5e+3
-    rotor_inertia: 6.05721456e-5
     max_motor_torque: 0.87       # 87 / 100
     max_motor_velocity: 217.5    # 2.175 rad/s * 100
     max_joint_torque: 87
     max_deflection: 0.016
   - name: panda_joint2
-    reduction: 100
     stiffness: 6.5e+3
-    rotor_inertia: 6.05721456e-5
     max_motor_torque: 0.87       # 87 / 100
     max_motor_velocity: 217.5    # 2.175 rad/s * 100
     max_joint_torque: 87
     max_deflection: 0.016
   - name: panda_joint3
-    reduction: 100
     stiffness: 6.5e+3
-    rotor_inertia: 4.62474144e-5
     max_motor_torque: 0.87       # 87 / 100
     max_motor_velocity: 217.5    # 2.175 rad/s * 100
     max_joint_torque: 87
     max_deflection: 0.016
   - name: panda_joint4
-    reduction: 100
     stiffness: 6.5e+3
-    rotor_inertia: 4.62474144e-5
     max_motor_torque: 0.87       # 87 / 100
     max_motor_velocity: 217.5    # 2.175 rad/s * 100
     max_joint_torque: 87
     max_deflection: 0.016
   - name: panda_joint5
-    reduction: 100
     stiffness: 1.7e+3
-    rotor_inertia: 2.05544064e-5
     max_motor_torque: 0.12       # 12 / 100
     max_motor_velocity: 261.0    # 2.61 rad/s * 100
     max_joint_torque: 12
     max_deflection: 0.0085
   - name: panda_joint6
-    reduction: 100
     stiffness: 1.7e+3
-    rotor_inertia: 2.05544064e-5
     max_motor_torque: 0.12       # 12 / 100
     max_motor_velocity: 261.0    # 2.61 rad/s * 100
     max_joint_torque: 12
     max_deflection: 0.0085
   - name: panda_joint7
-    reduction: 100
     stiffness: 1.7e+3
-    rotor_inertia: 2.05544064e-5
     max_motor_torque: 0.12       # 12 / 100
     max_motor_velocity: 261.0    # 2.61 rad/s * 100
     max_joint_torque: 12

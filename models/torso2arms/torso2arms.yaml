@@ -1,4 +1,3 @@
-# Display name (intended, not a key yet): Torso with two 3-axis arms (branched test robot)
 # Representative drivetrain data for a hand-written tree-structured test robot (torso2arms.urdf):
 # a torso joint t1 (z) on a fixed base carries two arms l1..l3 / r1..r3 (shoulder y, shoulder
 # x, elbow y). NOT a real robot: every number is a round figure of the right order for drives
@@ -15,6 +14,7 @@
 # t1 into base, l1/r1 into torso, l2/r2 into the shoulder links, l3/r3 into the upper arms.
 # Joints are listed base to tip: every joint comes after the joint of its parent link
 # (t1; then the left arm l1, l2, l3; then the right arm r1, r2, r3).
+name: torso2arms
 description: torso2arms.urdf
 gravity: [0.0, 0.0, -9.81]
 joints:

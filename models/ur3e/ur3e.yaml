@@ -1,4 +1,3 @@
-# Display name (intended, not a key yet): Universal Robots UR3e
 # (RobotLocomotion/models ships only the UR3e of the UR family, so this is a UR3e, not a UR5e.)
 # Drivetrain data for the Drake model of the UR3e (ur3e.urdf, copied from RobotLocomotion/models
 # ur_description/urdf/ur3e_cylinders_collision.urdf, mesh paths made relative; see SOURCE.md).
@@ -31,6 +30,7 @@
 # max_motor_torque (shoulder lift) over q = 0 and 2000 random in-range configurations; gravity
 # deflection at most 0.27 of max_deflection. 100 random quintic rest-to-rest moves whose peak
 # joint speed is 0.8 of the limit (0.9-4.6 s) use at most 0.38 of max_motor_torque.
+name: Universal Robots UR3e
 description: ur3e.urdf
 gravity: [0.0, 0.0, -9.81]
 joints:
