@@ -1,4 +1,4 @@
-"""Bundled elastic-joint robot models and a random-arm generator.
+"""Bundled elastic-joint robot models and random arm and tree generators.
 
 A bundled robot ``<name>`` is ``models/<name>/<name>.yaml`` (drivetrain data) plus the URDF/SDF
 that the YAML's ``description`` names, relative to the YAML file.
@@ -10,11 +10,12 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from .random_arm import random_arm
+from .random_tree import random_tree
 
 if TYPE_CHECKING:
     from dynamics import ElasticRobot
 
-__all__ = ["names", "path", "load", "random_arm"]
+__all__ = ["names", "path", "load", "random_arm", "random_tree"]
 
 _ROOT = Path(__file__).resolve().parent
 

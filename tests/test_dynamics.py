@@ -10,11 +10,12 @@ import math
 import numpy as np
 import pytest
 import yaml
-from scipy.interpolate import make_interp_spline
 
 import dynamics
 import models
 from dynamics.rotor_plant import RotorPlant
+from dynamics.verification import (random_states, rel_err, rotor_plant_errors, simulate_tracking_error,
+                                   sinusoids)
 
 BUNDLED = models.names()
 
@@ -46,42 +47,10 @@ def robots(random_arms):
     return [models.load(name) for name in BUNDLED] + random_arms
 
 
-def sinusoids(n: int, seed: int):
-    """q_j(t) = b_j + a_j sin(w_j t + p_j) with its exact derivatives, ``qd(t, K)`` (T, K+1, n)."""
-    rng = np.random.default_rng(seed)
-    a, w = rng.uniform(0.2, 0.6, n), rng.uniform(1.5, 4.0, n)
-    p, b = rng.uniform(0, 2 * np.pi, n), rng.uniform(-0.5, 0.5, n)
-
-    def qd(t, K: int) -> np.ndarray:
-        t = np.atleast_1d(t)[:, None, None]
-        k = np.arange(K + 1)[None, :, None]
-        out = a * w**k * np.sin(w * t + p + k * np.pi / 2)
-        out[:, 0] += b
-        return out
-
-    return qd
-
-
-def random_states(robot, K: int, samples: int, seed: int) -> np.ndarray:
-    rng = np.random.default_rng(seed)
-    qd = rng.normal(size=(samples, K + 1, robot.num_joints))
-    qd[:, 0] = rng.uniform(-np.pi, np.pi, (samples, robot.num_joints))
-    return qd
-
-
-def rel_err(a: np.ndarray, b: np.ndarray) -> float:
-    return float(np.max(np.abs(a - b)) / max(np.max(np.abs(b)), 1e-300))
-
-
 def assert_rotor_plant_balance(robot, qd, res) -> None:
     """Drake's inverse dynamics of the rotor plant at (q, theta) and their derivatives gives u on
     the joints and tau - u/N on the rotors (relative error <= 1e-10)."""
-    plant = RotorPlant(robot)
-    for t in range(len(qd)):
-        f_q, f_theta = plant.generalized_forces(qd[t, 0], res.theta[t], qd[t, 1], res.theta_dot[t],
-                                                qd[t, 2], res.theta_ddot[t])
-        assert rel_err(res.u[t], f_q) <= 1e-10, robot.name
-        assert rel_err(res.tau[t] - res.u[t] / robot.reduction, f_theta) <= 1e-10, robot.name
+    assert max(rotor_plant_errors(robot, qd, res)) <= 1e-10, robot.name
 
 
 def test_rigid_variant_equals_drake_inverse_dynamics(random_arms):
@@ -145,21 +114,6 @@ def test_too_few_derivatives_are_refused():
         dynamics.inverse_dynamics(robot, qd)
     with pytest.raises(ValueError, match="up to order 2"):
         dynamics.inverse_dynamics(robot, np.zeros((3, 2, 2)), rigid=True)
-
-
-def simulate_tracking_error(robot, torques_from, duration: float = 2.0, rtol: float = 1e-11) -> float:
-    """Drive the rotor plant with motor torques from ``torques_from`` (elastic or rigid result)
-    and return max |q_sim - q_desired| [rad] over ``duration``."""
-    qd = sinusoids(robot.num_joints, seed=robot.num_joints)
-    grid = np.linspace(0.0, duration, int(2000 * duration) + 1)  # tau on a 0.5 ms grid ...
-    res = torques_from(qd(grid, robot.required_order))
-    tau = make_interp_spline(grid, res.tau, k=7)  # ... interpolated to O(h^8)
-    start = qd(0.0, 1)[0]
-    x0 = np.concatenate([start[0], res.theta[0], start[1], res.theta_dot[0]])
-    t_eval = np.linspace(0.0, duration, 201)
-    sol = RotorPlant(robot).simulate(tau, x0, duration, t_eval, rtol=rtol)
-    assert sol.success, sol.message
-    return float(np.max(np.abs(sol.y[: robot.num_joints].T - qd(t_eval, 0)[:, 0])))
 
 
 def test_elastic_torques_make_the_simulated_robot_follow_the_path(random_arms):

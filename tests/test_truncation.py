@@ -19,6 +19,7 @@ import yaml
 
 import dynamics
 import models
+from dynamics import verification
 
 SOFT = {"stiffness": 0.2, "rotor_inertia": 1.0e-4, "reduction": 160.0}
 OUTPUTS = ("tau", "theta", "theta_dot", "theta_ddot", "u")
@@ -41,19 +42,8 @@ def soft_copy(path: Path, directory: Path) -> dynamics.ElasticRobot:
 
 
 def sinusoids(n: int, seed: int):
-    """q_j(t) = b_j + a_j sin(w_j t + p_j) with its exact derivatives, ``qd(t, K)`` (T, K+1, n)."""
-    rng = np.random.default_rng(seed)
-    a, w = rng.uniform(0.2, 0.6, n), rng.uniform(0.5, 1.2, n)
-    p, b = rng.uniform(0, 2 * np.pi, n), rng.uniform(-0.5, 0.5, n)
-
-    def qd(t, K: int) -> np.ndarray:
-        t = np.atleast_1d(t)[:, None, None]
-        k = np.arange(K + 1)[None, :, None]
-        out = a * w**k * np.sin(w * t + p + k * np.pi / 2)
-        out[:, 0] += b
-        return out
-
-    return qd
+    """Slow sinusoids (0.5-1.2 rad/s), q_j(t) = b_j + a_j sin(w_j t + p_j) with exact derivatives."""
+    return verification.sinusoids(n, seed, frequencies=(0.5, 1.2))
 
 
 CASES = [("bundled", name) for name in models.names()] + [

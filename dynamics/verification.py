@@ -1,0 +1,84 @@
+"""Checking a robot model against the reference rotor plant (``rotor_plant.py``).
+
+The test suite uses these on every bundled robot; they serve equally for your own URDF + YAML:
+
+    from dynamics.verification import sinusoids, simulate_tracking_error
+    err = simulate_tracking_error(robot, lambda qd: dynamics.inverse_dynamics(robot, qd))  # [rad]
+
+``simulate_tracking_error`` drives the rotor plant (every rotor a body of its own, spring, gear
+and joint damping as generalized forces) with the motor torques computed for a smooth motion and
+returns how far the simulated links leave that motion; ``rotor_plant_errors`` checks a result
+against Drake's inverse dynamics of the rotor plant, sample by sample.
+"""
+
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+from scipy.interpolate import make_interp_spline
+
+from .rotor_plant import RotorPlant
+
+__all__ = ["sinusoids", "random_states", "rel_err", "rotor_plant_errors", "simulate_tracking_error"]
+
+
+def sinusoids(n: int, seed: int, frequencies: tuple[float, float] = (1.5, 4.0)):
+    """q_j(t) = b_j + a_j sin(w_j t + p_j) with its exact derivatives, ``qd(t, K)`` (T, K+1, n);
+    w_j uniform in ``frequencies`` [rad/s]."""
+    rng = np.random.default_rng(seed)
+    a, w = rng.uniform(0.2, 0.6, n), rng.uniform(*frequencies, n)
+    p, b = rng.uniform(0, 2 * np.pi, n), rng.uniform(-0.5, 0.5, n)
+
+    def qd(t, K: int) -> np.ndarray:
+        t = np.atleast_1d(t)[:, None, None]
+        k = np.arange(K + 1)[None, :, None]
+        out = a * w**k * np.sin(w * t + p + k * np.pi / 2)
+        out[:, 0] += b
+        return out
+
+    return qd
+
+
+def random_states(robot, K: int, samples: int, seed: int) -> np.ndarray:
+    """Random (T, K+1, N) derivative arrays: q uniform in [-pi, pi], derivatives normal."""
+    rng = np.random.default_rng(seed)
+    qd = rng.normal(size=(samples, K + 1, robot.num_joints))
+    qd[:, 0] = rng.uniform(-np.pi, np.pi, (samples, robot.num_joints))
+    return qd
+
+
+def rel_err(a: np.ndarray, b: np.ndarray) -> float:
+    """max |a - b| / max |b|."""
+    return float(np.max(np.abs(a - b)) / max(np.max(np.abs(b)), 1e-300))
+
+
+def rotor_plant_errors(robot, qd: np.ndarray, res, plant: RotorPlant | None = None) -> tuple[float, float]:
+    """Largest relative errors over the samples of u against the forces Drake's inverse dynamics
+    of the rotor plant puts on the joints, and of tau - u/N against those on the rotors."""
+    plant = plant or RotorPlant(robot)
+    err_q = err_theta = 0.0
+    for t in range(len(qd)):
+        f_q, f_theta = plant.generalized_forces(qd[t, 0], res.theta[t], qd[t, 1], res.theta_dot[t],
+                                                qd[t, 2], res.theta_ddot[t])
+        err_q = max(err_q, rel_err(res.u[t], f_q))
+        err_theta = max(err_theta, rel_err(res.tau[t] - res.u[t] / robot.reduction, f_theta))
+    return err_q, err_theta
+
+
+def simulate_tracking_error(robot, torques_from: Callable[[np.ndarray], object], duration: float = 2.0,
+                            rtol: float = 1e-11, motion=None) -> float:
+    """Drive the rotor plant with the motor torques ``torques_from(qd)`` (an elastic or rigid
+    result) of ``motion`` (default ``sinusoids(N, seed=N)``), started in the state the result gives
+    at t = 0; max |q_sim - q_desired| [rad] over ``duration`` [s]."""
+    qd = motion or sinusoids(robot.num_joints, seed=robot.num_joints)
+    grid = np.linspace(0.0, duration, int(2000 * duration) + 1)  # tau on a 0.5 ms grid ...
+    res = torques_from(qd(grid, robot.required_order))
+    tau = make_interp_spline(grid, res.tau, k=7)  # ... interpolated to O(h^8)
+    start = qd(0.0, 1)[0]
+    x0 = np.concatenate([start[0], res.theta[0], start[1], res.theta_dot[0]])
+    t_eval = np.linspace(0.0, duration, 201)
+    sol = RotorPlant(robot).simulate(tau, x0, duration, t_eval, rtol=rtol)
+    if not sol.success:
+        raise RuntimeError(f"the rotor plant simulation of {robot.name} failed: {sol.message}")
+    return float(np.max(np.abs(sol.y[: robot.num_joints].T - qd(t_eval, 0)[:, 0])))
