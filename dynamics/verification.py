@@ -8,7 +8,9 @@ The test suite uses these on every bundled robot; they serve equally for your ow
 ``simulate_tracking_error`` drives the rotor plant (every rotor a body of its own, spring, gear
 and joint damping as generalized forces) with the motor torques computed for a smooth motion and
 returns how far the simulated links leave that motion; ``rotor_plant_errors`` checks a result
-against Drake's inverse dynamics of the rotor plant, sample by sample.
+against Drake's inverse dynamics of the rotor plant, sample by sample.  ``drake_plant`` and
+``drake_inverse_dynamics`` are plain Drake, independent of the toolkit's loading: the reference
+for descriptions edited by hand (a payload link added, transmissions removed).
 """
 
 from __future__ import annotations
@@ -16,11 +18,15 @@ from __future__ import annotations
 from typing import Callable
 
 import numpy as np
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import MultibodyForces_
 from scipy.interpolate import make_interp_spline
 
 from .rotor_plant import RotorPlant
 
-__all__ = ["sinusoids", "random_states", "rel_err", "rotor_plant_errors", "simulate_tracking_error"]
+__all__ = ["sinusoids", "random_states", "rel_err", "rotor_plant_errors", "simulate_tracking_error",
+           "drake_plant", "drake_inverse_dynamics"]
 
 
 def sinusoids(n: int, seed: int, frequencies: tuple[float, float] = (1.5, 4.0)):
@@ -82,3 +88,33 @@ def simulate_tracking_error(robot, torques_from: Callable[[np.ndarray], object],
     if not sol.success:
         raise RuntimeError(f"the rotor plant simulation of {robot.name} failed: {sol.message}")
     return float(np.max(np.abs(sol.y[: robot.num_joints].T - qd(t_eval, 0)[:, 0])))
+
+
+def drake_plant(path, gravity=(0.0, 0.0, -9.81)) -> MultibodyPlant:
+    """Drake's finalized plant of a URDF/SDF file as Drake reads it (transmissions as reflected
+    inertia, joint damping), its one root link welded to the world."""
+    plant = MultibodyPlant(0.0)
+    (instance,) = Parser(plant).AddModels(str(path))
+    children = {plant.get_joint(j).child_body().index() for j in plant.GetJointIndices()}
+    (root,) = [plant.get_body(b) for b in plant.GetBodyIndices(instance) if b not in children]
+    plant.WeldFrames(plant.world_frame(), root.body_frame())
+    plant.mutable_gravity_field().set_gravity_vector(np.asarray(gravity, dtype=float))
+    plant.Finalize()
+    return plant
+
+
+def drake_inverse_dynamics(plant: MultibodyPlant, joint_names, qd: np.ndarray) -> np.ndarray:
+    """Drake's CalcInverseDynamics with its force elements (gravity, joint damping) at the states
+    ``qd`` (T, >=3, N) of the named joints (others at zero): the joint torques (T, N)."""
+    context, forces = plant.CreateDefaultContext(), MultibodyForces_[float](plant)
+    index = [plant.GetJointByName(n).velocity_start() for n in joint_names]
+    out = []
+    for sample in qd:
+        x = [np.zeros(plant.num_velocities()) for _ in range(3)]
+        for k in range(3):
+            x[k][index] = sample[k]
+        plant.SetPositions(context, x[0])
+        plant.SetVelocities(context, x[1])
+        plant.CalcForceElementsContribution(context, forces)
+        out.append(plant.CalcInverseDynamics(context, x[2], forces)[index])
+    return np.array(out)

@@ -81,7 +81,8 @@ def test_names_and_paths():
 
 
 def test_unknown_robot_names_the_bundled_ones():
-    with pytest.raises(ValueError, match=r"^unknown robot 'nope'; bundled robots: arm3, iiwa14, lbr2, panda, planar2, torso2arms, ur3e$"):
+    with pytest.raises(ValueError, match=r"^unknown robot 'nope'; bundled robots: "
+                                         r"arm3, iiwa14, lbr2, panda, planar2, torso2arms, ur3e$"):
         models.path("nope")
 
 

@@ -13,15 +13,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from pydrake.multibody.parsing import Parser
-from pydrake.multibody.plant import MultibodyPlant
-from pydrake.multibody.tree import MultibodyForces_
 
 import dynamics
 import models
 import planner
 from dynamics.rotor_plant import RotorPlant
-from dynamics.verification import random_states, rel_err, rotor_plant_errors, simulate_tracking_error
+from dynamics.verification import (drake_inverse_dynamics, drake_plant, random_states, rel_err, rotor_plant_errors,
+                                   simulate_tracking_error)
 
 TRANSMISSIONS = {"iiwa14": ([160.0] * 4 + [100.0, 160.0, 160.0], [1.321e-4] * 5 + [4.54e-5] * 2),
                  "panda": ([100.0] * 7, [6.05721456e-5] * 2 + [4.62474144e-5] * 2 + [2.05544064e-5] * 3)}
@@ -44,33 +42,10 @@ def write(path: Path, spec: dict) -> Path:
     return path
 
 
-def drake_plant(urdf_text: str, directory: Path, name: str) -> MultibodyPlant:
-    """Drake's plant of a URDF text, root welded to the world (the description says nothing else)."""
-    path = directory / name
-    path.write_text(urdf_text)
-    plant = MultibodyPlant(0.0)
-    (instance,) = Parser(plant).AddModels(str(path))
-    children = {plant.get_joint(j).child_body().index() for j in plant.GetJointIndices()}
-    (root,) = [plant.get_body(b) for b in plant.GetBodyIndices(instance) if b not in children]
-    plant.WeldFrames(plant.world_frame(), root.body_frame())
-    plant.Finalize()
-    return plant
-
-
-def drake_inverse_dynamics(plant: MultibodyPlant, robot, qd: np.ndarray) -> np.ndarray:
-    """CalcInverseDynamics with force elements (gravity, joint damping), joint order of the robot."""
-    context, forces = plant.CreateDefaultContext(), MultibodyForces_[float](plant)
-    index = [plant.GetJointByName(n).velocity_start() for n in robot.joint_names]
-    out = []
-    for sample in qd:
-        x = [np.zeros(plant.num_velocities()) for _ in range(3)]
-        for k in range(3):
-            x[k][index] = sample[k]
-        plant.SetPositions(context, x[0])
-        plant.SetVelocities(context, x[1])
-        plant.CalcForceElementsContribution(context, forces)
-        out.append(plant.CalcInverseDynamics(context, x[2], forces)[index])
-    return np.array(out)
+def plant_of(urdf_text: str, directory: Path, name: str):
+    """Drake's plant of a URDF text (written to ``directory/name``), root welded to the world."""
+    (directory / name).write_text(urdf_text)
+    return drake_plant(directory / name)
 
 
 def without_transmissions(text: str) -> str:
@@ -97,17 +72,17 @@ def test_no_plant_carries_reflected_inertia(name, tmp_path):
     the mass matrix = the mass matrix of the transmission-free description."""
     robot = models.load(name)
     text = robot.description.read_text()
-    clean = drake_plant(without_transmissions(text), tmp_path, "clean.urdf")
-    raw = drake_plant(text, tmp_path, "raw.urdf")
+    clean = plant_of(without_transmissions(text), tmp_path, "clean.urdf")
+    raw = plant_of(text, tmp_path, "raw.urdf")
     qd = random_states(robot, 2, 8, seed=1)
     res = dynamics.inverse_dynamics(robot, qd, rigid=True)
     S, C = dynamics.couplings(robot.model, qd[:, 0], qd[:, 1])
     rotor_terms = np.einsum("tij,tj->ti", S, res.theta_ddot) + np.einsum("tij,tj->ti", C, res.theta_dot)
-    reference = drake_inverse_dynamics(clean, robot, qd)
+    reference = drake_inverse_dynamics(clean, robot.joint_names, qd)
     assert rel_err(res.u - rotor_terms, reference) <= 1e-10
     assert rel_err(robot.rigid_joint_torque(qd[:, 0], qd[:, 1], qd[:, 2]), reference) <= 1e-12
     N, I = (np.array(x) for x in TRANSMISSIONS[name])
-    reflected = drake_inverse_dynamics(raw, robot, qd) - reference
+    reflected = drake_inverse_dynamics(raw, robot.joint_names, qd) - reference
     np.testing.assert_allclose(reflected, N**2 * I * qd[:, 2], rtol=1e-9, atol=1e-12 * np.abs(reference).max())
     plant, n = RotorPlant(robot), robot.num_joints
     context = clean.CreateDefaultContext()
@@ -138,12 +113,13 @@ def test_iiwa_damping_is_used_by_drake_and_the_elastic_model(tmp_path):
         assert robot.plant.GetJointByName(name).default_damping() == 0.5
         assert rotor.plant.GetJointByName(name).default_damping() == 0.5
     text = without_transmissions(robot.description.read_text())
-    undamped = drake_plant(re.sub(r"<dynamics damping=\"0.5\"/>", "", text), tmp_path, "undamped.urdf")
+    undamped = plant_of(re.sub(r"<dynamics damping=\"0.5\"/>", "", text), tmp_path, "undamped.urdf")
     qd = random_states(robot, 2, 6, seed=3)
     res = dynamics.inverse_dynamics(robot, qd, rigid=True)
     S, C = dynamics.couplings(robot.model, qd[:, 0], qd[:, 1])
     rotor_terms = np.einsum("tij,tj->ti", S, res.theta_ddot) + np.einsum("tij,tj->ti", C, res.theta_dot)
-    assert rel_err(res.u - rotor_terms, drake_inverse_dynamics(undamped, robot, qd) + 0.5 * qd[:, 1]) <= 1e-10
+    reference = drake_inverse_dynamics(undamped, robot.joint_names, qd) + 0.5 * qd[:, 1]
+    assert rel_err(res.u - rotor_terms, reference) <= 1e-10
 
 
 def test_strong_damping_is_tracked_and_matters(tmp_path):
@@ -216,7 +192,8 @@ def test_unresolvable_package_uris_do_not_stop_loading(tmp_path):
     nobody has: the robot loads, with the same dynamics, and says so in its notes."""
     path, _, urdf = copy_model("iiwa14", tmp_path)
     text = urdf.read_text()
-    upstream = text.replace('filename="meshes/', 'filename="package://drake_models/iiwa_description/meshes/iiwa14/visual/')
+    upstream = text.replace('filename="meshes/',
+                            'filename="package://drake_models/iiwa_description/meshes/iiwa14/visual/')
     assert upstream.count("package://drake_models/") == 15
     upstream = upstream.replace("package://drake_models/iiwa_description/meshes/iiwa14/visual/link_0.gltf",
                                 "package://no_such_package/link_0.obj")
@@ -226,7 +203,8 @@ def test_unresolvable_package_uris_do_not_stop_loading(tmp_path):
     np.testing.assert_array_equal(robot.model.inertia, reference.model.inertia)
     assert any("package://" in note for note in robot.notes)
     qd = random_states(robot, robot.required_order, 3, seed=4)
-    np.testing.assert_array_equal(dynamics.inverse_dynamics(robot, qd).tau, dynamics.inverse_dynamics(reference, qd).tau)
+    np.testing.assert_array_equal(dynamics.inverse_dynamics(robot, qd).tau,
+                                  dynamics.inverse_dynamics(reference, qd).tau)
     RotorPlant(robot)  # the rotor plant loads the same description
 
 
