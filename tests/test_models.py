@@ -143,17 +143,18 @@ def test_inertias_stay_valid_without_the_lumped_rotors(case, arm_dir):
 
 @pytest.mark.parametrize("case", BUNDLED + RANDOM)
 def test_elastic_frequencies_are_moderate(case, arm_dir):
-    """sqrt(K_j / M_jj(q)) (link side) and sqrt(K_j / (I_j N_j^2)) (motor side); the real
-    robots' wrists (small links on stiff drives) are allowed more."""
-    plant, spec, joints = _plant(_yaml_path(case, arm_dir))
+    """sqrt(K_j / M_jj(q)) (link side, the links alone: no reflected rotor inertia) and
+    sqrt(K_j / (I_j N_j^2)) (motor side); the real robots' wrists (small links on stiff drives,
+    up to 3.5e3 rad/s on ur3e) are allowed more."""
+    robot = dynamics.ElasticRobot.from_file(_yaml_path(case, arm_dir))
+    plant = robot.plant
     limit = (4000.0 if case in REAL else 2000.0) if isinstance(case, str) else 300.0  # [rad/s]
-    K = np.array([j["stiffness"] for j in spec["joints"]])
-    N, I = _drive(case, arm_dir)
-    reflected = I * N**2
+    K = robot.stiffness
+    reflected = robot.rotor_inertia * robot.reduction**2
     assert np.all(np.sqrt(K / reflected) < limit)
     context = plant.CreateDefaultContext()
     rng = np.random.default_rng(0)
-    index = [j.velocity_start() for j in joints]
+    index = robot.position_index  # nq == nv: revolute joints only
     for q in [np.zeros(plant.num_positions())] + [rng.uniform(-3, 3, plant.num_positions()) for _ in range(3)]:
         plant.SetPositions(context, q)
         M = plant.CalcMassMatrix(context)[np.ix_(index, index)]
