@@ -10,6 +10,7 @@ derivatives), and theta_ddot with a finite difference of theta_dot in time.
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -18,8 +19,7 @@ import yaml
 
 import dynamics
 import models
-
-from . import shared
+from dynamics import verification
 
 SOFT = {"stiffness": 0.2, "rotor_inertia": 1.0e-4, "reduction": 160.0}
 OUTPUTS = ("tau", "theta", "theta_dot", "theta_ddot", "u")
@@ -28,7 +28,12 @@ OUTPUTS = ("tau", "theta", "theta_dot", "theta_ddot", "u")
 def soft_copy(path: Path, directory: Path) -> dynamics.ElasticRobot:
     """The robot of the YAML ``path`` with every drive replaced by ``SOFT``."""
     data = yaml.safe_load(path.read_text())
-    data["description"] = str((path.parent / data["description"]).resolve())
+    description = (path.parent / data["description"]).resolve()
+    text = description.read_text()
+    if "<transmission" in text:  # the soft drive replaces the description's gear ratio and rotor inertia
+        description = directory / f"soft_{description.name}"
+        description.write_text(re.sub(r"<transmission\b.*?</transmission>", "", text, flags=re.S))
+    data["description"] = str(description)
     for joint in data["joints"]:
         joint.update(SOFT)
     soft = directory / f"soft_{path.name}"
@@ -37,8 +42,8 @@ def soft_copy(path: Path, directory: Path) -> dynamics.ElasticRobot:
 
 
 def sinusoids(n: int, seed: int):
-    """Slow sinusoids (0.5-1.2 rad/s) with their exact derivatives (``shared.sinusoids``)."""
-    return shared.sinusoids(n, seed, omega=(0.5, 1.2))
+    """Slow sinusoids (0.5-1.2 rad/s), q_j(t) = b_j + a_j sin(w_j t + p_j) with exact derivatives."""
+    return verification.sinusoids(n, seed, frequencies=(0.5, 1.2))
 
 
 CASES = [("bundled", name) for name in models.names()] + [
