@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test benchmark clean
+.PHONY: demo test benchmark clean browser
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -14,8 +14,17 @@ $(STAMP): pyproject.toml
 demo: $(STAMP)
 	MPLBACKEND=Agg $(PY) examples/paper_experiment.py
 
-test: $(STAMP)
+test: $(STAMP) browser
 	MPLBACKEND=Agg $(PY) -m pytest -q
+
+# Debian's chromium for the browser tests (tests/test_motion_page.py): installed when
+# missing (as root, or with sudo -n); where it cannot be, those tests are skipped and say so
+browser:
+	@command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>&1 || \
+	{ SUDO=$$([ "$$(id -u)" = 0 ] || echo sudo -n); \
+	  command -v apt-get >/dev/null 2>&1 && $$SUDO apt-get update -qq && \
+	  DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq --no-install-recommends chromium >/dev/null; } || \
+	echo "make browser: chromium could not be installed; the browser tests will be skipped"
 
 benchmark: $(STAMP)
 	$(PY) examples/benchmark_dynamics.py

@@ -1,0 +1,429 @@
+"""A self-contained HTML page that plays a checked motion in 3D, beside its limit plots.
+
+:func:`write_motion_page` draws the robot's own visual geometry with Drake's Meshcat,
+records the motion offline (no server is needed to view the page), takes Meshcat's
+``StaticHtml()`` and adds a panel: the utilisation of every checked limit over time per
+joint, with a time cursor that follows the animation (clicking or dragging in a plot seeks
+it), and links tinted by the utilisation of their joint. The page fetches nothing from the
+network: the viewer's JavaScript, the meshes and the data are inlined.
+"""
+
+from __future__ import annotations
+
+import html
+import json
+import logging
+import os
+import tempfile
+import uuid
+import xml.etree.ElementTree as ET
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from pydrake.geometry import Meshcat, MeshcatParams, MeshcatVisualizer
+from pydrake.multibody.parsing import PackageMap, Parser
+from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
+from pydrake.multibody.tree import BodyIndex
+from pydrake.systems.framework import DiagramBuilder
+
+from ._checks import InputError, positive_number
+from .limits import QUANTITIES, LimitReport, _signals_of, admissible_ranges
+
+__all__ = ["write_motion_page", "frame_times", "frame_positions", "page_data"]
+
+FRAME_RATE = 30.0  # [frames/s] of the recording, in real time
+MAX_FRAMES = 20_000  # a longer recording is made at a lower frame rate (the page's size)
+MAX_PLOT_POINTS = 2_000  # per curve; longer grids are reduced to the maximum of each bucket
+BACKGROUND = (0.93, 0.94, 0.96)  # RGB of the 3D view's background, 0..1
+VISUALIZER_PATH = "/drake/visualizer"  # where MeshcatVisualizer puts the geometry frames
+_JS = Path(__file__).with_name("motion_page.js")
+_CSS = Path(__file__).with_name("motion_page.css")
+_LABELS = {  # what a plot shows, in % of the nominal limit
+    "motor_torque": "|tau| / max_motor_torque",
+    "motor_velocity": "|theta_dot| / max_motor_velocity",
+    "spring_torque": "|u| / max_joint_torque",
+    "deflection": "|q - theta/N| / max_deflection",
+    "position": "|q - centre| / half range",
+}
+
+
+def write_motion_page(path: str | Path, robot: Any, report: LimitReport, *,
+                      title: str | None = None, frame_rate: float = FRAME_RATE) -> Path:
+    """Write ``report``'s motion of ``robot`` as one self-contained HTML file at ``path``.
+
+    ``robot`` is the ``dynamics.ElasticRobot`` the report was computed for (its
+    ``description`` is drawn) and ``report`` a :class:`~planner.limits.LimitReport` of
+    :func:`planner.check_limits` (or ``plan(...).report``): it holds the time grid
+    ``report.t`` [s], the joint positions ``report.q`` [rad] and all the signals. The page
+    plays q(t) over the report's whole span, the motion and its tail, in real time at
+    ``frame_rate`` frames per second (frame k shows q(min(k / frame_rate, t_end)), linearly
+    interpolated in the report's grid); the scene is Drake's world frame, z up, metres.
+    The panel shows, per checked quantity, the utilisation |x - c| / h of every joint in %
+    of the nominal limit (the ``margin_percent`` of the report is 100 minus its peak), the
+    allowed level, the violations, and a time cursor tied to the animation.
+
+    Geometry that cannot be drawn (a mesh file that is missing, a ``package://`` URI that
+    does not resolve) is left out and the page says so. The file appears only when it is
+    complete (written next to ``path``, then renamed). Returns ``path``. Raises ValueError
+    (InputError) for a path that does not end in .html/.htm, a report of another robot,
+    or a bad frame rate.
+    """
+    path = Path(path)
+    if path.suffix.lower() not in (".html", ".htm"):
+        raise InputError(f"motion page file '{path}' must end in .html or .htm")
+    _require_report(robot, report)
+    frame_rate = positive_number("frame_rate", frame_rate, "frames/s")
+    end = float(report.t[-1])
+    notes = []
+    if end * frame_rate + 1 > MAX_FRAMES:
+        lower = (MAX_FRAMES - 1) / max(end, 1e-300)
+        notes.append(f"recorded at {lower:.3g} frames/s instead of {frame_rate:g} "
+                     f"(at most {MAX_FRAMES} frames)")
+        frame_rate = lower
+    times = frame_times(end, frame_rate)
+    scene = _Scene(robot)
+    static_html = scene.record(frame_positions(report, times), frame_rate)
+    data = page_data(robot, report, title=title)
+    data.update(frame_rate=frame_rate, frames=len(times), scene=VISUALIZER_PATH, links=scene.links,
+                notes=data["notes"] + notes + scene.notes)
+    _write_atomically(path, _inject(static_html, data))
+    return path
+
+
+# ---------------------------------------------------------------------------------------
+# frames
+
+
+def frame_times(end: float, frame_rate: float) -> np.ndarray:
+    """Times [s] of the recorded frames k / frame_rate, k = 0 ... ceil(end * frame_rate):
+    the last frame is the first at or after ``end``."""
+    count = int(np.ceil(end * frame_rate - 1e-9)) + 1
+    return np.arange(max(count, 1)) / frame_rate
+
+
+def frame_positions(report: LimitReport, times: np.ndarray) -> np.ndarray:
+    """Joint positions q [rad] (F, N) at ``times`` [s]: the report's q linearly
+    interpolated in its grid, held at the ends."""
+    t = np.asarray(report.t, dtype=float)
+    q = np.asarray(report.q, dtype=float)
+    times = np.clip(np.asarray(times, dtype=float), t[0], t[-1])
+    return np.column_stack([np.interp(times, t, q[:, j]) for j in range(q.shape[1])])
+
+
+# ---------------------------------------------------------------------------------------
+# the data of the panel
+
+
+def page_data(robot: Any, report: LimitReport, *, title: str | None = None) -> dict:
+    """What the panel shows, as embedded in the page (JSON): ``t`` [s] and, per quantity
+    with a limit, per joint, the utilisation in % of the nominal limit (``percent``) with
+    the check's refined peak, its time and violation intervals. Grids longer than
+    MAX_PLOT_POINTS are reduced to the maximum of each of MAX_PLOT_POINTS buckets (a peak
+    is kept; its time moves by at most half a bucket)."""
+    _require_report(robot, report)
+    t = np.asarray(report.t, dtype=float)
+    buckets = _buckets(len(t))
+    signals = _signals_of(report.elastic, np.asarray(report.q))
+    checks = {(c.joint, c.quantity): c for c in report.checks}
+    quantities = []
+    for r in admissible_ranges(robot, report.margin):
+        rho = r.utilization(np.asarray(signals[r.quantity], dtype=float))
+        series = []
+        for j, joint in enumerate(report.joints):
+            check = checks.get((joint, r.quantity))
+            if check is None:  # no limit for this joint and quantity
+                continue
+            series.append({
+                "joint": joint, "index": j, "percent": _rounded(100.0 * _reduce(rho[:, j], buckets)),
+                "peak_percent": round(100.0 - check.margin_percent, 4), "time": check.time,
+                "peak": check.peak, "limit": check.limit, "violations": check.violations})
+        if series:
+            unit, label = QUANTITIES[r.quantity]
+            quantities.append({"quantity": r.quantity, "label": label, "unit": unit,
+                               "definition": _LABELS[r.quantity],
+                               "allowed_percent": 100.0 * r.allowed, "series": series})
+    return {
+        "version": 1,
+        "title": title or f"{report.robot}: {report.duration:.4g} s motion",
+        "robot": report.robot, "joints": list(report.joints), "feasible": report.feasible,
+        "summary": report.summary(), "duration": report.duration, "tail": report.tail,
+        "end": float(t[-1]), "margin": report.margin,
+        "t": _rounded(t if buckets is None else _bucket_times(t, buckets), 6),
+        "quantities": quantities, "notes": list(report.notes),
+    }
+
+
+def _buckets(samples: int) -> np.ndarray | None:
+    """Index edges of MAX_PLOT_POINTS buckets, or None to keep every sample."""
+    if samples <= MAX_PLOT_POINTS:
+        return None
+    return np.linspace(0, samples, MAX_PLOT_POINTS + 1).round().astype(int)
+
+
+def _reduce(x: np.ndarray, buckets: np.ndarray | None) -> np.ndarray:
+    return x if buckets is None else np.maximum.reduceat(x, buckets[:-1])
+
+
+def _bucket_times(t: np.ndarray, buckets: np.ndarray) -> np.ndarray:
+    return 0.5 * (t[buckets[:-1]] + t[buckets[1:] - 1])
+
+
+def _rounded(x: np.ndarray, decimals: int = 3) -> list[float]:
+    return np.round(np.asarray(x, dtype=float), decimals).tolist()
+
+
+# ---------------------------------------------------------------------------------------
+# the 3D scene
+
+
+class _Scene:
+    """The robot's visual geometry in its own diagram: plant + scene graph + Meshcat.
+    ``notes`` says what could not be drawn; ``links`` are the bodies to tint."""
+
+    def __init__(self, robot: Any):
+        self.robot, self.notes = robot, []
+        with tempfile.TemporaryDirectory(prefix="motion-page-") as scratch:
+            try:
+                self._build(Path(self.robot.description))
+            except RuntimeError as first:  # Drake's parser: a mesh or package it cannot find
+                drawable, skipped = _drawable_copy(Path(self.robot.description), Path(scratch))
+                self.notes.extend(skipped)
+                try:
+                    self._build(drawable)
+                except RuntimeError as second:
+                    raise ValueError(f"{self.robot.description}: Drake cannot parse its visual "
+                                     f"geometry: {str(first).splitlines()[0]} (and without the "
+                                     f"geometry it cannot find: {str(second).splitlines()[0]})") from None
+
+    def _build(self, description: Path) -> None:
+        builder = DiagramBuilder()
+        plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=0.0)
+        parser = Parser(plant)
+        parser.package_map().Remove("drake_models")  # fetched from the network on demand
+        parser.AddModels(str(description))
+        _weld_like(plant, self.robot.plant)
+        plant.Finalize()
+        with _quiet_drake():  # "Meshcat listening for connections at ..."
+            meshcat = Meshcat(MeshcatParams(host="localhost"))
+        MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat)
+        self.meshcat, self.plant = meshcat, plant
+        self.diagram = builder.Build()
+        self.context = self.diagram.CreateDefaultContext()
+        self.plant_context = plant.GetMyMutableContextFromRoot(self.context)
+        self.position_index = np.array(
+            [plant.GetJointByName(name).position_start() for name in self.robot.joint_names])
+        self.links = _tinted_links(plant, scene_graph, self.robot.joint_names)
+
+    def _set(self, q: np.ndarray) -> None:
+        x = self.plant.GetPositions(self.plant_context)
+        x[self.position_index] = q
+        self.plant.SetPositions(self.plant_context, x)
+
+    def record(self, q: np.ndarray, frame_rate: float) -> str:
+        """Meshcat's static page with the frames q (F, N) recorded at k / frame_rate."""
+        self._aim_camera(q)
+        self._set(q[0])
+        self.diagram.ForcedPublish(self.context)  # sends the geometry, first pose
+        self.meshcat.StartRecording(frames_per_second=frame_rate,
+                                    set_visualizations_while_recording=False)
+        for k, q_k in enumerate(q):
+            # the recording files a publish at time s under frame floor(s * frame_rate):
+            # the middle of frame k's interval is safe from rounding
+            self.context.SetTime((k + 0.5) / frame_rate)
+            self._set(q_k)
+            self.diagram.ForcedPublish(self.context)
+        self.meshcat.StopRecording()
+        self.meshcat.PublishRecording()
+        return self.meshcat.StaticHtml()
+
+    def _aim_camera(self, q: np.ndarray) -> None:
+        """Look at the box around all body origins over the motion, from the front right."""
+        bodies = [self.plant.get_body(BodyIndex(b)) for b in range(1, self.plant.num_bodies())]
+        points = [np.zeros(3)]
+        for q_k in q[:: max(1, len(q) // 100)]:
+            self._set(q_k)
+            points += [self.plant.EvalBodyPoseInWorld(self.plant_context, b).translation()
+                       for b in bodies]
+        low, high = np.min(points, axis=0), np.max(points, axis=0)
+        radius = 0.5 * np.linalg.norm(high - low) + 0.15  # the links' own size beyond origins
+        target = 0.5 * (low + high)
+        direction = np.array([0.55, -1.0, 0.45])
+        self.meshcat.SetCameraPose(target + 1.6 * radius * direction / np.linalg.norm(direction),
+                                   target)
+        for side in ("top_color", "bottom_color"):  # plain: the gradient shows seams from above
+            self.meshcat.SetProperty("/Background/<object>", side, list(BACKGROUND))
+
+
+def _weld_like(plant, reference) -> None:
+    """Weld to the world every body that the robot's own plant welds there but that is
+    still free here: the floating root link that ``dynamics.robot.parse_description``
+    welds (the robot's plant is the authority; its welds are mirrored, not re-derived)."""
+    world = reference.world_body().index()
+    moved = {plant.get_joint(j).child_body().index() for j in plant.GetJointIndices()}
+    for index in reference.GetJointIndices():
+        joint = reference.get_joint(index)
+        if joint.type_name() != "weld" or joint.parent_body().index() != world:
+            continue
+        child = joint.child_body()
+        instance = plant.GetModelInstanceByName(reference.GetModelInstanceName(child.model_instance()))
+        body = plant.GetBodyByName(child.name(), instance)
+        if body.index() in moved:  # the description welds it itself
+            continue
+        X_WB = (joint.frame_on_parent().GetFixedPoseInBodyFrame() @ joint.X_FM()
+                @ joint.frame_on_child().GetFixedPoseInBodyFrame().inverse())
+        plant.WeldFrames(plant.world_frame(), body.body_frame(), X_WB)
+
+
+def _tinted_links(plant, scene_graph, joint_names: list[str]) -> list[dict]:
+    """Meshcat path of each body and the index of the elastic joint that moves it (the
+    first movable joint inboard, through welds); bodies fixed to the world are left out."""
+    inspector = scene_graph.model_inspector()
+    inboard = {plant.get_joint(j).child_body().index(): plant.get_joint(j)
+               for j in plant.GetJointIndices()}
+    links = []
+    for b in range(1, plant.num_bodies()):
+        body = plant.get_body(BodyIndex(b))
+        joint = inboard.get(body.index())
+        while joint is not None and joint.num_positions() == 0:
+            joint = inboard.get(joint.parent_body().index())
+        frame = plant.GetBodyFrameIdIfExists(body.index())
+        if joint is None or joint.name() not in joint_names or frame is None:
+            continue
+        links.append({"path": f"{VISUALIZER_PATH}/{inspector.GetName(frame).replace('::', '/')}",
+                      "joint": joint_names.index(joint.name())})
+    return links
+
+
+# ---------------------------------------------------------------------------------------
+# descriptions whose meshes do not all resolve
+
+
+def _drawable_copy(description: Path, scratch: Path) -> tuple[Path, list[str]]:
+    """A copy of the URDF/SDF in ``scratch`` that Drake can parse with geometry: collision
+    geometry dropped (not drawn), visuals whose files do not resolve dropped (with a note),
+    every other file reference made absolute. Returns its path and the notes."""
+    packages = PackageMap()  # what the parser knows: package://drake/...
+    packages.Remove("drake_models")
+
+    def resolve(uri: str) -> Path | None:
+        uri = uri.strip()
+        if "://" in uri:
+            try:
+                found = packages.ResolveUrl(uri)
+            except RuntimeError:
+                return None
+            return Path(found) if found and Path(found).is_file() else None
+        found = description.parent / uri
+        return found.resolve() if found.is_file() else None
+
+    try:
+        for prefix, namespace in (n for _, n in ET.iterparse(description, events=["start-ns"])):
+            ET.register_namespace(prefix, namespace)
+        tree = ET.parse(description)
+    except ET.ParseError as err:
+        raise ValueError(f"{description}: not valid XML: {err}") from None
+    parents = {child: parent for parent in tree.iter() for child in parent}
+    notes = []
+    for element in list(tree.iter()):
+        if element.tag == "collision" and element in parents:
+            parents[element].remove(element)
+    for visual in [e for e in tree.iter() if e.tag == "visual"]:
+        link = parents[visual].get("name", "?")
+        for texture in [e for e in visual.iter() if e.tag == "texture" and "filename" in e.attrib]:
+            found = resolve(texture.get("filename"))  # URDF: a missing texture is left out
+            if found is None:
+                notes.append(f"link '{link}': texture '{texture.get('filename')}' not found, not drawn")
+                material = parents[texture]
+                material.remove(texture)
+                if not len(material):  # a material without colour or texture is refused
+                    parents[material].remove(material)
+            else:
+                texture.set("filename", str(found))
+        meshes = [(e, "filename") for e in visual.iter() if e.tag == "mesh" and "filename" in e.attrib]
+        meshes += [(uri, None) for mesh in visual.iter("mesh") for uri in mesh.iter("uri")]  # SDF
+        for element, attribute in meshes:
+            uri = (element.get(attribute) if attribute else element.text or "").strip()
+            found = resolve(uri)
+            if found is None:  # a missing mesh: the whole visual is left out
+                notes.append(f"link '{link}': mesh '{uri}' not found, that visual is not drawn")
+                parents[visual].remove(visual)
+                break
+            if attribute:
+                element.set(attribute, str(found))
+            else:
+                element.text = str(found)
+    for include in [e for e in tree.iter() if e.tag == "include"]:  # SDF: nested models
+        for uri in include.iter("uri"):
+            found = resolve(uri.text or "")
+            if found is not None:
+                uri.text = str(found)
+    copy = scratch / description.name
+    tree.write(copy, encoding="utf-8", xml_declaration=True)
+    return copy, notes
+
+
+@contextmanager
+def _quiet_drake():
+    logger = logging.getLogger("drake")
+    level = logger.level
+    logger.setLevel(logging.WARNING)
+    try:
+        yield
+    finally:
+        logger.setLevel(level)
+
+
+# ---------------------------------------------------------------------------------------
+# the page
+
+
+def _inject(static_html: str, data: dict) -> str:
+    """Meshcat's page with the title, the panel's style, data and script added."""
+    head, body = static_html.find("</head>"), static_html.rfind("</body>")
+    if head < 0 or body < head:
+        raise RuntimeError("Meshcat's StaticHtml() has no </head> ... </body>: unknown layout")
+    payload = json.dumps(data, separators=(",", ":"), allow_nan=False).replace("</", "<\\/")
+    script = _JS.read_text(encoding="utf-8")
+    if "</script" in script.lower():
+        raise RuntimeError(f"{_JS.name} must not contain '</script'")
+    title = f"<title>{html.escape(data['title'])}</title>"
+    start = static_html.find("<title>")
+    end = static_html.find("</title>", start)
+    page = (static_html[:start] + title + static_html[end + len("</title>"):head]
+            if 0 <= start < end < head else static_html[:head] + title)
+    return (page
+            + f'<style id="motion-page-style">\n{_CSS.read_text(encoding="utf-8")}</style>\n'
+            + static_html[head:body]
+            + '<div id="motion-panel"></div>\n'
+            + f'<script type="application/json" id="motion-page-data">{payload}</script>\n'
+            + f'<script id="motion-page-script">\n{script}</script>\n'
+            + static_html[body:])
+
+
+def _require_report(robot: Any, report: Any) -> None:
+    for attribute in ("t", "q", "elastic", "checks", "joints", "margin"):
+        if not hasattr(report, attribute):
+            raise InputError(f"report must be a LimitReport (planner.check_limits), got {report!r}")
+    names = list(getattr(robot, "joint_names", []))
+    if list(report.joints) != names or not hasattr(robot, "description"):
+        raise InputError(f"the report is of robot {report.robot} (joints {list(report.joints)}), "
+                         f"not of this robot {getattr(robot, 'name', robot)!r} (joints {names})")
+    t, q = np.asarray(report.t), np.asarray(report.q)
+    if t.ndim != 1 or t.size < 1 or q.shape != (t.size, len(names)):
+        raise InputError(f"report.t {t.shape} and report.q {q.shape} do not match "
+                         f"{len(names)} joints")
+
+
+def _write_atomically(path: Path, text: str) -> None:
+    """Write ``text`` to a new file beside ``path`` and rename it to ``path``."""
+    partial = path.with_name(f".{path.name}.{uuid.uuid4().hex[:12]}.partial")
+    descriptor = os.open(partial, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)  # umask applies
+    try:
+        with os.fdopen(descriptor, "w", encoding="utf-8") as stream:
+            stream.write(text)
+        os.replace(partial, path)
+    except BaseException:
+        partial.unlink(missing_ok=True)
+        raise
