@@ -152,9 +152,10 @@
   // ---- panel ------------------------------------------------------------------------
 
   element("h1", {}, panel, data.title);
-  // the report's summary: its verdict, the violations (if any) folded away
+  // the report's summary: its verdict, the details (a long list of violations folded away)
   const colon = data.summary.indexOf(": ");
   const verdict = element("details", {class: data.feasible ? "verdict ok" : "verdict bad"}, panel);
+  if (data.summary.length < 160) verdict.setAttribute("open", "");
   element("summary", {}, verdict, colon > 0 ? data.summary.slice(0, colon) : data.summary);
   if (colon > 0) element("div", {}, verdict, data.summary.slice(colon + 2));
   const controls = element("div", {class: "controls"}, panel);

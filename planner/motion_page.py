@@ -68,11 +68,13 @@ def write_motion_page(path: str | Path, robot: Any, report: LimitReport, *,
     does not resolve) is left out and the page says so. The file appears only when it is
     complete (written next to ``path``, then renamed). Returns ``path``. Raises ValueError
     (InputError) for a path that does not end in .html/.htm, a report of another robot,
-    or a bad frame rate.
+    or a bad frame rate; FileNotFoundError if the directory of ``path`` does not exist.
     """
     path = Path(path)
     if path.suffix.lower() not in (".html", ".htm"):
         raise InputError(f"motion page file '{path}' must end in .html or .htm")
+    if not path.parent.is_dir():
+        raise FileNotFoundError(f"motion page file '{path}': directory '{path.parent}' does not exist")
     _require_report(robot, report)
     frame_rate = positive_number("frame_rate", frame_rate, "frames/s")
     end = float(report.t[-1])

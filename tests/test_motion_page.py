@@ -249,6 +249,8 @@ def test_bad_input(robot, report, tmp_path):
     other = models.load("planar2")
     with pytest.raises(planner.InputError, match="not of this robot"):
         write_motion_page(tmp_path / "motion.html", other, report)
+    with pytest.raises(FileNotFoundError, match="does not exist"):
+        write_motion_page(tmp_path / "no" / "motion.html", robot, report)
     assert not list(tmp_path.iterdir())
 
 
@@ -345,6 +347,15 @@ def test_screenshot_shows_the_robot_and_the_plots(view, tmp_path, text):
     for colour in ("#1f77b4", "#ff7f0e", "#2ca02c"):  # the first joints' curves in the plots
         rgb = np.array([int(colour[k:k + 2], 16) / 255 for k in (1, 3, 5)])
         assert (np.abs(panel - rgb).max(axis=2) < 0.12).sum() > 50, colour
+    # "model colours" gives every tinted mesh its own colour back
+    view.evaluate("(s => (s.value = 'own', s.dispatchEvent(new Event('change'))))"
+                  "(document.getElementById('motion-colours'))")
+    same, other = view.evaluate(NEXT_FRAME % """(() => { let same = 0, other = 0;
+        viewer.scene.traverse(o => { const state = o.userData.motionPage; if (!state) return;
+          (Array.isArray(o.material) ? o.material : [o.material]).forEach((m, k) => {
+            if (m.color.equals(state.own[k])) same++; else other++; }); });
+        return [same, other]; })()""")
+    assert same == 8 and other == 0  # link1..7 and the flange
     assert view.errors == []
 
 
