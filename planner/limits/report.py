@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .evaluation import signals_of
 from .ranges import QUANTITIES
 
 if TYPE_CHECKING:
@@ -99,6 +100,15 @@ class LimitReport:
     def q(self) -> np.ndarray:
         """Joint positions (T, N) [rad] on :attr:`t`."""
         return self.motion[:, 0]
+
+    def signals(self, model: str = "elastic") -> dict[str, np.ndarray]:
+        """{quantity: (T, N)} on :attr:`t` of the ``"elastic"`` or ``"rigid"`` model
+        (``ranges.QUANTITIES``: motor torque [Nm], motor velocity [rad/s], spring torque [Nm],
+        deflection [rad], joint position [rad])."""
+        result = getattr(self, model)
+        if result is None:
+            raise ValueError(f"the report has no {model} model (check_limits(..., rigid=False))")
+        return signals_of(result, self.q)
 
     @property
     def feasible(self) -> bool:
