@@ -136,6 +136,14 @@ def _integer(text: str) -> int:
         raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
 
 
+def _payload(text: str) -> tuple[float, tuple[float, float, float]]:
+    """--payload MASS[,CX,CY,CZ]: mass [kg] > 0 and centre of mass [m] in the tip link's frame."""
+    values = [_number(x) for x in text.split(",")]
+    if len(values) not in (1, 4) or values[0] <= 0:
+        raise argparse.ArgumentTypeError(f"must be MASS or MASS,CX,CY,CZ with MASS > 0 [kg], got {text!r}")
+    return values[0], tuple(values[1:]) or (0.0, 0.0, 0.0)
+
+
 _margin = _ranged(0.0, 1.0, True, "a fraction in [0, 1) (0.1 allows 90 % of each limit)")
 _tolerance = _ranged(0.0, 1.0, False, "a fraction in (0, 1), e.g. 0.01 for 1 %")
 _duration = _ranged(0.0, np.inf, False, "a positive duration [s]")
@@ -160,6 +168,11 @@ def _common(parser: argparse.ArgumentParser) -> None:
             "spring torque) at --rate", "--export ff.npz", metavar="OUT.csv|OUT.npz")
     _option(parser, "--plot", "plot motor torques and velocities, elastic beside rigid, with the "
             "limits", "--plot motion.png", metavar="OUT.png")
+    _option(parser, "--html", "write one self-contained page that plays the motion in 3D beside its "
+            "limit plots (offline)", "--html motion.html", metavar="OUT.html")
+    _option(parser, "--payload", "a payload of MASS kg at the tip link, centre of mass CX,CY,CZ [m] "
+            "in its frame (default 0,0,0)", "--payload 4 or --payload 2,0,0,0.08", type=_payload,
+            metavar="MASS[,CX,CY,CZ]")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -206,11 +219,13 @@ def _library() -> SimpleNamespace:
     from .io import export_feedforward, load_trajectory, read_joint_vectors
     from .limits import check_limits
     from .planning import plan
+    from .motion_page import write_motion_page
     from .plotting import plot_report
 
     return SimpleNamespace(models=models, ElasticRobot=ElasticRobot, load_trajectory=load_trajectory,
                            read_joint_vectors=read_joint_vectors, check_limits=check_limits,
-                           plan=plan, export_feedforward=export_feedforward, plot_report=plot_report)
+                           plan=plan, export_feedforward=export_feedforward, plot_report=plot_report,
+                           write_motion_page=write_motion_page)
 
 
 def load_robot(spec: str, lib: SimpleNamespace | None = None) -> ElasticRobot:
@@ -310,12 +325,16 @@ def _infeasible(args: argparse.Namespace, robot: ElasticRobot, err: InfeasibleEr
 
 def run(args: argparse.Namespace) -> int:
     """Carry out parsed arguments; returns the exit status (raises InputError on bad input)."""
-    for option, name, suffixes in (("--export", args.export, (".csv", ".npz")), ("--plot", args.plot, (".png",))):
+    outputs = (("--export", args.export, (".csv", ".npz")), ("--plot", args.plot, (".png",)),
+               ("--html", args.html, (".html", ".htm")))
+    for option, name, suffixes in outputs:
         if name and Path(name).suffix.lower() not in suffixes:
             raise InputError(f"{option} file '{name}' must end in {' or '.join(suffixes)}")
     lib = _library()
     with _input(f"robot {args.robot}"):
         robot = load_robot(args.robot, lib)
+        if args.payload:
+            robot = robot.with_payload(args.payload[0], com=args.payload[1])
     try:
         trajectory, report, extra = (_check if args.command == "check" else _plan)(args, robot, lib)
     except InfeasibleError as err:
@@ -332,6 +351,10 @@ def run(args: argparse.Namespace) -> int:
         with _input(f"--plot {args.plot}"):
             lib.plot_report(report, args.plot)
         report.notes.append(f"plot written to {args.plot}")
+    if args.html:
+        with _input(f"--html {args.html}"):
+            lib.write_motion_page(args.html, robot, report)
+        report.notes.append(f"motion page written to {args.html}")
     if args.json:
         print(json.dumps({**report.to_dict(), **extra, "error": None}, indent=2))
     else:

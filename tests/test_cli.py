@@ -353,3 +353,31 @@ def test_binary_waypoint_file(run, tmp_path):
     (tmp_path / "w.csv").write_bytes(bytes(range(256)))
     assert_bad_input(run("plan", "--robot", "planar2", "--method", "toppra", "--waypoints", tmp_path / "w.csv"),
                      ["w.csv: not a text CSV file"])
+
+
+def test_payload_slows_the_plan_and_is_the_robots_payload(run, tmp_path):
+    """--payload MASS[,CX,CY,CZ] plans for the robot carrying that mass at its tip link: the same
+    duration as the Python API's robot.with_payload, and slower than without (6 kg makes the
+    motor torque bind; lighter payloads leave planar2 bound by its motor velocity)."""
+    args = ("plan", "--robot", "planar2", "--goal", "1,1", "--json", "--quiet")
+    bare = json.loads(run(*args).stdout)
+    loaded = run(*args, "--payload", "6,0.05,0,0")
+    assert loaded.returncode == 0, loaded.stderr
+    heavy = json.loads(loaded.stdout)
+    robot = models.load("planar2").with_payload(6.0, com=(0.05, 0.0, 0.0))
+    assert heavy["duration"] == pytest.approx(planner.plan(robot, goal=[1.0, 1.0]).duration, rel=1e-12)
+    assert heavy["duration"] > 1.05 * bare["duration"]
+    for bad in ("0", "-1", "2,0,0", "x"):
+        assert_bad_input(run(*args, f"--payload={bad}"), ["--payload"])
+
+
+def test_html_page_is_written_and_refused_elsewhere(run, tmp_path):
+    page = tmp_path / "motion.html"
+    result = run("plan", "--robot", "planar2", "--goal", "1,1", "--quiet", "--html", page)
+    assert result.returncode == 0, result.stderr
+    text = page.read_text()
+    assert text.startswith("<") and "planar2" in text and "motion page written to" in result.stdout
+    assert_bad_input(run("plan", "--robot", "planar2", "--goal", "1,1", "--html", tmp_path / "m.txt"),
+                     ["--html", ".html"])
+    assert_bad_input(run("plan", "--robot", "planar2", "--goal", "1,1", "--quiet", "--html", tmp_path / "no" / "m.html"),
+                     ["m.html"])
