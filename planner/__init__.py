@@ -7,3 +7,5 @@ from .ruckig_profile import ruckig_trajectory
 from .toppra_path import toppra_trajectory
 from .limits import LimitReport, check_limits
 from .search import InfeasibleError, Plan, SearchError, plan
+from .batch import RobotSpec, check_many, iter_check_many  # batch checks (serial, process pool, Dask)
+from .sizing import size_drives  # drive sizing from a catalogue
