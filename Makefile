@@ -19,6 +19,7 @@ test: $(STAMP)
 
 benchmark: $(STAMP)
 	$(PY) examples/benchmark_dynamics.py
+	$(PY) examples/benchmark_batch.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info

@@ -469,6 +469,16 @@ def in_order(results: Iterable[tuple[int, Any]]) -> Iterator[tuple[int, Any]]:
 # clusters
 
 
+#: Dask settings for the workers of :func:`local_cluster` (for workers of your own, see the
+#: README: a Dask config file with the same two keys). distributed's nannies start workers
+#: with MALLOC_TRIM_THRESHOLD_=65536; setting it turns off glibc's dynamic mmap threshold, so
+#: every large temporary array of a check became a fresh mmap with its page faults: 1.4x the
+#: CPU time per check (measured on lbr2). None leaves glibc's default. The statistical
+#: profiler (a stack sample every 10 ms) costs a few per cent more; it is off.
+WORKER_CONFIG = {"distributed.worker.profile.enabled": False,
+                 "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}
+
+
 def _quiet_logs() -> None:
     for name in ("distributed", "tornado", "bokeh"):
         logging.getLogger(name).setLevel(logging.CRITICAL)
@@ -478,13 +488,16 @@ def _quiet_logs() -> None:
 def local_cluster(n_workers: int | None = None) -> Iterator[Any]:
     """A Dask ``LocalCluster`` of ``n_workers`` (default os.cpu_count()) single-threaded
     worker processes on 127.0.0.1, no dashboard, logs silenced; yields its Client."""
+    import dask
     import distributed
 
     _quiet_logs()
     workers = n_workers or os.cpu_count() or 1
-    with distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                  host="127.0.0.1", dashboard_address=None,
-                                  silence_logs=logging.CRITICAL) as cluster, \
+    # for the cluster's whole life (a nanny restarting a killed worker reads it again)
+    with dask.config.set(WORKER_CONFIG), \
+            distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                     host="127.0.0.1", dashboard_address=None,
+                                     silence_logs=logging.CRITICAL) as cluster, \
             distributed.Client(cluster) as client:
         yield client
 
@@ -717,19 +730,21 @@ _seconds = _option_type(float, lambda v: math.isfinite(v) and v > 0, "a positive
 def add_engine_options(parser: argparse.ArgumentParser) -> None:
     """--robot, --margin, --rate, --workers | --scheduler, --quiet (shared with `size`)."""
     parser.add_argument("--robot", required=True, metavar="NAME|YAML",
-                        help="a bundled model (lbr2, planar2, arm3, ...) or a robot YAML file")
+                        help="a bundled model (lbr2, planar2, arm3, ...) or a robot YAML file, e.g. --robot lbr2")
     parser.add_argument("--margin", type=_fraction, default=0.0, metavar="FRACTION",
-                        help="safety margin in [0, 1): 0.1 allows 90 %% of every motor/spring limit (default 0)")
+                        help="safety margin in [0, 1): 0.1 allows 90 %% of every motor/spring limit (default 0), "
+                             "e.g. --margin 0.1")
     parser.add_argument("--rate", type=_rate, default=1000.0, metavar="HZ",
-                        help="check grid rate in [10, 100000] Hz (default 1000; never below 1000 for the check)")
+                        help="check grid rate in [10, 100000] Hz (default 1000; never below 1000 for the check), "
+                             "e.g. --rate 4000")
     engine = parser.add_mutually_exclusive_group()
     engine.add_argument("--workers", type=_positive_int, default=None, metavar="N",
                         help=f"worker processes of the local Dask cluster (default: one per CPU, here "
-                             f"{os.cpu_count() or 1}); 0 checks in this process")
+                             f"{os.cpu_count() or 1}); 0 checks in this process, e.g. --workers 4")
     engine.add_argument("--scheduler", metavar="ADDRESS",
                         help="use the Dask cluster of this scheduler instead, e.g. tcp://host:8786")
     parser.add_argument("--timeout", type=_seconds, default=10.0, metavar="S",
-                        help="seconds to wait for the --scheduler to answer (default 10)")
+                        help="seconds to wait for the --scheduler to answer (default 10), e.g. --timeout 30")
     parser.add_argument("--quiet", action="store_true", help="no progress line on stderr")
 
 
@@ -740,8 +755,9 @@ def add_batch_parser(subparsers: Any) -> argparse.ArgumentParser:
                                    formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("files", nargs="+", metavar="FILE", help="trajectory files (.csv, .npz) or directories")
     add_engine_options(parser)
-    parser.add_argument("--csv", metavar="OUT", help="write the rows as CSV to OUT ('-': stdout)")
-    parser.add_argument("--json", metavar="OUT", help="write the rows as a JSON array to OUT ('-': stdout)")
+    parser.add_argument("--csv", metavar="OUT", help="write the rows as CSV to OUT ('-': stdout), e.g. --csv rows.csv")
+    parser.add_argument("--json", metavar="OUT",
+                        help="write the rows as a JSON array to OUT ('-': stdout), e.g. --json rows.json")
     parser.set_defaults(handler=batch_command)
     return parser
 

@@ -278,7 +278,8 @@ class SizingResult:
         for c in self.choices.values():
             cand = c.candidate
             name = cand.name if cand else ("(YAML drive)" if not c.sized else "NONE FEASIBLE")
-            tried = ", ".join(f"{t.candidate.name} {'ok' if t.passed else 'x'}" + (" (together)" if t.stage == "combined" else "")
+            tried = "; ".join(f"{t.candidate.name} " + ("ok" if t.passed else f"x ({_reason(t.worst)}"
+                                                               + (", together)" if t.stage == "combined" else ")"))
                               for t in c.trials) or "-"
             rows.append([c.joint, name, _num(cand.cost if cand else None), _num(cand.mass if cand else None)]
                         + [f"{c.margins[q]:.1f} %" if q in c.margins else "-" for q in quantities] + [tried])
@@ -286,9 +287,15 @@ class SizingResult:
         lines = ["  ".join(s.ljust(w) for s, w in zip(r, widths)).rstrip() for r in rows]
         lines.insert(1, "  ".join("-" * w for w in widths))
         bad = [r for r in self.rows if r.verdict != "feasible"]
-        verdict = ("FEASIBLE: every motion keeps every limit with these drives together" if self.feasible
-                   else f"INFEASIBLE: {len(bad)} of {len(self.rows)} motions fail with the drives together: "
-                        + "; ".join(f"{r.file} {r.verdict} ({r.binding or r.error}, {_num(r.headroom_percent)} %)" for r in bad[:3]))
+        none = [c.joint for c in self.choices.values() if c.sized and c.candidate is None]
+        if self.feasible:
+            verdict = "FEASIBLE: every motion keeps every limit with these drives together"
+        elif none:
+            verdict = f"INFEASIBLE: no candidate of joint(s) {', '.join(none)} keeps every motion feasible"
+        else:
+            verdict = (f"INFEASIBLE: {len(bad)} of {len(self.rows)} motions fail with the drives together: "
+                       + "; ".join(f"{r.file} {r.verdict} ({r.binding or r.error}, {_num(r.headroom_percent)} %)"
+                                   for r in bad[:3]))
         totals = f"total cost {_num(self.total_cost)}, total mass {_num(self.total_mass)} kg (sized joints)"
         return "\n".join([f"drive sizing of {self.robot} for {len(self.motions)} motion(s), objective "
                           f"{self.objective}; {self.checks} checks in {self.rounds} round(s); headroom: the "
@@ -296,8 +303,14 @@ class SizingResult:
                           *lines, "", totals, verdict])
 
 
+def _reason(worst: str) -> str:
+    """'file quantity -12.3 %' -> 'quantity -12.3 %' (the table names no file)."""
+    parts = worst.split(" ", 1)
+    return parts[1] if len(parts) == 2 else worst
+
+
 def _num(x: float | None) -> str:
-    return "-" if x is None else f"{x:.4g}"
+    return "-" if x is None else f"{x:.6g}"
 
 
 def _joint_margins(outcomes: Iterable[Any], joint: str, labels: Sequence[str]) -> tuple[bool, dict[str, float], str]:
@@ -481,13 +494,17 @@ def add_size_parser(subparsers: Any) -> argparse.ArgumentParser:
                                    description=SIZE_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
     batch.add_engine_options(parser)
     parser.add_argument("--motions", nargs="+", required=True, metavar="FILE",
-                        help="trajectory files (.csv, .npz) or directories: the duty cycle")
-    parser.add_argument("--catalogue", required=True, metavar="YAML", help="candidate drives per joint")
+                        help="trajectory files (.csv, .npz) or directories: the duty cycle, e.g. "
+                             "--motions cycle/*.csv")
+    parser.add_argument("--catalogue", required=True, metavar="YAML", help="candidate drives per joint, e.g. --catalogue examples/lbr2_drives_catalogue.yaml")
     parser.add_argument("--objective", choices=OBJECTIVES, default="cost",
-                        help="minimise cost (default; falls back to mass where costs are missing) or mass")
+                        help="minimise cost (default; falls back to mass where costs are missing) or mass, "
+                             "e.g. --objective mass")
     parser.add_argument("--output", metavar="ROBOT.yaml",
-                        help="write the robot YAML with the chosen drives (description path absolute)")
-    parser.add_argument("--json", metavar="OUT", help="write the result as JSON to OUT ('-': stdout, instead of the table)")
+                        help="write the robot YAML with the chosen drives (description path absolute), "
+                             "e.g. --output lbr2_sized.yaml")
+    parser.add_argument("--json", metavar="OUT", help="write the result as JSON to OUT ('-': stdout, instead of the table), "
+                        "e.g. --json sizing.json")
     parser.set_defaults(handler=size_command)
     return parser
 

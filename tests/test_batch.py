@@ -254,6 +254,10 @@ def test_subcommands_plug_into_limit_check(library, capsys):
     if "batch" not in sub.choices:
         batch.add_batch_parser(sub)
         add_size_parser(sub)
+    for name in ("batch", "size"):  # limit-check's rule: every option's help has an example
+        for action in sub.choices[name]._actions:
+            if action.option_strings and action.dest not in ("help", "quiet"):
+                assert action.help and "e.g." in action.help, (name, action.option_strings)
     args = parser.parse_args(["batch", library[1][0], "--robot", ROBOT, "--workers", "0", "--quiet"])
     assert args.handler(args) == 0
     assert "feasible" in capsys.readouterr().out
@@ -263,13 +267,15 @@ def test_subcommands_plug_into_limit_check(library, capsys):
 
 def test_sizing_on_the_cluster_equals_serial(client):
     """Drive sizing runs its checks on the same executor, with the same answer."""
-    from test_sizing import CATALOGUE
-
-    motions = [planner.filtered_step([0.0, 0.0], [1.0, 1.0], duration=1.0)]
-    serial = planner.size_drives("planar2", motions, CATALOGUE)
-    parallel = planner.size_drives("planar2", motions, CATALOGUE, executor=client)
+    drive = dict(reduction=100, rotor_inertia=2.0e-5, stiffness=1.0e3, max_motor_torque=0.4)
+    catalogue = {"joints": {"j2": [{"name": "as is", **drive, "max_motor_velocity": 400, "cost": 1},
+                                   {"name": "faster", **drive, "max_motor_velocity": 500, "cost": 2}]}}
+    motions = [planner.filtered_step([0.0, 0.0], [0.5, 1.0], duration=1.0)]  # j2 too fast as it is
+    serial = planner.size_drives("planar2", motions, catalogue)
+    parallel = planner.size_drives("planar2", motions, catalogue, executor=client)
     assert parallel.to_dict() == serial.to_dict()
-    assert parallel.feasible and parallel.choices["j1"].candidate.name == "j1-strong"
+    assert [t.passed for t in parallel.choices["j2"].trials] == [False, True]
+    assert parallel.choices["j2"].candidate.name == "faster"
 
 
 def test_api_refuses_bad_arguments(library):
