@@ -58,7 +58,7 @@ import math
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterable, Sequence
+from typing import Any, Callable, Iterable, Sequence
 
 import yaml
 
@@ -332,12 +332,13 @@ def _joint_margins(outcomes: Iterable[Any], joint: str, labels: Sequence[str]) -
 
 def size_drives(robot: Any, motions: Sequence[Any], catalogue: Catalogue | str | Path | dict,
                 executor: Any = None, *, objective: str = "cost", margin: float = 0.0,
-                rate: float = 1000.0, max_rounds: int | None = None) -> SizingResult:
+                rate: float = 1000.0, max_rounds: int | None = None,
+                progress: Callable[[str], None] | None = None) -> SizingResult:
     """Choose per joint of the catalogue the cheapest (``objective="cost"``) or lightest
     (``"mass"``) candidate for which every motion stays feasible; see the module docstring
     for the algorithm. ``robot``, ``motions``, ``executor``, ``margin``, ``rate`` as for
     :func:`planner.check_many` (the robot travels as its spec: every candidate is a modified
-    copy of its YAML). Raises ``planner.InputError`` for a bad catalogue, a joint it names
+    copy of its YAML). ``progress``: called with one line per round of checks. Raises ``planner.InputError`` for a bad catalogue, a joint it names
     that the robot lacks, or a motion that cannot be checked on the robot as it is."""
     if objective not in OBJECTIVES:
         raise _fail(f"objective must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
@@ -361,8 +362,10 @@ def size_drives(robot: Any, motions: Sequence[Any], catalogue: Catalogue | str |
     margin, rate = batch._options(margin, rate)
     counter = {"checks": 0, "rounds": 0}
 
-    def run(specs: list[RobotSpec]) -> list[list[Any]]:
+    def run(specs: list[RobotSpec], what: str) -> list[list[Any]]:
         """Check every motion on every spec, all at once; outcomes[spec][motion]."""
+        if progress is not None:
+            progress(f"round {counter['rounds'] + 1}: {what}, {len(specs) * len(prepared)} checks")
         tasks = [(spec, payload, label, margin, rate, True) for spec in specs for payload, label in prepared]
         out: list[Any] = [None] * len(tasks)
         for i, outcome in batch._run(executor, tasks):
@@ -373,7 +376,7 @@ def size_drives(robot: Any, motions: Sequence[Any], catalogue: Catalogue | str |
         return [out[k * n:(k + 1) * n] for k in range(len(specs))]
 
     # 1. baseline
-    (baseline,) = run([base])
+    (baseline,) = run([base], "the robot as it is")
     errors = [o.row for o in baseline if o.row.verdict == "error"]
     if errors:
         raise _fail(f"motion {errors[0].file}: {errors[0].error}"
@@ -398,7 +401,7 @@ def size_drives(robot: Any, motions: Sequence[Any], catalogue: Catalogue | str |
     pending = [j for j in order]
     while pending:
         specs = [base.with_drives({j: order[j][index[j]].drive()}) for j in pending]
-        results = run(specs)
+        results = run(specs, "candidate " + ", ".join(f"{j} {order[j][index[j]].name}" for j in pending))
         still = []
         for joint, outcomes in zip(pending, results):
             cand = order[joint][index[joint]]
@@ -422,7 +425,7 @@ def size_drives(robot: Any, motions: Sequence[Any], catalogue: Catalogue | str |
     if all(choices[j].candidate is not None for j in order):
         for attempt in range(limit):
             spec = base.with_drives({j: choices[j].candidate.drive() for j in order})
-            (outcomes,) = run([spec])
+            (outcomes,) = run([spec], "the choices together")
             rows = [o.row for o in outcomes]
             failing = []
             for joint in joint_names:
@@ -509,6 +512,10 @@ def add_size_parser(subparsers: Any) -> argparse.ArgumentParser:
     return parser
 
 
+def _stderr_line(text: str) -> None:
+    print(f"limit-check size: {text}", file=sys.stderr, flush=True)
+
+
 @batch.report_errors
 def size_command(args: argparse.Namespace) -> int:
     """``limit-check size``: returns the exit status (see SIZE_HELP)."""
@@ -527,7 +534,8 @@ def size_command(args: argparse.Namespace) -> int:
                 print(f"limit-check size: {len(motions)} motion(s), {sum(len(c) for c in catalogue.joints.values())} "
                       f"candidate(s) for {len(catalogue.joints)} joint(s)", file=sys.stderr)
             result = size_drives(spec, motions, catalogue, executor, objective=args.objective,
-                                 margin=args.margin, rate=args.rate)
+                                 margin=args.margin, rate=args.rate,
+                                 progress=None if args.quiet else _stderr_line)
         if args.json == "-":
             print(json.dumps(result.to_dict(), indent=2))
         else:
