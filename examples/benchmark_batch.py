@@ -9,6 +9,7 @@ the robot (one warm-up check each) before the clock starts.
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 from pathlib import Path
@@ -39,26 +40,36 @@ def library(folder: Path) -> list[str]:
     return files
 
 
-def timed(files: list[str], executor) -> tuple[float, list]:
-    start = time.perf_counter()
+def timed(files: list[str], executor) -> tuple[float, float, list]:
+    """Wall time, CPU seconds per check (of this process, or summed over the workers' processes:
+    it does not depend on what else runs on the machine) and the rows."""
+    def cpu() -> float:
+        if executor is None:
+            return time.process_time()
+        return sum(executor.run(time.process_time).values())
+    start, used = time.perf_counter(), cpu()
     rows = planner.check_many("lbr2", files, executor=executor)
-    return time.perf_counter() - start, rows
+    return time.perf_counter() - start, (cpu() - used) / len(files), rows
 
 
 def main() -> int:
     files = library(ROOT / "out" / "benchmark_batch")
     planner.check_many("lbr2", files[:1])  # warm up this process
-    seconds, reference = timed(files, None)
-    print(f"batch checks of {COUNT} lbr2 trajectory files (CSV, 1.5-3.4 s each at 1 kHz):")
-    print(f"  serial, this process : {seconds:6.2f} s  {COUNT / seconds:5.2f} checks/s")
+    print(f"batch checks of {COUNT} lbr2 trajectory files (CSV, 1.5-3.4 s each at 1 kHz), "
+          f"{os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.1f} before:")
+    seconds, cpu, reference = timed(files, None)
+    print(f"  serial, this process : {seconds:6.2f} s  {COUNT / seconds:5.2f} checks/s  "
+          f"({cpu:.2f} CPU s per check)")
     serial = seconds
     for workers in (1, 2):
         with batch.local_cluster(workers) as client:
             planner.check_many("lbr2", files[:workers], executor=client)  # load the robot everywhere
-            seconds, rows = timed(files, client)
+            seconds, cpu, rows = timed(files, client)
         assert rows == reference, "the cluster's rows differ from the serial ones"
         print(f"  Dask, {workers} worker{'s' if workers > 1 else ' '}      : {seconds:6.2f} s  "
-              f"{COUNT / seconds:5.2f} checks/s  (x{serial / seconds:.2f} of serial)")
+              f"{COUNT / seconds:5.2f} checks/s  (x{serial / seconds:.2f} of serial; {cpu:.2f} CPU s "
+              f"per check: at most {workers / cpu:.2f} checks/s on {workers} free CPU{'s' if workers > 1 else ''})")
+    print(f"  (load average {os.getloadavg()[0]:.1f} after; other processes on this machine share its CPUs)")
     return 0
 
 
