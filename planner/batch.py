@@ -701,7 +701,7 @@ error row, or bad input (an option or the robot: one line "limit-check: error: .
 examples:
   limit-check batch programs/*.csv --robot lbr2
   limit-check batch library/ --robot my_arm/robot.yaml --workers 8 --csv rows.csv
-  limit-check batch a.npz b.npz --robot lbr2 --scheduler tcp://10.0.0.5:8786 --json -
+  limit-check batch a.npz b.npz --robot lbr2 --scheduler tcp://scheduler.example:8786 --json -
 """
 
 
