@@ -28,6 +28,7 @@ browser:
 
 benchmark: $(STAMP)
 	$(PY) examples/benchmark_dynamics.py
+	$(PY) examples/benchmark_batch.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info

@@ -6,7 +6,7 @@ Drake), ``planner.filtered_step`` only the trajectory generators.
 
 Layers, each importing only the ones before it (``tests/test_layout.py``):
 ``planner.trajectories`` < ``planner.limits`` < ``planner.planning`` < ``planner.io`` <
-``planner.plotting`` < ``planner.cli``.
+``planner.batch``, ``planner.sizing`` < ``planner.plotting`` < ``planner.cli``.
 """
 
 from __future__ import annotations
@@ -26,6 +26,8 @@ if TYPE_CHECKING:
     from .trajectories.filtered_step import filtered_step
     from .trajectories.ruckig_profile import ruckig_trajectory
     from .trajectories.toppra_path import toppra_trajectory
+    from .batch import RobotSpec, check_many, iter_check_many
+    from .sizing import size_drives
 
 _EXPORTS = {
     "InputError": "_validate",
@@ -40,8 +42,12 @@ _EXPORTS = {
     "check_limits": "limits.check",
     "Plan": "planning.search",
     "plan": "planning.request",
+    "RobotSpec": "batch",
+    "check_many": "batch",
+    "iter_check_many": "batch",
+    "size_drives": "sizing",
 }
-_SUBPACKAGES = ("trajectories", "limits", "planning", "io", "plotting", "cli")
+_SUBPACKAGES = ("trajectories", "limits", "planning", "io", "batch", "sizing", "plotting", "cli")
 
 __all__ = sorted(_EXPORTS)
 __getattr__, __dir__ = lazy_namespace(__name__, globals(), _EXPORTS, _SUBPACKAGES)

@@ -4,7 +4,7 @@ public entry points load lazily.
 Layers, lowest first; a module may import modules of its own layer and of the layers below:
 
     dynamics  <  models  <  planner._lazy, planner._validate  <  planner.trajectories
-              <  planner.limits  <  planner.planning  <  planner.io  <  planner.plotting, planner.motion_page
+              <  planner.limits  <  planner.planning  <  planner.io  <  planner.batch, planner.sizing  <  planner.plotting, planner.motion_page
               <  planner.cli  <  planner (the package's public namespace)
 
 Every ``import`` statement counts: at module level, inside functions and under
@@ -30,6 +30,7 @@ LAYERS = (
     ("planner.limits",),
     ("planner.planning",),
     ("planner.io",),
+    ("planner.batch", "planner.sizing"),
     ("planner.plotting", "planner.motion_page"),
     ("planner.cli",),
     ("planner",),
