@@ -6,8 +6,11 @@ that the YAML's ``description`` names, relative to the YAML file.
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import TYPE_CHECKING
+
+from dynamics.errors import InputError
 
 from .random_arm import random_arm
 from .random_tree import random_tree
@@ -15,7 +18,7 @@ from .random_tree import random_tree
 if TYPE_CHECKING:
     from dynamics import ElasticRobot
 
-__all__ = ["names", "path", "load", "random_arm", "random_tree"]
+__all__ = ["names", "path", "locate", "load", "random_arm", "random_tree"]
 
 _ROOT = Path(__file__).resolve().parent
 
@@ -31,6 +34,21 @@ def path(name: str) -> Path:
     if name not in bundled:
         raise ValueError(f"unknown robot {name!r}; bundled robots: {', '.join(bundled)}")
     return _ROOT / name / f"{name}.yaml"
+
+
+def locate(robot: str | os.PathLike) -> Path:
+    """The robot YAML file that ``robot`` names: a bundled model's name, or a path to a robot
+    YAML file (ending in .yaml or .yml, or existing; returned as given). ``InputError`` for
+    neither (the message lists the bundled models)."""
+    text = os.fspath(robot)
+    bundled = names()
+    if text in bundled:
+        return path(text)
+    candidate = Path(text)
+    if candidate.suffix.lower() in (".yaml", ".yml") or candidate.exists():
+        return candidate
+    raise InputError(f"unknown robot '{text}': neither a bundled model ({', '.join(bundled)}) "
+                     f"nor a YAML file")
 
 
 def load(name: str) -> ElasticRobot:

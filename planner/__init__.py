@@ -6,7 +6,7 @@ Drake), ``planner.filtered_step`` only the trajectory generators.
 
 Layers, each importing only the ones before it (``tests/test_layout.py``):
 ``planner.trajectories`` < ``planner.limits`` < ``planner.planning`` < ``planner.io`` <
-``planner.batch``, ``planner.sizing`` < ``planner.plotting`` < ``planner.cli``.
+``planner.batch`` (many checks on Dask, drive sizing) < ``planner.plotting`` < ``planner.cli``.
 """
 
 from __future__ import annotations
@@ -26,8 +26,9 @@ if TYPE_CHECKING:
     from .trajectories.filtered_step import filtered_step
     from .trajectories.ruckig_profile import ruckig_trajectory
     from .trajectories.toppra_path import toppra_trajectory
-    from .batch import RobotSpec, check_many, iter_check_many
-    from .sizing import size_drives
+    from .batch.executors import check_many, iter_check_many
+    from .batch.sizing import size_drives
+    from .batch.spec import RobotSpec
 
 _EXPORTS = {
     "InputError": "_validate",
@@ -42,12 +43,12 @@ _EXPORTS = {
     "check_limits": "limits.check",
     "Plan": "planning.search",
     "plan": "planning.request",
-    "RobotSpec": "batch",
-    "check_many": "batch",
-    "iter_check_many": "batch",
-    "size_drives": "sizing",
+    "RobotSpec": "batch.spec",
+    "check_many": "batch.executors",
+    "iter_check_many": "batch.executors",
+    "size_drives": "batch.sizing",
 }
-_SUBPACKAGES = ("trajectories", "limits", "planning", "io", "batch", "sizing", "plotting", "cli")
+_SUBPACKAGES = ("trajectories", "limits", "planning", "io", "batch", "plotting", "cli")
 
 __all__ = sorted(_EXPORTS)
 __getattr__, __dir__ = lazy_namespace(__name__, globals(), _EXPORTS, _SUBPACKAGES)

@@ -1,5 +1,6 @@
 """``limit-check``: check a trajectory file, or plan the fastest feasible motion, against
-the motor limits of an elastic-joint robot."""
+the motor limits of an elastic-joint robot (``check``, ``plan``); ``batch`` (many files on a
+Dask cluster) and ``size`` (drive sizing) are planner.batch.commands, plugged in here."""
 
 from __future__ import annotations
 
@@ -10,13 +11,17 @@ import os
 import sys
 from pathlib import Path
 from types import SimpleNamespace
-from typing import TYPE_CHECKING, Any, Callable, Sequence
+from typing import TYPE_CHECKING, Any, Sequence
 
 import numpy as np
 
 from dynamics.errors import InfeasibleError, InputError, SearchError
 
-from ._validate import MAX_SAMPLES, max_rate, parse_number, parse_vector, require_sample_budget
+from . import _commandline as options
+from ._commandline import add as _option
+from ._commandline import one_line
+from ._validate import MAX_SAMPLES, max_rate, parse_vector, require_sample_budget
+from .batch.commands import add_batch_parser, add_size_parser
 
 if TYPE_CHECKING:
     from dynamics.robot import ElasticRobot
@@ -89,9 +94,6 @@ examples:
 """
 
 
-RATE_RANGE = (10.0, 100_000.0)  # [Hz] accepted by --rate (the check grid itself is >= 1 kHz)
-
-
 class _Parser(argparse.ArgumentParser):
     """argparse with the one-line error format of limit-check (exit status 2)."""
 
@@ -99,70 +101,21 @@ class _Parser(argparse.ArgumentParser):
         raise InputError(message)
 
 
-def _number(text: str) -> float:
-    """An argparse type: a finite number."""
-    try:
-        value = parse_number("option", text)
-    except InputError:
-        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
-    if not np.isfinite(value):
-        raise argparse.ArgumentTypeError(f"must be a finite number, got {text!r}")
-    return value
-
-
-def _ranged(low: float, high: float, closed_low: bool, what: str) -> Callable[[str], float]:
-    """An argparse type: a number in [low, high) (or (low, high))."""
-    def parse(text: str) -> float:
-        value = _number(text)
-        if not ((value >= low if closed_low else value > low) and value < high):
-            raise argparse.ArgumentTypeError(f"must be {what}, got {text!r}")
-        return value
-    parse.__name__ = what  # argparse names the type in some messages
-    return parse
-
-
-def _rate(text: str) -> float:
-    value = _number(text)
-    low, high = RATE_RANGE
-    if not low <= value <= high:
-        raise argparse.ArgumentTypeError(f"must be a sampling rate in [{low:g}, {high:g}] Hz, got {text!r}")
-    return value
-
-
-def _integer(text: str) -> int:
-    try:
-        return int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
-
-
 def _payload(text: str) -> tuple[float, tuple[float, float, float]]:
     """--payload MASS[,CX,CY,CZ]: mass [kg] > 0 and centre of mass [m] in the tip link's frame."""
-    values = [_number(x) for x in text.split(",")]
+    values = [options.number(x) for x in text.split(",")]
     if len(values) not in (1, 4) or values[0] <= 0:
         raise argparse.ArgumentTypeError(f"must be MASS or MASS,CX,CY,CZ with MASS > 0 [kg], got {text!r}")
     return values[0], tuple(values[1:]) or (0.0, 0.0, 0.0)
 
 
-_margin = _ranged(0.0, 1.0, True, "a fraction in [0, 1) (0.1 allows 90 % of each limit)")
-_tolerance = _ranged(0.0, 1.0, False, "a fraction in (0, 1), e.g. 0.01 for 1 %")
-_duration = _ranged(0.0, np.inf, False, "a positive duration [s]")
-
-
-def _option(parser: argparse.ArgumentParser, flag: str, text: str, example: str, **kwargs: Any) -> None:
-    """Add option ``flag`` whose help is ``text`` followed by an example (every option has one)."""
-    parser.add_argument(flag, help=f"{text}, e.g. {example}", **kwargs)
+_tolerance = options.ranged(0.0, 1.0, False, "a fraction in (0, 1), e.g. 0.01 for 1 %")
+_duration = options.ranged(0.0, np.inf, False, "a positive duration [s]")
 
 
 def _common(parser: argparse.ArgumentParser) -> None:
-    low, high = RATE_RANGE
-    _option(parser, "--robot", "a bundled model (lbr2, planar2, arm3, ...) or a robot YAML file",
-            "--robot lbr2 or --robot my_arm/robot.yaml", required=True, metavar="NAME|YAML")
-    _option(parser, "--margin", "safety margin in [0, 1): 0.1 allows 90 %% of every motor/spring "
-            "limit (default 0)", "--margin 0.1", type=_margin, default=0.0, metavar="FRACTION")
-    _option(parser, "--rate", f"sampling rate in [{low:g}, {high:g}] Hz of --export and of the check "
-            f"grid (default 1000); at most {MAX_SAMPLES:,} samples over the motion", "--rate 4000",
-            type=_rate, default=1000.0, metavar="HZ")
+    options.add_common(parser, f"sampling rate in {{range}} of --export and of the check grid "
+                       f"(default 1000); at most {MAX_SAMPLES:,} samples over the motion")
     parser.add_argument("--json", action="store_true", help="print JSON instead of a table (schema below)")
     _option(parser, "--export", "write the feed-forward (q, derivatives, motor angle/velocity/torque, "
             "spring torque) at --rate", "--export ff.npz", metavar="OUT.csv|OUT.npz")
@@ -182,7 +135,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Check motions of elastic-joint robots against motor torque and velocity, "
                     "spring torque, deflection and joint limits with the elastic inverse "
                     "dynamics, or plan the fastest motion that keeps them.")
-    sub = parser.add_subparsers(dest="command", required=True, metavar="{check,plan}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="{check,plan,batch,size}")
     check = sub.add_parser("check", help="check a trajectory file (CSV or NPZ)",
                            formatter_class=formatter, description=CHECK_HELP, epilog=EPILOG)
     check.add_argument("trajectory", metavar="TRAJ", help="trajectory file, .csv or .npz")
@@ -200,12 +153,14 @@ def build_parser() -> argparse.ArgumentParser:
             "maps the columns by name, without one by position) or NPY (M, N) of intermediate "
             "positions [rad]; needs --method toppra", "--waypoints path.csv", metavar="FILE")
     _option(plan, "--order", "filter order of filtered_step, above the robot's required derivative "
-            "order (default 16)", "--order 20", type=_integer, default=16)
+            "order (default 16)", "--order 20", type=options.integer, default=16)
     _option(plan, "--tolerance", "relative accuracy of the shortest duration, in (0, 1) (default "
             "0.01)", "--tolerance 0.005", type=_tolerance, default=0.01, metavar="FRACTION")
     _option(plan, "--max-duration", "give up beyond this duration [s], positive (default 120)",
             "--max-duration 10", type=_duration, default=120.0, metavar="S")
     plan.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    add_batch_parser(sub)  # many checks on a Dask cluster, drive sizing: planner.batch.commands
+    add_size_parser(sub)
     return parser
 
 
@@ -231,13 +186,7 @@ def _library() -> SimpleNamespace:
 def load_robot(spec: str, lib: SimpleNamespace | None = None) -> ElasticRobot:
     """A bundled model by name, or a robot YAML file by path."""
     lib = lib or _library()
-    if spec in lib.models.names():
-        return lib.models.load(spec)
-    path = Path(spec)
-    if path.suffix.lower() in (".yaml", ".yml") or path.exists():
-        return lib.ElasticRobot.from_file(path)
-    raise InputError(f"unknown robot '{spec}': neither a bundled model "
-                     f"({', '.join(lib.models.names())}) nor a YAML file")
+    return lib.ElasticRobot.from_file(lib.models.locate(spec))
 
 
 @contextlib.contextmanager
@@ -250,8 +199,7 @@ def _input(what: str, errors: tuple = (ValueError, OSError, KeyError)):
     except (InputError, InfeasibleError, SearchError):
         raise
     except errors as err:
-        message = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
-        raise InputError(f"missing {message} in {what}" if isinstance(err, KeyError) else message) from err
+        raise InputError(options.input_message(err, what)) from err
 
 
 def _refuse_large(option: str, span: float, rate: float, why: str) -> None:
@@ -313,7 +261,7 @@ def _plan(args: argparse.Namespace, robot: ElasticRobot, lib: SimpleNamespace) -
 
 def _infeasible(args: argparse.Namespace, robot: ElasticRobot, err: InfeasibleError) -> int:
     report = getattr(err, "report", None)
-    print(f"limit-check: infeasible: {_one_line(err)}", file=sys.stderr)
+    print(f"limit-check: infeasible: {one_line(err)}", file=sys.stderr)
     if args.json:
         data = report.to_dict() if report is not None else {
             "feasible": False, "robot": robot.name, "tail": 0.0, "rate": args.rate,
@@ -325,6 +273,8 @@ def _infeasible(args: argparse.Namespace, robot: ElasticRobot, err: InfeasibleEr
 
 def run(args: argparse.Namespace) -> int:
     """Carry out parsed arguments; returns the exit status (raises InputError on bad input)."""
+    if getattr(args, "handler", None) is not None:  # batch, size: planner.batch.commands
+        return args.handler(args)
     outputs = (("--export", args.export, (".csv", ".npz")), ("--plot", args.plot, (".png",)),
                ("--html", args.html, (".html", ".htm")))
     for option, name, suffixes in outputs:
@@ -340,7 +290,7 @@ def run(args: argparse.Namespace) -> int:
     except InfeasibleError as err:
         return _infeasible(args, robot, err)
     except SearchError as err:  # the tolerance cannot be reached
-        raise InputError(_one_line(err)) from err
+        raise InputError(one_line(err)) from err
     if args.export:
         with _input(f"--export {args.export}"):  # reuses the report's arrays where it can
             lib.export_feedforward(args.export, robot, trajectory, rate=args.rate, tail=report.tail,
@@ -362,11 +312,6 @@ def run(args: argparse.Namespace) -> int:
     return 0 if report.feasible else 1
 
 
-def _one_line(err: BaseException) -> str:
-    text = str(err).strip()
-    return text.splitlines()[0] if text else type(err).__name__
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     """Console entry point; returns the exit status (0 feasible, 1 violated, 2 bad input,
     3 internal error)."""
@@ -383,12 +328,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 141
     except InputError as err:
-        print(f"limit-check: error: {_one_line(err)}", file=sys.stderr)
+        print(f"limit-check: error: {one_line(err)}", file=sys.stderr)
         return 2
     except Exception as err:  # a bug: say so, do not pass it off as bad input
         if os.environ.get("LIMIT_CHECK_DEBUG"):
             raise
-        print(f"limit-check: internal error: {type(err).__name__}: {_one_line(err)}", file=sys.stderr)
+        print(f"limit-check: internal error: {type(err).__name__}: {one_line(err)}", file=sys.stderr)
         return 3
 
 

@@ -3,8 +3,9 @@ public entry points load lazily.
 
 Layers, lowest first; a module may import modules of its own layer and of the layers below:
 
-    dynamics  <  models  <  planner._lazy, planner._validate  <  planner.trajectories
-              <  planner.limits  <  planner.planning  <  planner.io  <  planner.batch, planner.sizing  <  planner.plotting, planner.motion_page
+    dynamics  <  models  <  planner._lazy, planner._validate, planner._commandline
+              <  planner.trajectories  <  planner.limits  <  planner.planning  <  planner.io
+              <  planner.batch  <  planner.plotting, planner.motion_page
               <  planner.cli  <  planner (the package's public namespace)
 
 Every ``import`` statement counts: at module level, inside functions and under
@@ -25,12 +26,12 @@ PACKAGES = ("dynamics", "models", "planner")
 LAYERS = (
     ("dynamics",),
     ("models",),
-    ("planner._lazy", "planner._validate"),
+    ("planner._lazy", "planner._validate", "planner._commandline"),
     ("planner.trajectories",),
     ("planner.limits",),
     ("planner.planning",),
     ("planner.io",),
-    ("planner.batch", "planner.sizing"),
+    ("planner.batch",),
     ("planner.plotting", "planner.motion_page"),
     ("planner.cli",),
     ("planner",),
@@ -141,11 +142,12 @@ def test_no_module_is_oversized(module):
 
 
 def test_public_entry_points_load_lazily():
-    """``import planner``, the CLI module and the error module load neither Drake nor the
-    numerical stack: ``limit-check --help`` stays fast."""
+    """``import planner``, the CLI module (with the batch and size parsers) and the error module
+    load neither Drake nor the numerical stack nor Dask: ``limit-check --help`` stays fast."""
     code = ("import sys, planner, planner.cli, dynamics.errors\n"
-            "print(sorted(m for m in ('pydrake', 'scipy', 'matplotlib', 'toppra', 'ruckig',"
-            " 'planner.limits', 'planner.trajectories') if m in sys.modules))")
+            "print(sorted(m for m in ('pydrake', 'scipy', 'matplotlib', 'toppra', 'ruckig', 'dask',"
+            " 'distributed', 'planner.limits', 'planner.trajectories', 'planner.batch.spec')"
+            " if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT,
                          timeout=120, check=True).stdout
     assert out.strip() == "[]", out

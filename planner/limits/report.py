@@ -115,6 +115,12 @@ class LimitReport:
         return all(c.feasible for c in self.checks)
 
     @property
+    def verdict(self) -> str:
+        """"feasible" or "violated" (a batch row's verdict; "undecided" is reserved for a
+        verdict the interpolation uncertainty leaves open)."""
+        return "feasible" if self.feasible else "violated"
+
+    @property
     def worst(self) -> LimitCheck:
         """The check with the largest utilisation relative to its allowed value."""
         return max(self.checks, key=lambda c: c.utilization)

@@ -1,7 +1,7 @@
-"""Drive sizing (planner.sizing) on planar2, where the answer follows from direct checks:
-j1 needs a faster motor, j2's only candidate has a heavy rotor that raises j1's motor torque
-(rotor 2 spins on link 1: the axes are parallel), so a j1 drive that passes alone fails
-together with it."""
+"""Drive sizing (planner.batch.sizing, `limit-check size`) on planar2, where the answer follows
+from direct checks: j1 needs a faster motor, j2's only candidate has a heavy rotor that raises
+j1's motor torque (rotor 2 spins on link 1: the axes are parallel), so a j1 drive that passes
+alone fails together with it."""
 
 from __future__ import annotations
 
@@ -14,10 +14,10 @@ import yaml
 import dynamics
 import models
 import planner
-from planner import batch, sizing
+from planner import batch, cli
 from planner.io import export_feedforward, load_trajectory
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 BASE = dict(reduction=120, rotor_inertia=3.0e-5, stiffness=2.0e3)  # planar2's j1 drive
 CATALOGUE = {
     "drives": [
@@ -142,8 +142,8 @@ def test_size_command(motions, tmp_path, capsys):
         export_feedforward(tmp_path / f"m{i}.csv", models.load("planar2"), m)
         files.append(str(tmp_path / f"m{i}.csv"))
     out, sized = tmp_path / "result.json", tmp_path / "sized.yaml"
-    code = batch.main(["size", "--robot", "planar2", "--motions", *files, "--catalogue", str(catalogue),
-                       "--workers", "0", "--json", str(out), "--output", str(sized)])
+    code = cli.main(["size", "--robot", "planar2", "--motions", *files, "--catalogue", str(catalogue),
+                     "--workers", "0", "--json", str(out), "--output", str(sized)])
     text = capsys.readouterr()
     assert code == 0, text.err
     assert "j1-strong" in text.out and "FEASIBLE" in text.out
@@ -153,18 +153,18 @@ def test_size_command(motions, tmp_path, capsys):
     assert all(planner.check_limits(robot, load_trajectory(f, robot)).feasible for f in files)
     # no candidate works: exit 1; a bad motion: exit 2, one line
     catalogue.write_text(yaml.safe_dump({"joints": {"j1": [_drive("j1-slow")]}}))
-    assert batch.main(["size", "--robot", "planar2", "--motions", *files, "--catalogue", str(catalogue),
-                       "--workers", "0", "--quiet"]) == 1
+    assert cli.main(["size", "--robot", "planar2", "--motions", *files, "--catalogue", str(catalogue),
+                     "--workers", "0", "--quiet"]) == 1
     capsys.readouterr()
-    assert batch.main(["size", "--robot", "planar2", "--motions", str(tmp_path / "none.csv"),
-                       "--catalogue", str(catalogue), "--workers", "0"]) == 2
+    assert cli.main(["size", "--robot", "planar2", "--motions", str(tmp_path / "none.csv"),
+                     "--catalogue", str(catalogue), "--workers", "0"]) == 2
     err = capsys.readouterr().err.splitlines()
     assert err[-1].startswith("limit-check: error: motion ") and "not found" in err[-1]
     assert not any("Traceback" in line for line in err)
 
 
 def test_example_catalogue_fits_lbr2():
-    catalogue = sizing.Catalogue.from_file(ROOT / "examples" / "lbr2_drives_catalogue.yaml")
+    catalogue = batch.Catalogue.from_file(ROOT / "examples" / "lbr2_drives_catalogue.yaml")
     robot = models.load("lbr2")
     assert set(catalogue.joints) == set(robot.joint_names)
     for joint, candidates in catalogue.joints.items():

@@ -1,5 +1,6 @@
 """Batch checks (planner.batch): rows against serial `limit-check check` runs, on a real Dask
-LocalCluster (2 worker processes on 127.0.0.1), a process pool, a killed worker, the command."""
+LocalCluster (2 worker processes on 127.0.0.1), a process pool, a killed worker, the command
+(`limit-check batch`)."""
 
 from __future__ import annotations
 
@@ -169,14 +170,14 @@ def test_killed_worker_loses_no_result(client):
 
 
 # ---------------------------------------------------------------------------------------
-# the command (planner.batch.main: the `batch` and `size` subcommands on their own)
+# the command: `limit-check batch` (planner.batch.commands)
 
 
 def test_command_table_csv_json_and_exit_status(library, serial_rows, tmp_path, capsys):
     d, files = library
     out_csv, out_json = tmp_path / "rows.csv", tmp_path / "rows.json"
-    code = batch.main(["batch", *files, "--robot", ROBOT, "--workers", "0", "--csv", str(out_csv),
-                       "--json", str(out_json)])
+    code = cli.main(["batch", *files, "--robot", ROBOT, "--workers", "0", "--csv", str(out_csv),
+                     "--json", str(out_json)])
     out = capsys.readouterr()
     assert code == 2  # some error rows
     lines = out.out.splitlines()
@@ -196,17 +197,17 @@ def test_command_table_csv_json_and_exit_status(library, serial_rows, tmp_path, 
     assert sorted(p.name for p in tmp_path.iterdir()) == ["rows.csv", "rows.json"]  # no temp files
     assert out_csv.stat().st_mode & 0o777 == 0o666 & ~_umask()
 
-    assert batch.main(["batch", files[0], files[1], "--robot", ROBOT, "--workers", "0", "--quiet"]) == 0
-    assert batch.main(["batch", files[0], files[2], "--robot", ROBOT, "--workers", "0", "--quiet"]) == 1
+    assert cli.main(["batch", files[0], files[1], "--robot", ROBOT, "--workers", "0", "--quiet"]) == 0
+    assert cli.main(["batch", files[0], files[2], "--robot", ROBOT, "--workers", "0", "--quiet"]) == 1
     capsys.readouterr()
-    assert batch.main(["batch", files[2], "--robot", ROBOT, "--workers", "0", "--json", "-"]) == 1
+    assert cli.main(["batch", files[2], "--robot", ROBOT, "--workers", "0", "--json", "-"]) == 1
     assert json.loads(capsys.readouterr().out) == [serial_rows[2].to_dict()]
     # a directory stands for its .csv and .npz files, sorted
     folder = tmp_path / "folder"
     folder.mkdir()
     for name in ("b.csv", "a.npz", "notes.txt"):
         (folder / name).write_text("t\n")
-    assert batch.main(["batch", str(folder), "--robot", ROBOT, "--workers", "0", "--csv", "-", "--quiet"]) == 2
+    assert cli.main(["batch", str(folder), "--robot", ROBOT, "--workers", "0", "--csv", "-", "--quiet"]) == 2
     listed = [r["file"] for r in csv.DictReader(io.StringIO(capsys.readouterr().out))]
     assert listed == [str(folder / "a.npz"), str(folder / "b.csv")]
 
@@ -221,8 +222,8 @@ def test_command_bad_input_is_one_line_and_writes_nothing(library, tmp_path, cap
             (["--robot", ROBOT, "--workers", "2", "--scheduler", "tcp://127.0.0.1:9"], "not allowed with"),
             (["--robot", ROBOT, "--margin", "1.5"], "--margin"),
             (["--robot", ROBOT, "--workers", "0", "--csv", str(tmp_path / "no" / "rows.csv")], "cannot write --csv")):
-        code = batch.main(["batch", files[0], *argv, "--csv", str(target)] if "--csv" not in argv
-                          else ["batch", files[0], *argv])
+        code = cli.main(["batch", files[0], *argv, "--csv", str(target)] if "--csv" not in argv
+                        else ["batch", files[0], *argv])
         err = capsys.readouterr().err
         assert code == 2, argv
         assert err.startswith("limit-check: error: ") and message in err and err.count("\n") == 1, err
@@ -234,34 +235,31 @@ def test_command_on_a_scheduler(library, serial_rows, client, tmp_path, capsys):
     """--scheduler ADDRESS: the same rows from the cluster of that scheduler."""
     out = tmp_path / "rows.json"
     pick = [0, 3, 4]  # feasible, violated, unparsable
-    code = batch.main(["batch", *[library[1][i] for i in pick], "--robot", ROBOT, "--scheduler",
-                       client.scheduler.address, "--json", str(out), "--quiet"])
+    code = cli.main(["batch", *[library[1][i] for i in pick], "--robot", ROBOT, "--scheduler",
+                     client.scheduler.address, "--json", str(out), "--quiet"])
     capsys.readouterr()
     assert code == 2
     assert json.loads(out.read_text()) == [serial_rows[i].to_dict() for i in pick]
-    assert batch.main(["batch", library[1][0], "--robot", ROBOT, "--scheduler", "tcp://127.0.0.1:9",
-                       "--timeout", "1"]) == 2
+    assert cli.main(["batch", library[1][0], "--robot", ROBOT, "--scheduler", "tcp://127.0.0.1:9",
+                     "--timeout", "1"]) == 2
     assert "cannot connect to the Dask scheduler at tcp://127.0.0.1:9" in capsys.readouterr().err
 
 
 def test_subcommands_plug_into_limit_check(library, capsys):
-    """The lines the lead adds to planner/cli.py: add_batch_parser / add_size_parser on the
-    subparsers of cli.build_parser(), and run() calling args.handler."""
-    from planner.sizing import add_size_parser
-
+    """limit-check has `batch` and `size` (add_batch_parser / add_size_parser on the
+    subparsers of cli.build_parser()), and run() calls args.handler."""
     parser = cli.build_parser()
     sub = next(a for a in parser._actions if a.__class__.__name__ == "_SubParsersAction")
-    if "batch" not in sub.choices:
-        batch.add_batch_parser(sub)
-        add_size_parser(sub)
+    assert {"batch", "size"} <= set(sub.choices)
     for name in ("batch", "size"):  # limit-check's rule: every option's help has an example
         for action in sub.choices[name]._actions:
             if action.option_strings and action.dest not in ("help", "quiet"):
                 assert action.help and "e.g." in action.help, (name, action.option_strings)
     args = parser.parse_args(["batch", library[1][0], "--robot", ROBOT, "--workers", "0", "--quiet"])
+    assert cli.run(args) == 0
     assert args.handler(args) == 0
     assert "feasible" in capsys.readouterr().out
-    with pytest.raises(cli.UsageError, match="--workers"):
+    with pytest.raises(planner.InputError, match="--workers"):
         parser.parse_args(["batch", library[1][0], "--robot", ROBOT, "--workers", "x"])
 
 

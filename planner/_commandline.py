@@ -1,0 +1,97 @@
+"""What limit-check's commands share: the argparse ``type=`` functions (with limit-check's
+messages), an option whose help ends in an example, the options every subcommand has
+(``--robot``, ``--margin``, ``--rate``), and the one-line message of an error. ``planner.cli`` (check,
+plan) and ``planner.batch.commands`` (batch, size) both build on these, and a batch row's
+error is the line ``limit-check check`` prints.
+
+This module imports only argparse, math and the validators: building a parser loads nothing
+heavy.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from typing import Any, Callable
+
+from ._validate import InputError, parse_number
+
+__all__ = ["RATE_RANGE", "add", "add_common", "input_message", "integer", "margin",
+           "number", "one_line", "ranged", "rate"]
+
+RATE_RANGE = (10.0, 100_000.0)  # [Hz] accepted by --rate (the check grid itself is >= 1 kHz)
+
+
+def number(text: str) -> float:
+    """An argparse type: a finite number."""
+    try:
+        value = parse_number("option", text)
+    except InputError:
+        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be a finite number, got {text!r}")
+    return value
+
+
+def integer(text: str) -> int:
+    """An argparse type: an integer."""
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
+
+
+def ranged(low: float, high: float, closed_low: bool, what: str,
+           convert: Callable[[str], Any] = number) -> Callable[[str], Any]:
+    """An argparse type: ``convert`` the text (a finite number, or :func:`integer`), then
+    refuse it unless it is in [low, high) (or (low, high)); ``what`` says what is expected."""
+    def parse(text: str) -> Any:
+        value = convert(text)
+        if not ((value >= low if closed_low else value > low) and value < high):
+            raise argparse.ArgumentTypeError(f"must be {what}, got {text!r}")
+        return value
+    parse.__name__ = what  # argparse names the type in some messages
+    return parse
+
+
+def rate(text: str) -> float:
+    """An argparse type: a sampling rate in RATE_RANGE [Hz]."""
+    value = number(text)
+    low, high = RATE_RANGE
+    if not low <= value <= high:
+        raise argparse.ArgumentTypeError(f"must be a sampling rate in [{low:g}, {high:g}] Hz, got {text!r}")
+    return value
+
+
+margin = ranged(0.0, 1.0, True, "a fraction in [0, 1) (0.1 allows 90 % of each limit)")
+
+
+def add(parser: argparse.ArgumentParser, flag: str, text: str, example: str, **kwargs: Any) -> None:
+    """Add option ``flag`` whose help is ``text`` followed by an example (every option has one)."""
+    parser.add_argument(flag, help=f"{text}, e.g. {example}", **kwargs)
+
+
+def add_common(parser: argparse.ArgumentParser, rate_text: str) -> None:
+    """``--robot NAME|YAML`` (required), ``--margin FRACTION`` (default 0) and ``--rate HZ``
+    (default 1000): the options every subcommand has. ``rate_text`` says what the rate is for;
+    ``{range}`` in it stands for the accepted range."""
+    low, high = RATE_RANGE
+    add(parser, "--robot", "a bundled model (lbr2, planar2, arm3, ...) or a robot YAML file",
+        "--robot lbr2 or --robot my_arm/robot.yaml", required=True, metavar="NAME|YAML")
+    add(parser, "--margin", "safety margin in [0, 1): 0.1 allows 90 %% of every motor/spring limit "
+        "(default 0)", "--margin 0.1", type=margin, default=0.0, metavar="FRACTION")
+    add(parser, "--rate", rate_text.format(range=f"[{low:g}, {high:g}] Hz"), "--rate 4000", type=rate,
+        default=1000.0, metavar="HZ")
+
+
+def one_line(err: BaseException) -> str:
+    """The first line of the error's message (its type's name when it has none)."""
+    text = str(err).strip()
+    return text.splitlines()[0] if text else type(err).__name__
+
+
+def input_message(err: BaseException, what: str) -> str:
+    """The message of bad input ``err`` met while reading ``what`` (the robot, a file, a
+    request): a missing key is named as missing in ``what``."""
+    message = one_line(err)
+    return f"missing {message} in {what}" if isinstance(err, KeyError) else message

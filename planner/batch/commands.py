@@ -1,0 +1,259 @@
+"""The ``batch`` and ``size`` subcommands of limit-check: their parsers (plugged into
+``planner.cli.build_parser``) and implementations (``args.handler``), with their output files.
+
+Building the parsers is light (limit-check --help stays fast): the robot spec, the check
+(Drake), the executors (Dask) and the sizing are loaded in one place, :func:`_engine`, when a
+command runs. Bad input raises ``InputError``; limit-check prints it as one line, exit 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import math
+import os
+import sys
+from pathlib import Path
+from types import SimpleNamespace
+from typing import Any, Iterable, Iterator, Sequence
+
+from .. import _commandline as options
+from .._validate import InputError
+from .catalogue import OBJECTIVES, Catalogue
+
+__all__ = ["BATCH_HELP", "SIZE_HELP", "add_batch_parser", "add_engine_options", "add_size_parser",
+           "batch_command", "executor_from_args", "exit_status", "size_command"]
+
+BATCH_HELP = """\
+Check many trajectory files (CSV or NPZ, as for `limit-check check`; a directory stands
+for its *.csv and *.npz files, sorted) against the limits of one robot, each on its own:
+one summary row per file, in input order, printed as the results arrive, with a progress
+line on stderr. The checks run on a local Dask cluster of --workers processes on this
+machine (default: one per CPU; --workers 0 checks in this process), or on the Dask
+cluster whose scheduler --scheduler names (its workers need this package installed and
+the robot and trajectory files at the same paths).
+
+Rows: file, verdict (feasible | violated | undecided | error), binding (the worst check,
+e.g. "a2 motor torque"), headroom_percent (its headroom to the nominal limit), duration
+[s], error (the message `limit-check check` gives for the file; "internal error: ..." for
+a bug). A bad file gives an error row and never stops the others. --csv OUT writes these
+columns, --json OUT a JSON array of objects with these keys (OUT "-" is stdout, instead of
+the table); files are written complete or not at all.
+
+exit status: 0 every file feasible, 1 some violated or undecided (none in error), 2 some
+error row, or bad input (an option or the robot: one line "limit-check: error: ..."),
+3 an internal error of the command itself.
+
+examples:
+  limit-check batch programs/*.csv --robot lbr2
+  limit-check batch library/ --robot my_arm/robot.yaml --workers 8 --csv rows.csv
+  limit-check batch a.npz b.npz --robot lbr2 --scheduler tcp://scheduler.example:8786 --json -
+"""
+
+
+SIZE_HELP = """\
+Choose, per joint of the catalogue, the cheapest (--objective cost, the default) or lightest
+(--objective mass) drive for which every motion keeps that joint's motor torque and
+velocity, spring torque and deflection limits, then check the choices together (rotors
+couple: a joint that fails there moves on to its next candidate). The joints the catalogue
+does not name keep the robot YAML's drives. Drive masses enter the objective only.
+The checks run on the same engines as `limit-check batch` (--workers, --scheduler).
+
+Catalogue YAML: optional `drives:` (a list of candidates shared by joints), `joints:` (joint
+name -> a list of candidates: names from `drives` or mappings). A candidate: name,
+reduction, rotor_inertia [kg m^2], max_motor_torque [Nm], max_motor_velocity [rad/s],
+stiffness [Nm/rad]; optional max_joint_torque [Nm], max_deflection [rad] (replace the
+YAML's; kept when not given), mass [kg], cost, source (text).
+
+exit status: 0 a feasible choice, verified together; 1 no feasible choice; 2 bad input (an
+option, the robot, the catalogue, or a motion that cannot be checked), 3 internal error.
+
+examples:
+  limit-check size --robot lbr2 --motions cycle/*.csv --catalogue examples/lbr2_drives_catalogue.yaml
+  limit-check size --robot arm.yaml --motions a.npz b.npz --catalogue drives.yaml --objective mass \\
+      --output arm_sized.yaml --json result.json --workers 4
+"""
+
+
+_workers = options.ranged(0, math.inf, True, "a non-negative integer", options.integer)
+_seconds = options.ranged(0.0, math.inf, False, "a positive number of seconds")
+
+
+def add_engine_options(parser: argparse.ArgumentParser) -> None:
+    """--robot, --margin, --rate, --workers | --scheduler, --timeout, --quiet (batch and size)."""
+    options.add_common(parser, "check grid rate in {range} (default 1000; never below 1000 for the check)")
+    engine = parser.add_mutually_exclusive_group()
+    options.add(engine, "--workers", f"worker processes of the local Dask cluster (default: one per "
+                f"CPU, here {os.cpu_count() or 1}); 0 checks in this process", "--workers 4",
+                type=_workers, default=None, metavar="N")
+    options.add(engine, "--scheduler", "use the Dask cluster of this scheduler instead",
+                "tcp://host:8786", metavar="ADDRESS")
+    options.add(parser, "--timeout", "seconds to wait for the --scheduler to answer (default 10)",
+                "--timeout 30", type=_seconds, default=10.0, metavar="S")
+    parser.add_argument("--quiet", action="store_true", help="no progress line on stderr")
+
+
+def add_batch_parser(subparsers: Any) -> argparse.ArgumentParser:
+    """Add ``batch`` to limit-check's subparsers; ``args.handler`` is :func:`batch_command`."""
+    parser = subparsers.add_parser("batch", help="check many trajectory files (on a Dask cluster)",
+                                   description=BATCH_HELP,
+                                   formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("files", nargs="+", metavar="FILE", help="trajectory files (.csv, .npz) or directories")
+    add_engine_options(parser)
+    options.add(parser, "--csv", "write the rows as CSV to OUT ('-': stdout)", "--csv rows.csv", metavar="OUT")
+    options.add(parser, "--json", "write the rows as a JSON array to OUT ('-': stdout)", "--json rows.json",
+                metavar="OUT")
+    parser.set_defaults(handler=batch_command)
+    return parser
+
+
+def add_size_parser(subparsers: Any) -> argparse.ArgumentParser:
+    """Add ``size`` to limit-check's subparsers; ``args.handler`` is :func:`size_command`."""
+    parser = subparsers.add_parser("size", help="size the drives for a duty cycle (on a Dask cluster)",
+                                   description=SIZE_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_engine_options(parser)
+    options.add(parser, "--motions", "trajectory files (.csv, .npz) or directories: the duty cycle",
+                "--motions cycle/*.csv", nargs="+", required=True, metavar="FILE")
+    options.add(parser, "--catalogue", "candidate drives per joint",
+                "--catalogue examples/lbr2_drives_catalogue.yaml", required=True, metavar="YAML")
+    options.add(parser, "--objective", "minimise cost (default; falls back to mass where costs are "
+                "missing) or mass", "--objective mass", choices=OBJECTIVES, default="cost")
+    options.add(parser, "--output", "write the robot YAML with the chosen drives (description path "
+                "absolute)", "--output lbr2_sized.yaml", metavar="ROBOT.yaml")
+    options.add(parser, "--json", "write the result as JSON to OUT ('-': stdout, instead of the table)",
+                "--json sizing.json", metavar="OUT")
+    parser.set_defaults(handler=size_command)
+    return parser
+
+
+def _engine() -> SimpleNamespace:
+    """What the commands run on: the one place where they load the robot spec (models, the
+    dynamics), the check, the executors (Dask on first use), the output and the sizing, so
+    that building limit-check's parser does not wait for them."""
+    from .executors import connect, in_order, local_cluster, run_tasks, tasks
+    from .output import CsvRows, JsonRows, Progress, TableRows, atomic_output
+    from .sizing import size_drives
+    from .spec import RobotSpec, load_checked
+
+    return SimpleNamespace(connect=connect, in_order=in_order, local_cluster=local_cluster,
+                           run_tasks=run_tasks, tasks=tasks, CsvRows=CsvRows, JsonRows=JsonRows,
+                           Progress=Progress, TableRows=TableRows, atomic_output=atomic_output,
+                           size_drives=size_drives, RobotSpec=RobotSpec, load_checked=load_checked)
+
+
+def _expand(files: Sequence[str]) -> list[str]:
+    """The files; a directory stands for its *.csv and *.npz files, sorted."""
+    out = []
+    for f in files:
+        p = Path(f)
+        if p.is_dir():
+            found = sorted(str(c) for c in p.iterdir() if c.suffix.lower() in (".csv", ".npz") and c.is_file())
+            if not found:
+                raise InputError(f"directory {f} has no .csv or .npz files")
+            out.extend(found)
+        else:
+            out.append(f)
+    return out
+
+
+def _robot(engine: SimpleNamespace, text: str) -> Any:
+    """The spec of --robot, loaded once here so that a bad robot is one error, not N rows."""
+    spec = engine.RobotSpec.of(text)
+    engine.load_checked(spec, f"robot {text}")
+    return spec
+
+
+@contextlib.contextmanager
+def executor_from_args(args: argparse.Namespace, engine: SimpleNamespace | None = None) -> Iterator[Any]:
+    """--scheduler ADDRESS -> Client; --workers 0 -> None (this process); --workers N (default
+    os.cpu_count()) -> a LocalCluster of N processes."""
+    engine = engine or _engine()
+    if getattr(args, "scheduler", None):
+        with engine.connect(args.scheduler, getattr(args, "timeout", 10.0)) as client:
+            yield client
+    elif args.workers == 0:
+        yield None
+    else:
+        with engine.local_cluster(args.workers or os.cpu_count() or 1) as client:
+            yield client
+
+
+def exit_status(rows: Iterable[Any]) -> int:
+    """0 every motion feasible, 1 some violated or undecided (and no error), 2 some error row."""
+    verdicts = {r.verdict for r in rows}
+    return 2 if "error" in verdicts else 1 if verdicts - {"feasible"} else 0
+
+
+def batch_command(args: argparse.Namespace) -> int:
+    """``limit-check batch``: returns the exit status (see BATCH_HELP)."""
+    engine = _engine()
+    files = _expand(args.files)
+    spec = _robot(engine, args.robot)
+    with contextlib.ExitStack() as outputs:  # the files appear when everything is written
+        sinks = []
+        for option, path, sink in (("--csv", args.csv, engine.CsvRows), ("--json", args.json, engine.JsonRows)):
+            if path == "-":
+                sinks.append(sink(sys.stdout))
+            elif path:
+                sinks.append(sink(outputs.enter_context(engine.atomic_output(path, option))))
+        if "-" not in (args.csv, args.json):
+            sinks.append(engine.TableRows(sys.stdout, files))
+        progress = engine.Progress(len(files), "batch", quiet=args.quiet)
+        rows = []
+        with executor_from_args(args, engine) as executor:
+            progress.restart()
+            arrived = ((i, o.row) for i, o in engine.run_tasks(
+                executor, engine.tasks(spec, files, executor, args.margin, args.rate)))
+            for _, row in engine.in_order(_counted(arrived, progress)):
+                progress.clear()
+                for sink in sinks:
+                    sink.row(row)
+                rows.append(row)
+                progress.update()
+        for sink in sinks:
+            sink.close()
+        progress.finish()
+    return exit_status(rows)
+
+
+def _counted(results: Iterable[tuple[int, Any]], progress: Any) -> Iterator[tuple[int, Any]]:
+    for i, row in results:
+        progress.update(row.verdict)
+        yield i, row
+
+
+def _stderr_line(text: str) -> None:
+    print(f"limit-check size: {text}", file=sys.stderr, flush=True)
+
+
+def size_command(args: argparse.Namespace) -> int:
+    """``limit-check size``: returns the exit status (see SIZE_HELP)."""
+    engine = _engine()
+    motions = _expand(args.motions)
+    spec = _robot(engine, args.robot)
+    catalogue = Catalogue.from_file(args.catalogue)
+    with contextlib.ExitStack() as outputs:  # the files appear when everything is written
+        def target(option: str, path: str | None) -> Any:  # None: no file, or stdout
+            return outputs.enter_context(engine.atomic_output(path, option)) if path and path != "-" else None
+
+        json_file, robot_file = target("--json", args.json), target("--output", args.output)
+        with executor_from_args(args, engine) as executor:
+            if not args.quiet:
+                print(f"limit-check size: {len(motions)} motion(s), {sum(len(c) for c in catalogue.joints.values())} "
+                      f"candidate(s) for {len(catalogue.joints)} joint(s)", file=sys.stderr)
+            result = engine.size_drives(spec, motions, catalogue, executor, objective=args.objective,
+                                        margin=args.margin, rate=args.rate,
+                                        progress=None if args.quiet else _stderr_line)
+        if args.json == "-":
+            print(json.dumps(result.to_dict(), indent=2))
+        else:
+            print(result.table())
+        if json_file is not None:
+            json.dump(result.to_dict(), json_file, indent=2)
+            json_file.write("\n")
+        if robot_file is not None:
+            robot_file.write(result.spec.yaml_text(
+                f"{result.spec.name} with the drives chosen by limit-check size "
+                f"({'feasible' if result.feasible else 'INFEASIBLE'})"))
+    return 0 if result.feasible else 1

@@ -1,0 +1,199 @@
+"""Many checks on an executor: serial (None), a ``concurrent.futures.Executor`` or a Dask
+``distributed.Client``; the rows in completion order (:func:`iter_check_many`) or in input
+order (:func:`check_many`, :func:`in_order`); Dask clusters (:func:`local_cluster`,
+:func:`connect`, :data:`WORKER_CONFIG`).
+
+Python::
+
+    rows = planner.check_many("lbr2", ["a.csv", "b.npz", step], executor=None)   # serial
+    with planner.batch.local_cluster(2) as client:                  # Dask, 2 worker processes
+        rows = planner.check_many(robot, files, executor=client, margin=0.1)
+    for index, row in planner.iter_check_many(robot, files, client):  # as results arrive
+        ...
+
+dask and distributed are imported in one place, :func:`_distributed`, when a cluster is used:
+serial and process-pool checks do not load them.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import contextlib
+import logging
+import os
+from types import ModuleType
+from typing import Any, Iterable, Iterator, Sequence
+
+from .._commandline import one_line
+from .._validate import InputError, margin_fraction, positive_number
+from .rows import Outcome, Row, check_task, lost_row
+from .spec import RobotSpec, motion_payloads
+
+__all__ = ["RETRIES", "WORKER_CONFIG", "check_many", "connect", "in_order", "iter_check_many",
+           "local_cluster", "options", "run_tasks", "tasks"]
+
+#: Dask re-runs a task that raised this many times (a worker that dies is a separate matter:
+#: the scheduler re-runs its tasks elsewhere, up to ``distributed.scheduler.allowed-failures``)
+RETRIES = 2
+
+#: Dask settings for the workers of :func:`local_cluster` (for workers of your own, see the
+#: README: a Dask config file with the same two keys). distributed's nannies start workers
+#: with MALLOC_TRIM_THRESHOLD_=65536; setting it turns off glibc's dynamic mmap threshold, so
+#: every large temporary array of a check became a fresh mmap with its page faults: 1.4x the
+#: CPU time per check (measured on lbr2). None leaves glibc's default. The statistical
+#: profiler (a stack sample every 10 ms) costs a few per cent more; it is off.
+WORKER_CONFIG = {"distributed.worker.profile.enabled": False,
+                 "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}
+
+
+def _distributed() -> tuple[ModuleType, ModuleType]:
+    """(dask, distributed), imported here only: the one place this package loads Dask."""
+    import dask
+    import distributed
+
+    return dask, distributed
+
+
+def _is_dask_client(executor: Any) -> bool:
+    if type(executor).__module__.split(".")[0] != "distributed":
+        return False  # not a Client, and Dask need not be loaded to know it
+    return isinstance(executor, _distributed()[1].Client)
+
+
+def run_tasks(executor: Any, tasks: Sequence[tuple]) -> Iterator[tuple[int, Outcome]]:
+    """Run ``check_task(*task)`` for every task on the executor; yield (index, outcome) as
+    they complete (in order when serial). A task the engine loses for good (a worker that
+    keeps dying, a cancelled future) gives an internal-error row."""
+    if executor is None:
+        for i, task in enumerate(tasks):
+            yield i, check_task(*task)
+        return
+    if _is_dask_client(executor):
+        futures = {}
+        for i, task in enumerate(tasks):
+            future = executor.submit(check_task, *task, pure=False, retries=RETRIES,
+                                     key=f"limit-check-{i}-{os.urandom(6).hex()}")
+            futures[future.key] = (i, future)
+        try:
+            for future in _distributed()[1].as_completed([f for _, f in futures.values()]):
+                i, _ = futures.pop(future.key)
+                try:
+                    outcome = future.result()
+                except Exception as err:
+                    outcome = lost_row(tasks[i][2], err)
+                future.release()
+                yield i, outcome
+        finally:
+            for _, future in futures.values():  # stopped early: do not leave work behind
+                future.cancel()
+        return
+    if isinstance(executor, concurrent.futures.Executor):
+        index = {executor.submit(check_task, *task): i for i, task in enumerate(tasks)}
+        try:
+            for future in concurrent.futures.as_completed(index):
+                i = index.pop(future)
+                try:
+                    outcome = future.result()
+                except Exception as err:  # e.g. BrokenProcessPool
+                    outcome = lost_row(tasks[i][2], err)
+                yield i, outcome
+        finally:
+            for future in index:
+                future.cancel()
+        return
+    raise InputError(f"executor must be None (serial), a concurrent.futures.Executor or a "
+                     f"distributed.Client, got {type(executor).__name__}")
+
+
+def options(margin: float, rate: float) -> tuple[float, float]:
+    """Margin and rate validated once, before any task, as ``check_limits`` validates them
+    (then no row gets them wrong)."""
+    return margin_fraction(margin), positive_number("rate", rate, "Hz")
+
+
+def tasks(robot: Any, motions: Iterable[Any], executor: Any, margin: float, rate: float,
+          detail: bool = False) -> list[tuple]:
+    """The ``check_task`` arguments of every motion (margin and rate :func:`options`): serial
+    checks use the robot object itself, the others its :class:`RobotSpec`."""
+    margin, rate = options(margin, rate)
+    serial = executor is None
+    spec = robot if serial and hasattr(robot, "joint_names") else RobotSpec.of(robot)
+    return [(spec, payload, label, margin, rate, detail)
+            for payload, label in motion_payloads(motions, not serial)]
+
+
+def iter_check_many(robot: Any, motions: Iterable[Any], executor: Any = None, *,
+                    margin: float = 0.0, rate: float = 1000.0) -> Iterator[tuple[int, Row]]:
+    """Check every motion; yield ``(index, Row)`` as results arrive (completion order; in
+    input order when serial). Arguments as :func:`check_many`."""
+    for i, outcome in run_tasks(executor, tasks(robot, motions, executor, margin, rate)):
+        yield i, outcome.row
+
+
+def check_many(robot: Any, motions: Iterable[Any], executor: Any = None, *,
+               margin: float = 0.0, rate: float = 1000.0) -> list[Row]:
+    """Check every motion against the robot's limits; one :class:`Row` per motion, in input
+    order, with the verdict ``check_limits`` (and ``limit-check check``) gives it.
+
+    ``robot``: an ElasticRobot (workers reload it from its ``source`` YAML), a bundled name,
+    a YAML path or a :class:`RobotSpec`. ``motions``: trajectory file paths (CSV, NPZ)
+    and/or trajectory objects. ``executor``: None runs the checks one after the other in
+    this process (with the robot object itself); a ``concurrent.futures.Executor`` (e.g. a
+    ProcessPoolExecutor) or a ``distributed.Client`` (:func:`local_cluster`,
+    :func:`connect`) runs them there. ``margin``, ``rate`` as for ``check_limits``.
+    A motion that cannot be read or checked gives an error row; the others go on."""
+    work = tasks(robot, motions, executor, margin, rate)
+    rows: list[Row | None] = [None] * len(work)
+    for i, outcome in run_tasks(executor, work):
+        rows[i] = outcome.row
+    return rows  # type: ignore[return-value]
+
+
+def in_order(results: Iterable[tuple[int, Any]]) -> Iterator[tuple[int, Any]]:
+    """Re-order (index, value) pairs that arrive in any order: yield each as soon as it and
+    every one before it are there."""
+    waiting: dict[int, Any] = {}
+    following = 0
+    for i, value in results:
+        waiting[i] = value
+        while following in waiting:
+            yield following, waiting.pop(following)
+            following += 1
+
+
+# ---------------------------------------------------------------------------------------
+# clusters
+
+
+def _quiet_logs() -> None:
+    for name in ("distributed", "tornado", "bokeh"):
+        logging.getLogger(name).setLevel(logging.CRITICAL)
+
+
+@contextlib.contextmanager
+def local_cluster(n_workers: int | None = None) -> Iterator[Any]:
+    """A Dask ``LocalCluster`` of ``n_workers`` (default os.cpu_count()) single-threaded
+    worker processes on 127.0.0.1, no dashboard, logs silenced; yields its Client."""
+    dask, distributed = _distributed()
+    _quiet_logs()
+    workers = n_workers or os.cpu_count() or 1
+    # for the cluster's whole life (a nanny restarting a killed worker reads it again)
+    with dask.config.set(WORKER_CONFIG), \
+            distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                     host="127.0.0.1", dashboard_address=None,
+                                     silence_logs=logging.CRITICAL) as cluster, \
+            distributed.Client(cluster) as client:
+        yield client
+
+
+@contextlib.contextmanager
+def connect(address: str, timeout: float = 10.0) -> Iterator[Any]:
+    """A Client of the Dask scheduler at ``address`` (e.g. tcp://host:8786)."""
+    _, distributed = _distributed()
+    _quiet_logs()
+    try:
+        client = distributed.Client(address, timeout=timeout)
+    except (OSError, TimeoutError, ValueError) as err:
+        raise InputError(f"cannot connect to the Dask scheduler at {address}: {one_line(err)}") from None
+    with client:
+        yield client
