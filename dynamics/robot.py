@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from pathlib import Path
+from typing import Sequence
 
 import numpy as np
 import yaml
@@ -248,9 +249,15 @@ class ElasticRobot:
         a link or ``<frame>`` of the description (default: the tip link, the child link of the
         last joint; a tree needs it named).  Payloads add up: a YAML payload stays.
         """
-        payload = make_payload(f"{self.name}.with_payload", mass, com, inertia, frame)
+        return self.with_payloads(self.payloads + (make_payload(f"{self.name}.with_payload", mass, com,
+                                                                 inertia, frame),))
+
+    def with_payloads(self, payloads: Sequence[Payload]) -> "ElasticRobot":
+        """A new robot of the same files carrying exactly ``payloads`` (``payload.Payload``; the
+        YAML's own payload is replaced): how a robot with payloads is rebuilt elsewhere, e.g. in
+        the worker processes of ``planner.check_many``."""
         return ElasticRobot(self.source, self.description, self.gravity, self._entries, name=self.name,
-                            payloads=self.payloads + (payload,))
+                            payloads=tuple(payloads))
 
     def _place(self, plant: MultibodyPlant, payload: Payload) -> Payload:
         """The payload with its frame checked, or the default tip frame filled in."""

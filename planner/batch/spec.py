@@ -23,10 +23,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterable
 
+import numpy as np
 import yaml
 
 import dynamics
 import models
+from dynamics.payload import make_payload
 
 from .._commandline import input_message
 from .._validate import InputError
@@ -58,13 +60,14 @@ def _plain(value: Any) -> Any:
 class RobotSpec:
     """A robot as workers can rebuild it: ``source`` (a bundled model's name or an absolute
     YAML path), ``drives`` (overrides of the YAML's joint entries, frozen
-    ((joint, ((key, value), ...)), ...); a value None removes the key) and ``payload``
-    (reserved for robots that take a payload; used through ``robot.with_payload(payload)``
-    where the robot has it). Hashable: it keys the per-process robot cache."""
+    ((joint, ((key, value), ...)), ...); a value None removes the key) and ``payloads`` (None:
+    those of the YAML; else exactly these, each ``(mass, com, inertia, frame)`` with com 3 and
+    inertia 9 numbers: ``robot.payloads``, made hashable). Hashable: it keys the per-process robot
+    cache."""
 
     source: str
     drives: tuple = ()
-    payload: Any = None
+    payloads: tuple | None = None
 
     @classmethod
     def of(cls, robot: Any) -> "RobotSpec":
@@ -80,7 +83,9 @@ class RobotSpec:
         if source is None or not hasattr(robot, "joint_names"):
             raise InputError(f"robot must be an ElasticRobot, a RobotSpec, a bundled model's name "
                              f"or a robot YAML path, got {type(robot).__name__}")
-        return cls(str(Path(source).resolve()), payload=getattr(robot, "payload", None))
+        payloads = tuple((float(p.mass), tuple(map(float, p.com)), tuple(map(float, np.ravel(p.inertia))), p.frame)
+                         for p in robot.payloads)
+        return cls(str(Path(source).resolve()), payloads=payloads)
 
     def with_drives(self, drives: dict) -> "RobotSpec":
         """The same robot with these joint entries changed ({joint: {key: value}}), merged
@@ -159,10 +164,9 @@ def load_robot(spec: RobotSpec) -> Any:
         robot = dynamics.ElasticRobot.from_file(spec.write_yaml(folder / f"{spec.name}.yaml"))
     else:
         robot = dynamics.ElasticRobot.from_file(spec.yaml_path)
-    if spec.payload is not None:
-        if not hasattr(robot, "with_payload"):
-            raise InputError("this version's robots take no payload (RobotSpec.payload must be None)")
-        robot = robot.with_payload(spec.payload)
+    if spec.payloads is not None:
+        robot = robot.with_payloads([make_payload(f"{spec.name} payload", mass, com, np.reshape(inertia, (3, 3)),
+                                                  frame) for mass, com, inertia, frame in spec.payloads])
     return robot
 
 

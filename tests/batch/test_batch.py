@@ -125,6 +125,19 @@ def test_process_pool_gives_the_serial_rows(library, serial_rows):
     _assert_same_rows(rows, [serial_rows[i] for i in pick])
 
 
+def test_a_robot_with_payloads_travels_with_them(client):
+    """A robot made with with_payload() reaches the workers with its payloads: the rows equal
+    the serial ones, and differ from those of the bare robot (the payload matters)."""
+    robot = models.load(ROBOT).with_payload(2.5, com=(0.02, 0.0, 0.05), inertia=np.diag([2e-3, 2e-3, 1e-3]))
+    motions = [planner.filtered_step([0.0] * 3, [1.0, -0.5, 0.8], duration=1.2)]
+    serial = planner.check_many(robot, motions)
+    _assert_same_rows(planner.check_many(robot, motions, executor=client), serial)
+    spec = planner.RobotSpec.of(robot)
+    assert hash(spec) == hash(planner.RobotSpec.of(robot)) and len(spec.payloads) == 1
+    bare = planner.check_many(models.load(ROBOT), motions)
+    assert bare[0].headroom_percent != pytest.approx(serial[0].headroom_percent, abs=1e-6)
+
+
 def test_trajectory_objects_travel(client):
     """Trajectories go to the workers as objects (a Ruckig trajectory without its unpicklable
     ruckig.Trajectory); a robot object travels as its YAML spec."""
