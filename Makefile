@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test benchmark clean browser
+.PHONY: demo test benchmark clean browser figures
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -13,6 +13,10 @@ $(STAMP): pyproject.toml
 
 demo: $(STAMP)
 	MPLBACKEND=Agg $(PY) examples/paper_experiment.py
+
+# the README's figure (docs/paper_experiment.png), as make demo draws it into out/
+figures: $(STAMP)
+	MPLBACKEND=Agg $(PY) examples/paper_experiment.py --figure docs/paper_experiment.png
 
 test: $(STAMP) browser
 	MPLBACKEND=Agg $(PY) -m pytest -q

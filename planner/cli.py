@@ -166,8 +166,9 @@ def _common(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print JSON instead of a table (schema below)")
     _option(parser, "--export", "write the feed-forward (q, derivatives, motor angle/velocity/torque, "
             "spring torque) at --rate", "--export ff.npz", metavar="OUT.csv|OUT.npz")
-    _option(parser, "--plot", "plot motor torques and velocities, elastic beside rigid, with the "
-            "limits", "--plot motion.png", metavar="OUT.png")
+    _option(parser, "--plot", "plot every checked quantity per joint (motor torque and velocity, "
+            "spring torque, deflection, q), elastic and rigid overlaid with their difference, "
+            "limits, margins and violations", "--plot motion.png", metavar="OUT.png")
     _option(parser, "--html", "write one self-contained page that plays the motion in 3D beside its "
             "limit plots (offline)", "--html motion.html", metavar="OUT.html")
     _option(parser, "--payload", "a payload of MASS kg at the tip link, centre of mass CX,CY,CZ [m] "
@@ -349,7 +350,7 @@ def run(args: argparse.Namespace) -> int:
                             f"(t = k / {args.rate:g} s)")
     if args.plot:
         with _input(f"--plot {args.plot}"):
-            lib.plot_report(report, args.plot)
+            lib.plot_report(report, args.plot, robot=robot)
         report.notes.append(f"plot written to {args.plot}")
     if args.html:
         with _input(f"--html {args.html}"):

@@ -3,92 +3,308 @@
 Figures are made with ``matplotlib.figure.Figure`` directly, not with pyplot: nothing here
 selects or needs a GUI backend (importing this module does not call ``matplotlib.use``), and
 saving a PNG always uses matplotlib's Agg canvas.
+
+:func:`report_figure` / :func:`plot_report` draw a limit report: one row per joint, one column
+per checked quantity (motor torque, motor velocity, spring torque, deflection, joint position
+q(t)). In each panel the elastic model (solid) and the rigid one (dashed) are overlaid, and a
+small panel beneath shows their difference elastic - rigid on its own scale, so that a
+difference of a few per cent of the signal is visible. Nominal limits (solid red) and the
+allowed values (limit reduced by the margin, dotted red) are named in the legend; spans where
+the elastic model exceeds the allowed value are shaded red, the panel's frame and title turn
+red, and the peak is marked, its value and % of the limit in the panel title.
 """
 
 from __future__ import annotations
 
+import textwrap
 from pathlib import Path
-from typing import Sequence
+from typing import TYPE_CHECKING, Any, Iterable, Sequence
 
 import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+from matplotlib.patches import Patch
+from matplotlib.ticker import EngFormatter, MaxNLocator
 
 from ._validate import InputError
 from .limits.peaks import violation_intervals
-from .limits.report import LimitReport
+from .limits.ranges import QUANTITIES
+from .limits.report import LimitCheck, LimitReport
 
-__all__ = ["DPI", "plot_curves", "plot_report", "report_figure"]
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
 
-# (quantity, result attribute, label); each gets an elastic and a rigid column
-_PANELS = (("motor_torque", "tau", "motor torque [Nm]"),
-           ("motor_velocity", "theta_dot", "motor velocity [rad/s]"))
-_MODELS = (("elastic", "tab:blue"), ("rigid", "tab:orange"))
+    from dynamics.robot import ElasticRobot
+
+__all__ = ["DPI", "curve_figure", "draw_curves", "inset_overlaps", "plot_curve_panels", "plot_curves", "plot_report",
+           "report_figure"]
+
 DPI = 110
+ELASTIC, RIGID, DIFFERENCE, POSITION = "tab:blue", "tab:orange", "tab:green", "black"
+LIMIT, VIOLATION = "tab:red", "red"
+MIN_SPAN = 0.01  # a violation span is drawn at least this fraction of the time axis wide
+# quantities whose rigid model is the elastic one's baseline (elastic - rigid panel beneath)
+_DIFFERENCE = ("motor_torque", "motor_velocity", "spring_torque")
 
 
-def report_figure(report: LimitReport) -> Figure:
-    """The figure of :func:`plot_report`: one row per joint, four columns
+def _quantities(quantities: Iterable[str] | None) -> list[str]:
+    if quantities is None:
+        return list(QUANTITIES)
+    chosen = [quantities] if isinstance(quantities, str) else list(quantities)
+    unknown = [q for q in chosen if q not in QUANTITIES]
+    if unknown or not chosen:
+        raise InputError(f"unknown quantity {unknown[0] if unknown else chosen!r} to plot; choose from "
+                         f"{', '.join(QUANTITIES)}")
+    return chosen
 
-        motor torque elastic | motor torque rigid | motor velocity elastic | motor velocity rigid
 
-    each quantity's two columns sharing the y axis per joint; nominal limits (red),
-    limits reduced by the margin (red, dotted), spans above the allowed value shaded
-    (elastic: the report's violation intervals; rigid: where the rigid model exceeds it).
-    A report without the rigid model (``check_limits(..., rigid=False)``) gets the two
-    elastic columns only. Time t [s]; torques [Nm], velocities [rad/s] at the motor.
+def report_figure(report: LimitReport, *, quantities: Iterable[str] | None = None,
+                  robot: ElasticRobot | None = None) -> Figure:
+    """The figure of :func:`plot_report` (see the module docstring for what it shows).
+
+    ``quantities``: the columns, keys of ``planner.limits.QUANTITIES`` in any order (default
+    all five; e.g. ``["motor_torque"]`` for one page per quantity). ``robot``: the robot of the
+    report; with it the joint-position panels show both ends of each joint range, without it
+    the end the check measured against. A quantity a joint has no limit for (e.g. no
+    ``max_joint_torque`` in the YAML) is drawn without limit lines, its title says "no limit".
+    A report without the rigid model (``check_limits(..., rigid=False)``) shows the elastic
+    model only. Time t [s]; torques [Nm], motor velocities [rad/s], deflections and q [rad].
+
+    Every artist is labelled for inspection: axes ``"<joint> <quantity>"`` and
+    ``"<joint> <quantity> difference"``; lines ``"elastic"``, ``"rigid"``, ``"elastic - rigid"``,
+    ``"limit"``, ``"allowed"``, ``"peak"``; violation spans have gid ``"violation"`` (elastic) or
+    ``"rigid violation"`` (rigid model above the allowed value).
     """
+    columns = _quantities(quantities)
     n = len(report.joints)
-    models = [m for m in _MODELS if getattr(report, m[0]) is not None]
-    columns = [(q, a, label, model, colour) for q, a, label in _PANELS for model, colour in models]
-    fig = Figure(figsize=(4.0 * len(columns), 1.7 * n + 1.3))
-    axes = fig.subplots(n, len(columns), sharex=True, squeeze=False)
+    rigid = report.rigid is not None
+    elastic = report.signals("elastic")
+    baseline = report.signals("rigid") if rigid else None
     checks = {(c.joint, c.quantity): c for c in report.checks}
-    allowed = 1.0 - report.margin
-    for k, (quantity, attribute, label, model, colour) in enumerate(columns):
-        values = getattr(getattr(report, model), attribute)
+    heading, handles, ncol, top = _heading(report, rigid, _width(len(columns)))
+    fig, cells = _grid(n, len(columns), rigid, top)
+    cells[0][0][0].set_xlim(report.t[0], report.t[-1])  # shared by all: no autoscaling in x
+    span = float(report.t[-1] - report.t[0]) or 1.0
+    for k, quantity in enumerate(columns):
+        unit, label = QUANTITIES[quantity]
         for j, joint in enumerate(report.joints):
-            ax = axes[j, k]
-            if model == "rigid":  # the rigid column shares the y axis of the elastic one
-                ax.sharey(axes[j, k - 1])
-            ax.plot(report.t, values[:, j], lw=1.1, color=colour)
+            ax, below = cells[j][k]
+            ax.set_label(f"{joint} {quantity}")
             check = checks.get((joint, quantity))
-            if check is not None:
-                for scale, style in ((1.0, "-"), (allowed, ":")):
-                    if style == ":" and not report.margin:
-                        continue
-                    for sign in (-1, 1):
-                        ax.axhline(sign * scale * check.limit, color="tab:red", ls=style, lw=0.8)
-                spans = (check.violations if model == "elastic" else
-                         violation_intervals(report.t, np.abs(values[:, j]) / check.limit, allowed))
-                for t0, t1 in spans:
-                    ax.axvspan(t0, t1 if t1 > t0 else t0 + 1e-3 * report.t[-1],
-                               color="tab:red", alpha=0.2, lw=0)
-            ax.grid(alpha=0.3)
+            _draw_signals(ax, report.t, elastic[quantity][:, j],
+                          None if baseline is None or quantity == "position" else baseline[quantity][:, j],
+                          quantity)
+            _draw_limits(ax, report, check, robot, j, quantity)
+            _draw_violations(ax, report, check, baseline, j, quantity, span)
+            title = _panel_title(check, quantity, unit)
+            if j == 0:
+                title = f"{label} [{unit}]\n{title}"
+            ax.set_title(title, fontsize=8, y=1.0, pad=3, color=VIOLATION if check and not check.feasible else "black")
             if k == 0:
-                ax.set_ylabel(joint)
-        axes[0, k].set_title(f"{label}, {model}", fontsize=10)
-        axes[-1, k].set_xlabel("t [s]")
-    verdict = "feasible" if report.feasible else "VIOLATED"
-    fig.suptitle(f"{report.robot}: {report.duration:.4g} s, margin {100 * report.margin:.3g} % - "
-                 f"{verdict} by the elastic model (red: limits; shaded: above the allowed value)")
-    fig.tight_layout()
+                ax.set_ylabel(joint, fontsize=10, fontweight="bold")
+            if below is not None:
+                below.set_label(f"{joint} {quantity} difference")
+                if quantity in _DIFFERENCE:
+                    _draw_difference(below, report.t, elastic[quantity][:, j] - baseline[quantity][:, j], unit)
+                else:
+                    below.text(0.5, 0.5, "rigid model: 0 (theta = N q)" if quantity == "deflection"
+                               else "same q in both models", transform=below.transAxes, ha="center",
+                               va="center", fontsize=7, color="0.4")
+                    below.set_yticks([])
+                    for side in below.spines.values():
+                        side.set_visible(False)
+                    if j < n - 1:
+                        below.tick_params(bottom=False)
+            ax.margins(y=0.08)
+            for a in (ax, below):
+                if a is not None:
+                    a.grid(alpha=0.3)
+                    a.tick_params(labelsize=7)
+        (cells[-1][k][1] or cells[-1][k][0]).set_xlabel("t [s]", fontsize=8)
+    legend = fig.legend(handles=handles, loc="upper center", ncol=ncol, fontsize=8, frameon=False,
+                        title=heading, title_fontsize=11)
+    legend.get_title().set_color(VIOLATION if not report.feasible else "black")
     return fig
 
 
-def plot_report(report: LimitReport, path: str | Path) -> Path:
-    """Motor torque and velocity of every joint over time, elastic and rigid side by side
-    (see :func:`report_figure`), saved as PNG at ``path``."""
-    _require_png(path)
-    return _save(report_figure(report), path)
+def _heading(report: LimitReport, rigid: bool, width: float) -> tuple[str, list, int, float]:
+    """The legend's title (the verdict, wrapped to the figure's width), its handles, its
+    number of columns and the height [in] it needs above the panels."""
+    verdict = "feasible" if report.feasible else "VIOLATED"
+    worst = report.worst if report.checks else None
+    binding = (f"; tightest: {worst.joint} {QUANTITIES[worst.quantity][1]} at "
+               f"{100 - worst.margin_percent:.1f} % of its limit" if worst else "")
+    title = textwrap.fill(f"{report.robot}: {report.duration:.4g} s motion (+{report.tail:.3g} s tail), "
+                          f"margin {100 * report.margin:.3g} % - {verdict} by the elastic model{binding}",
+                          max(int(width * 10), 30))
+    handles = _legend_handles(report, rigid)
+    ncol = max(1, min(len(handles), 5, int((width - 0.3) / 2.6)))
+    rows = -(-len(handles) // ncol)
+    return title, handles, ncol, 0.35 + 0.22 * (title.count("\n") + 1) + 0.17 * rows + 0.45
 
 
-def plot_curves(path: str | Path, t: np.ndarray, curves: np.ndarray, labels: Sequence[str],
-                ylabel: str, title: str, inset: tuple[np.ndarray, np.ndarray] | None = None,
-                inset_label: str = "q [rad]") -> Path:
-    """Curves (T, M) over t [s] in one axes, optionally with a small inset (t, y)."""
+# layout, in inches: every panel the same size whatever the number of joints and quantities
+_AX_W, _GAP_W, _LEFT, _RIGHT = 2.85, 0.6, 0.75, 0.2
+_MAIN_H, _DIFF_H, _INNER, _TITLE_H, _BOTTOM = 1.45, 0.5, 0.07, 0.48, 0.5
+
+
+def _width(m: int) -> float:
+    return _LEFT + m * _AX_W + (m - 1) * _GAP_W + _RIGHT
+
+
+def _grid(n: int, m: int, rigid: bool, top: float) -> tuple[Figure, list[list[tuple[Axes, Axes | None]]]]:
+    """The figure and, per joint and quantity, its (main, difference) axes (difference None
+    without the rigid model); all share the time axis. ``top`` [in] is left for the legend."""
+    cell = _MAIN_H + (_INNER + _DIFF_H if rigid else 0.0)
+    width = _width(m)
+    height = top + n * cell + (n - 1) * _TITLE_H + _BOTTOM
+    fig = Figure(figsize=(width, height))
+    FigureCanvasAgg(fig)
+    outer = fig.add_gridspec(n, m, left=_LEFT / width, right=1 - _RIGHT / width,
+                             bottom=_BOTTOM / height, top=1 - top / height,
+                             wspace=_GAP_W / _AX_W, hspace=_TITLE_H / cell)
+    cells, first = [], None
+    for j in range(n):
+        row = []
+        for k in range(m):
+            if rigid:
+                inner = outer[j, k].subgridspec(2, 1, height_ratios=[_MAIN_H, _DIFF_H],
+                                                hspace=_INNER / (cell / 2))
+                spec, spec_below = inner[0], inner[1]
+            else:
+                spec, spec_below = outer[j, k], None
+            ax = fig.add_subplot(spec, sharex=first)
+            first = first or ax
+            below = fig.add_subplot(spec_below, sharex=first) if rigid else None
+            ax.tick_params(labelbottom=False)
+            if below is not None and j < n - 1:
+                below.tick_params(labelbottom=False)
+            row.append((ax, below))
+        cells.append(row)
+    if not rigid:
+        for ax, _ in cells[-1]:
+            ax.tick_params(labelbottom=True)
+    return fig, cells
+
+
+def _draw_signals(ax: Axes, t: np.ndarray, value: np.ndarray, rigid: np.ndarray | None,
+                  quantity: str) -> None:
+    if quantity == "position":
+        ax.plot(t, value, color=POSITION, lw=1.1, label="elastic")
+        return
+    ax.plot(t, value, color=ELASTIC, lw=1.3, label="elastic")
+    if rigid is not None:
+        ax.plot(t, rigid, color=RIGID, lw=1.1, ls=(0, (4, 2)), label="rigid")
+
+
+def _draw_limits(ax: Axes, report: LimitReport, check: LimitCheck | None, robot: Any, j: int,
+                 quantity: str) -> None:
+    """Nominal limits (solid) and allowed values (dotted, where a margin applies)."""
+    if quantity == "position":
+        if robot is not None:
+            bounds = [float(robot.joint_lower[j]), float(robot.joint_upper[j])]
+            bounds = [b for b in bounds if np.isfinite(b)]
+        else:
+            bounds = [] if check is None else [check.limit]
+        for b in bounds:
+            ax.axhline(b, color=LIMIT, lw=0.9, label="limit")
+        return
+    if check is None:
+        return
+    allowed = check.allowed_percent / 100.0
+    for sign in (-1.0, 1.0):
+        ax.axhline(sign * check.limit, color=LIMIT, lw=0.9, label="limit")
+        if allowed < 1.0:
+            ax.axhline(sign * allowed * check.limit, color=LIMIT, lw=0.9, ls=":", label="allowed")
+
+
+def _span(ax: Axes, t0: float, t1: float, span: float, **style: Any) -> None:
+    half = max(t1 - t0, MIN_SPAN * span) / 2  # a short violation stays visible
+    middle = (t0 + t1) / 2
+    ax.axvspan(middle - half, middle + half, lw=0, **style)
+
+
+def _draw_violations(ax: Axes, report: LimitReport, check: LimitCheck | None,
+                     baseline: dict | None, j: int, quantity: str, span: float) -> None:
+    """Red spans where the elastic model exceeds the allowed value (the report's intervals),
+    hatched ones where the rigid model does; the peak marked."""
+    if check is None:
+        return
+    for t0, t1 in check.violations:
+        _span(ax, t0, t1, span, color=VIOLATION, alpha=0.3, gid="violation")
+    if baseline is not None and quantity != "position":
+        rho = np.abs(baseline[quantity][:, j]) / check.limit
+        for t0, t1 in violation_intervals(report.t, rho, check.allowed_percent / 100.0):
+            _span(ax, t0, t1, span, facecolor="none", edgecolor=RIGID, hatch="////",
+                  gid="rigid violation")
+    bad = not check.feasible
+    ax.plot([check.time], [check.peak], ls="none", marker="o", ms=6 if bad else 4,
+            mfc=VIOLATION if bad else "white", mec=VIOLATION if bad else "black", label="peak")
+    if bad:
+        for side in ax.spines.values():
+            side.set_color(VIOLATION)
+            side.set_linewidth(2.0)
+
+
+def _draw_difference(ax: Axes, t: np.ndarray, difference: np.ndarray, unit: str) -> None:
+    ax.plot(t, difference, color=DIFFERENCE, lw=1.0, label="elastic - rigid")
+    ax.axhline(0.0, color="0.6", lw=0.6)
+    ax.yaxis.set_major_formatter(EngFormatter(sep=""))  # no offset text over the panel above
+    ax.yaxis.set_major_locator(MaxNLocator(3))
+    ax.text(0.99, 0.95, f"elastic - rigid: max {_g(np.max(np.abs(difference)))} {unit}",
+            transform=ax.transAxes, fontsize=6.5, ha="right", va="top", color=DIFFERENCE,
+            bbox=dict(facecolor="white", edgecolor="none", alpha=0.8, pad=1))
+
+
+def _g(x: float) -> str:
+    return f"{x:.3g}"
+
+
+def _panel_title(check: LimitCheck | None, quantity: str, unit: str) -> str:
+    if check is None:
+        return "no limit" if quantity != "position" else "no joint range"
+    used = 100.0 - check.margin_percent
+    text = (f"peak {_g(check.peak)} {unit} at {check.time:.3g} s\n{used:.1f} % of "
+            f"{'bound' if quantity == 'position' else 'limit'} {_g(check.limit)}")
+    return text + (" VIOLATED" if not check.feasible else "")
+
+
+def _legend_handles(report: LimitReport, rigid: bool) -> list:
+    handles = [Line2D([], [], color=ELASTIC, lw=1.3, label="elastic model"),
+               Line2D([], [], color=POSITION, lw=1.1, label="joint position q")]
+    if rigid:
+        handles += [Line2D([], [], color=RIGID, lw=1.1, ls=(0, (4, 2)), label="rigid model (theta = N q)"),
+                    Line2D([], [], color=DIFFERENCE, lw=1.0, label="elastic - rigid (panels beneath)")]
+    handles.append(Line2D([], [], color=LIMIT, lw=0.9, label="limit (nominal; q: joint range)"))
+    if report.margin:
+        handles.append(Line2D([], [], color=LIMIT, lw=0.9, ls=":",
+                              label=f"allowed: limit x {1 - report.margin:.3g} (margin {100 * report.margin:.3g} %)"))
+    handles.append(Patch(color=VIOLATION, alpha=0.3, label="elastic model above allowed"))
+    if rigid:
+        handles.append(Patch(facecolor="none", edgecolor=RIGID, hatch="////", label="rigid model above allowed"))
+    handles.append(Line2D([], [], ls="none", marker="o", mfc="white", mec="black", label="peak (% in title)"))
+    return handles
+
+
+def plot_report(report: LimitReport, path: str | Path, *, quantities: Iterable[str] | None = None,
+                robot: ElasticRobot | None = None) -> Path:
+    """The limit report as a PNG at ``path`` (:func:`report_figure`: one row per joint, one
+    column per quantity, elastic and rigid overlaid, their difference beneath, limits, margins,
+    violations); returns the path."""
     _require_png(path)
-    fig = Figure(figsize=(7.5, 4.5))
-    ax = fig.subplots()
+    return _save(report_figure(report, quantities=quantities, robot=robot), path)
+
+
+# ---------------------------------------------------------------------------------------
+# curves (the paper's figures)
+
+
+def draw_curves(ax: Axes, t: np.ndarray, curves: np.ndarray, labels: Sequence[str], ylabel: str,
+                title: str, inset: tuple[np.ndarray, np.ndarray] | None = None,
+                inset_label: str = "q [rad]") -> Axes | None:
+    """Curves (T, M) over t [s] in ``ax``, optionally with a small inset (t, y); returns the
+    inset axes (:func:`curve_figure` places it where it covers no curve, its labels included)."""
     for k, label in enumerate(labels):
         ax.plot(t, curves[:, k], lw=1.3, label=label)
     ax.set_xlabel("t [s]")
@@ -96,14 +312,83 @@ def plot_curves(path: str | Path, t: np.ndarray, curves: np.ndarray, labels: Seq
     ax.set_title(title)
     ax.grid(alpha=0.3)
     ax.legend(loc="lower right", fontsize=9)
-    if inset is not None:
-        sub = ax.inset_axes([0.62, 0.62, 0.35, 0.33])
-        sub.plot(*inset, color="k", lw=1.0)
-        sub.set_xlabel("t [s]", fontsize=7)
-        sub.set_ylabel(inset_label, fontsize=7)
-        sub.tick_params(labelsize=7)
+    if inset is None:
+        return None
+    sub = ax.inset_axes([0.6, 0.6, 0.36, 0.33])
+    sub.plot(*inset, color="k", lw=1.0)
+    sub.set_xlabel("t [s]", fontsize=7)
+    sub.set_ylabel(inset_label, fontsize=7)
+    sub.tick_params(labelsize=7)
+    return sub
+
+
+# inset positions tried in turn (axes fraction: x0, y0, width, height of the data area)
+_INSET_PLACES = ((0.6, 0.6), (0.08, 0.6), (0.6, 0.1), (0.08, 0.1), (0.35, 0.6), (0.35, 0.1))
+
+
+def inset_overlaps(ax: Axes, sub: Axes) -> bool:
+    """Whether any curve point of ``ax`` lies inside the inset ``sub`` with its labels."""
+    renderer = ax.figure.canvas.get_renderer()
+    box = sub.get_tightbbox(renderer).padded(2)
+    for line in ax.get_lines():
+        xy = ax.transData.transform(np.column_stack([line.get_xdata(), line.get_ydata()]))
+        inside = (xy[:, 0] >= box.x0) & (xy[:, 0] <= box.x1) & (xy[:, 1] >= box.y0) & (xy[:, 1] <= box.y1)
+        if inside.any():
+            return True
+    legend = ax.get_legend()
+    return legend is not None and legend.get_window_extent(renderer).overlaps(box)
+
+
+def _place_inset(ax: Axes, sub: Axes) -> None:
+    """Move the inset to the first of _INSET_PLACES where it covers no curve (nor the legend);
+    where there is none, raise the top of the y axis by steps of 25 % to make room."""
+    low, high = ax.get_ylim()
+    for step in range(9):
+        for x0, y0 in _INSET_PLACES:
+            sub.set_axes_locator(_locator(ax, x0, y0, 0.36, 0.33))
+            if not inset_overlaps(ax, sub):
+                return
+        ax.set_ylim(low, high + 0.25 * (step + 1) * (high - low))
+
+
+def _locator(ax: Axes, x0: float, y0: float, width: float, height: float):
+    from matplotlib.transforms import Bbox, TransformedBbox
+
+    def locate(_axes, _renderer):
+        return TransformedBbox(Bbox.from_bounds(x0, y0, width, height),
+                               ax.transAxes - ax.figure.transSubfigure)
+    return locate
+
+
+def curve_figure(panels: Sequence[dict[str, Any]], size: tuple[float, float] = (7.5, 4.5)) -> Figure:
+    """A row of :func:`draw_curves` panels (each a dict of its arguments after ``ax``), each
+    ``size`` inches; insets placed after the layout, where they cover no curve."""
+    fig = Figure(figsize=(size[0] * len(panels), size[1]))
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(1, len(panels), squeeze=False)[0]
+    for ax, panel in zip(axes, panels):
+        draw_curves(ax, **panel)
     fig.tight_layout()
-    return _save(fig, path)
+    for ax in axes:
+        for sub in ax.child_axes:
+            _place_inset(ax, sub)
+    return fig
+
+
+def plot_curve_panels(path: str | Path, panels: Sequence[dict[str, Any]],
+                      size: tuple[float, float] = (7.5, 4.5)) -> Path:
+    """:func:`curve_figure` saved as PNG at ``path``."""
+    _require_png(path)
+    return _save(curve_figure(panels, size), path)
+
+
+def plot_curves(path: str | Path, t: np.ndarray, curves: np.ndarray, labels: Sequence[str],
+                ylabel: str, title: str, inset: tuple[np.ndarray, np.ndarray] | None = None,
+                inset_label: str = "q [rad]") -> Path:
+    """Curves (T, M) over t [s] in one axes, optionally with a small inset (t, y) that covers
+    no curve (:func:`draw_curves`), saved as PNG at ``path``."""
+    return plot_curve_panels(path, [dict(t=t, curves=curves, labels=labels, ylabel=ylabel, title=title,
+                                         inset=inset, inset_label=inset_label)])
 
 
 def _require_png(path: str | Path) -> None:

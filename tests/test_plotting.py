@@ -1,4 +1,11 @@
-"""planner.plotting.plot_report: a PNG with elastic and rigid side by side, limits drawn."""
+"""planner.plotting: a limit report as one row per joint and one column per checked quantity,
+elastic and rigid overlaid, their difference beneath, limits and margins in the legend,
+violations shaded; the paper's curves with an inset that covers no curve.
+
+The drawn data are compared with an independent evaluation of the elastic and rigid inverse
+dynamics (``dynamics.inverse_dynamics`` on the trajectory's own derivatives at ``report.t``),
+the limit lines with the robot's YAML and URDF values, the shaded spans with where those
+recomputed signals exceed the allowed value."""
 
 from __future__ import annotations
 
@@ -11,9 +18,16 @@ import matplotlib.image
 import numpy as np
 import pytest
 
+import dynamics
 import models
 import planner
 from planner import plotting
+from planner.limits import QUANTITIES
+
+SIGNAL = {"motor_torque": "tau", "motor_velocity": "theta_dot", "spring_torque": "u",
+          "deflection": "deflection"}
+LIMIT = {"motor_torque": "max_motor_torque", "motor_velocity": "max_motor_velocity",
+         "spring_torque": "max_joint_torque", "deflection": "max_deflection"}
 
 
 def png_size(path):
@@ -23,76 +37,218 @@ def png_size(path):
     return struct.unpack(">II", data[16:24])
 
 
-def horizontal_lines(ax):
-    """y values of the horizontal lines (limits) in an axes."""
-    return sorted(float(line.get_ydata()[0]) for line in ax.get_lines()
-                  if np.ptp(np.asarray(line.get_ydata(), dtype=float)) == 0 and len(line.get_ydata()) == 2)
+def panels(figure):
+    """{axes label: axes} of a report figure."""
+    return {ax.get_label(): ax for ax in figure.axes}
+
+
+def lines(ax, label):
+    return [line for line in ax.get_lines() if line.get_label() == label]
+
+
+def levels(ax, label):
+    """y values of the horizontal lines called ``label`` (limits, allowed values)."""
+    return sorted(float(line.get_ydata()[0]) for line in lines(ax, label))
+
+
+def spans(ax, gid):
+    """(x0, x1) of the shaded spans with ``gid``."""
+    return sorted((p.get_x(), p.get_x() + p.get_width()) for p in ax.patches if p.get_gid() == gid)
+
+
+def edges(t, over):
+    """Starts of the runs where ``over`` holds (grid times)."""
+    rising = np.flatnonzero(np.diff(over.astype(int)) == 1) + 1
+    return t[np.r_[[0] if over[0] else [], rising].astype(int)]
 
 
 @pytest.fixture(scope="module")
-def planar2_report():
-    # planar2 at 1 s: both motor velocities exceed 400 rad/s, elastic and rigid (dense check below)
-    planar2 = models.load("planar2")
-    return planner.check_limits(planar2, planner.filtered_step([0, 0], [1, 1], order=16, duration=1.0),
-                                margin=0.1)
+def planar2():
+    return models.load("planar2")
 
 
-@pytest.mark.parametrize("name", ["planar2", pytest.param("lbr2", marks=pytest.mark.slow)])
-def test_png_has_four_columns_per_joint(tmp_path, name):
-    robot = models.load(name)
-    n = robot.num_joints
-    step = planner.filtered_step(np.zeros(n), np.full(n, 1.0), order=16, duration=1.5)
-    report = planner.check_limits(robot, step)
+@pytest.fixture(scope="module")
+def fast(planar2):
+    """planar2 at 1 s with a 10 % margin: both motor velocities exceed 90 % of 400 rad/s,
+    elastic and rigid; the motor torques stay below 90 %; no spring/deflection limits."""
+    step = planner.filtered_step([0, 0], [1, 1], order=16, duration=1.0)
+    report = planner.check_limits(planar2, step, margin=0.1)
+    qd = step.derivatives(report.t, planar2.required_order)
+    elastic = dynamics.inverse_dynamics(planar2.model, qd)
+    rigid = dynamics.inverse_dynamics(planar2.model, qd[:, :3], rigid=True)
+    return report, qd, elastic, rigid
+
+
+@pytest.fixture(scope="module")
+def fast_figure(fast, planar2):
+    return plotting.report_figure(fast[0], robot=planar2)
+
+
+def test_one_panel_per_joint_and_quantity_with_its_difference(fast_figure, fast, tmp_path):
+    report = fast[0]
+    axes = panels(fast_figure)
+    expected = {f"{j} {q}" for j in report.joints for q in QUANTITIES}
+    assert expected | {f"{name} difference" for name in expected} == set(axes)
+    assert len(fast_figure.axes) == 2 * 2 * len(QUANTITIES)
+    # every axes shares the time axis, which spans the report's grid
+    for ax in fast_figure.axes:
+        assert ax.get_xlim() == (report.t[0], report.t[-1])
+    # column headers name quantity and unit; row labels the joints
+    assert axes["j1 motor_torque"].get_title().startswith("motor torque [Nm]\n")
+    assert axes["j1 deflection"].get_title().startswith("deflection [rad]\n")
+    assert [axes[f"{j} motor_torque"].get_ylabel() for j in report.joints] == ["j1", "j2"]
     path = plotting.plot_report(report, tmp_path / "limits.png")
     width, height = png_size(path)
-    figure = plotting.report_figure(report)
-    expected = np.round(figure.get_size_inches() * plotting.DPI).astype(int)
-    assert (width, height) == tuple(expected)
-    assert len(figure.axes) == 4 * n
+    assert np.abs(np.array([width, height]) - fast_figure.get_size_inches() * plotting.DPI).max() <= 1
     image = matplotlib.image.imread(path)
     assert image.shape[:2] == (height, width) and image[..., :3].std() > 0.05  # not blank
-    titles = [ax.get_title() for ax in figure.axes[:4]]
-    assert titles == ["motor torque [Nm], elastic", "motor torque [Nm], rigid",
-                      "motor velocity [rad/s], elastic", "motor velocity [rad/s], rigid"]
 
 
-def test_columns_limits_and_violation_spans(planar2_report):
-    report = planar2_report
-    robot = models.load("planar2")
-    figure = plotting.report_figure(report)
-    axes = np.array(figure.axes).reshape(2, 4)
-    for j in range(2):
-        # curves: the elastic and rigid results, each in its own column
-        for k, (attribute, model) in enumerate([("tau", "elastic"), ("tau", "rigid"),
-                                                ("theta_dot", "elastic"), ("theta_dot", "rigid")]):
-            curve = axes[j, k].get_lines()[0]
-            np.testing.assert_array_equal(curve.get_ydata(), getattr(getattr(report, model), attribute)[:, j])
-            # nominal limits and the margin-reduced ones, in every panel
-            limit = (robot.max_motor_torque if k < 2 else robot.max_motor_velocity)[j]
-            np.testing.assert_allclose(horizontal_lines(axes[j, k]),
-                                       [-limit, -0.9 * limit, 0.9 * limit, limit])
-        # each quantity's elastic and rigid panels share the y axis
-        assert axes[j, 0].get_ylim() == axes[j, 1].get_ylim()
-        assert axes[j, 2].get_ylim() == axes[j, 3].get_ylim()
-        # shaded spans where the motor velocity exceeds 90 % of its limit, from the data
-        for k, model in ((2, "elastic"), (3, "rigid")):
-            over = np.abs(getattr(report, model).theta_dot[:, j]) > 0.9 * robot.max_motor_velocity[j]
+def test_curves_are_the_inverse_dynamics(fast_figure, fast):
+    report, qd, elastic, rigid = fast
+    axes = panels(fast_figure)
+    for j, joint in enumerate(report.joints):
+        for quantity, attribute in SIGNAL.items():
+            ax, below = axes[f"{joint} {quantity}"], axes[f"{joint} {quantity} difference"]
+            [e], [r] = lines(ax, "elastic"), lines(ax, "rigid")
+            np.testing.assert_array_equal(e.get_xdata(), report.t)
+            np.testing.assert_allclose(e.get_ydata(), getattr(elastic, attribute)[:, j], rtol=1e-9, atol=1e-12)
+            np.testing.assert_allclose(r.get_ydata(), getattr(rigid, attribute)[:, j], rtol=1e-9, atol=1e-12)
+            if quantity == "deflection":  # the rigid model has none: no difference panel
+                assert not lines(below, "elastic - rigid") and not np.any(r.get_ydata())
+                continue
+            [d] = lines(below, "elastic - rigid")
+            difference = getattr(elastic, attribute)[:, j] - getattr(rigid, attribute)[:, j]
+            np.testing.assert_allclose(d.get_ydata(), difference, atol=1e-9 * np.abs(difference).max())
+            # its own scale: the difference fills its panel, however small against the signal
+            # (the tip joint's spring torque is the same in both models: u_N needs no rotor)
+            low, high = below.get_ylim()
+            assert high - low < 1.5 * np.ptp(difference) if np.ptp(difference) else not np.any(difference)
+            assert f"max {np.abs(difference).max():.3g}" in below.texts[0].get_text()
+        # q(t): one curve, the trajectory's own positions
+        ax = axes[f"{joint} position"]
+        [q] = lines(ax, "elastic")
+        assert not lines(ax, "rigid")
+        np.testing.assert_allclose(q.get_ydata(), qd[:, 0, j], atol=1e-12)
+
+
+def test_limits_margins_and_legend(fast_figure, fast, planar2):
+    report = fast[0]
+    axes = panels(fast_figure)
+    for j, joint in enumerate(report.joints):
+        for quantity in ("motor_torque", "motor_velocity"):
+            limit = getattr(planar2, LIMIT[quantity])[j]
+            ax = axes[f"{joint} {quantity}"]
+            np.testing.assert_allclose(levels(ax, "limit"), [-limit, limit])
+            np.testing.assert_allclose(levels(ax, "allowed"), [-0.9 * limit, 0.9 * limit])
+        # planar2 has no spring torque or deflection limits: drawn without limit lines
+        for quantity in ("spring_torque", "deflection"):
+            ax = axes[f"{joint} {quantity}"]
+            assert not levels(ax, "limit") and not levels(ax, "allowed") and not ax.patches
+            assert ax.get_title().endswith("no limit")
+        # the joint range, both ends (no margin on a joint range)
+        ax = axes[f"{joint} position"]
+        np.testing.assert_allclose(levels(ax, "limit"), [planar2.joint_lower[j], planar2.joint_upper[j]])
+        assert not levels(ax, "allowed")
+    [legend] = fast_figure.legends
+    labels = [text.get_text() for text in legend.get_texts()]
+    assert labels == ["elastic model", "joint position q", "rigid model (theta = N q)",
+                      "elastic - rigid (panels beneath)", "limit (nominal; q: joint range)",
+                      "allowed: limit x 0.9 (margin 10 %)", "elastic model above allowed",
+                      "rigid model above allowed", "peak (% in title)"]
+    assert "VIOLATED" in legend.get_title().get_text() and "planar2" in legend.get_title().get_text()
+
+
+def test_violations_shaded_and_peaks_titled(fast_figure, fast, planar2):
+    report, _, elastic, rigid = fast
+    axes = panels(fast_figure)
+    for j, joint in enumerate(report.joints):
+        limit = planar2.max_motor_velocity[j]
+        ax = axes[f"{joint} motor_velocity"]
+        for gid, result in (("violation", elastic), ("rigid violation", rigid)):
+            over = np.abs(result.theta_dot[:, j]) > 0.9 * limit
             assert over.any()
-            spans = [p.get_x() for p in axes[j, k].patches]
-            edges = np.flatnonzero(np.diff(over.astype(int)) == 1)
-            assert len(spans) == len(edges)
-            np.testing.assert_allclose(spans, report.t[edges], atol=2e-3)
-        assert not axes[j, 0].patches and not axes[j, 1].patches  # torques stay within 90 %
-        assert np.abs(report.elastic.tau[:, j]).max() < 0.9 * robot.max_motor_torque[j]
+            shaded = spans(ax, gid)
+            assert len(shaded) == len(edges(report.t, over))
+            np.testing.assert_allclose([s[0] for s in shaded], edges(report.t, over), atol=2e-3)
+            ends = report.t[np.flatnonzero(np.diff(over.astype(int)) == -1)]
+            np.testing.assert_allclose([s[1] for s in shaded], ends, atol=2e-3)
+        check = report.check(joint, "motor_velocity")
+        assert not check.feasible
+        title = ax.get_title()
+        assert f"{100 - check.margin_percent:.1f} % of limit 400" in title and title.endswith("VIOLATED")
+        assert ax.title.get_color() == "red" and ax.spines["left"].get_edgecolor()[:3] == (1.0, 0.0, 0.0)
+        [peak] = lines(ax, "peak")
+        assert (peak.get_xdata()[0], peak.get_ydata()[0]) == (check.time, check.peak)
+        assert abs(check.peak) == pytest.approx(np.abs(elastic.theta_dot[:, j]).max(), rel=1e-3)
+        # the motor torques stay below 90 %: nothing shaded, title in black
+        ax = axes[f"{joint} motor_torque"]
+        assert np.abs(elastic.tau[:, j]).max() < 0.9 * planar2.max_motor_torque[j]
+        assert not spans(ax, "violation") and not spans(ax, "rigid violation")
+        assert ax.title.get_color() == "black" and "VIOLATED" not in ax.get_title()
 
 
-def test_plot_needs_png(tmp_path, planar2_report):
+def test_a_short_violation_is_not_a_hairline(planar2):
+    """A violation only at the refined peak (t0 == t1) is shaded MIN_SPAN of the axis wide."""
+    step = planner.filtered_step([0, 0], [1, 1], order=16, duration=1.5)
+    report = planner.check_limits(planar2, step)
+    check = max(report.checks, key=lambda c: c.utilization)
+    margin = 1 - (100 - check.margin_percent) / 100 * 0.9999  # the peak just over the allowed value
+    report = planner.check_limits(planar2, step, margin=margin)
+    check = report.check(check.joint, check.quantity)
+    assert len(check.violations) == 1
+    ax = panels(plotting.report_figure(report))[f"{check.joint} {check.quantity}"]
+    [(x0, x1)] = spans(ax, "violation")
+    t0, t1 = check.violations[0]
+    assert t1 - t0 < 0.01 * report.t[-1]
+    assert x1 - x0 == pytest.approx(max(t1 - t0, plotting.MIN_SPAN * report.t[-1]), rel=1e-6)
+    assert x0 <= t0 and x1 >= t1
+
+
+def test_without_rigid_model_and_robot_and_a_subset_of_quantities(fast, planar2):
+    report = planner.check_limits(planar2, planner.filtered_step([0, 0], [1, 1], order=16, duration=1.0),
+                                  margin=0.1, rigid=False)
+    figure = plotting.report_figure(report, quantities=["position", "motor_torque"])
+    axes = panels(figure)
+    assert set(axes) == {f"{j} {q}" for j in ("j1", "j2") for q in ("position", "motor_torque")}
+    assert [ax.get_label() for ax in figure.axes[:2]] == ["j1 position", "j1 motor_torque"]
+    for j, joint in enumerate(report.joints):
+        ax = axes[f"{joint} motor_torque"]
+        assert len(lines(ax, "elastic")) == 1 and not lines(ax, "rigid")
+        # without the robot, the joint-range end the check measured against
+        check = report.check(joint, "position")
+        assert levels(axes[f"{joint} position"], "limit") == [check.limit] == [planar2.joint_upper[j]]
+    labels = [text.get_text() for text in figure.legends[0].get_texts()]
+    assert "rigid model (theta = N q)" not in labels
+    with pytest.raises(ValueError, match="unknown quantity 'motor torque'.*motor_torque, motor_velocity"):
+        plotting.report_figure(report, quantities=["motor torque"])
+
+
+def test_plot_needs_png(tmp_path, fast):
     with pytest.raises(ValueError, match="must end in .png"):
-        plotting.plot_report(planar2_report, tmp_path / "limits.jpg")
+        plotting.plot_report(fast[0], tmp_path / "limits.jpg")
     assert not (tmp_path / "limits.jpg").exists()
 
 
-def test_importing_plotting_chooses_no_backend(tmp_path, planar2_report):
+def test_paper_inset_covers_no_curve():
+    """Fig. 4's q(t) inset (with its tick labels) leaves every torque curve visible, tau_3's
+    end included: in data coordinates, no curve passes through the inset's box."""
+    t = np.linspace(0, 2.5, 500)
+    tau = np.column_stack([np.sin(2 * t) * 0.5, -0.2 * (t > 1), 0.07 + 0 * t])  # a curve ends top right
+    figure = plotting.curve_figure([dict(t=t, curves=tau, labels=["a", "b", "c"], ylabel="tau",
+                                         title="x", inset=(t, t))])
+    [ax] = figure.axes[:1]
+    [sub] = ax.child_axes
+    box = sub.get_tightbbox(figure.canvas.get_renderer())
+    (x0, y0), (x1, y1) = ax.transData.inverted().transform([[box.x0, box.y0], [box.x1, box.y1]])
+    inside = (t >= x0) & (t <= x1)
+    assert inside.any()
+    for k in range(3):
+        assert not np.any((tau[inside, k] >= y0) & (tau[inside, k] <= y1)), k
+    assert not plotting.inset_overlaps(ax, sub)
+
+
+def test_importing_plotting_chooses_no_backend(tmp_path, fast):
     """No matplotlib.use() on import and no pyplot: the caller's backend stays as it is, and a
     PNG is written with any backend (here without MPLBACKEND)."""
     code = ("import sys, matplotlib\n"
@@ -104,5 +260,40 @@ def test_importing_plotting_chooses_no_backend(tmp_path, planar2_report):
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
                          timeout=120, check=True).stdout
     assert out.split() == ["[]", "False"], out
-    path = plotting.plot_report(planar2_report, tmp_path / "r.png")
+    path = plotting.plot_report(fast[0], tmp_path / "r.png")
     assert png_size(path)[0] > 200
+
+
+@pytest.mark.slow
+def test_lbr2_paper_motion_and_a_violating_ruckig_motion(tmp_path):
+    """Seven joints on one page; the elastic - rigid difference of the paper motion (0.018 Nm
+    on a1) is drawn on its own scale; a Ruckig motion with the drivetrain bounds is shaded
+    where the report says it violates."""
+    robot = models.load("lbr2")
+    step = planner.filtered_step([0.0] * 7, [2.0] * 7, order=16, duration=2.5)
+    paper = planner.check_limits(robot, step)
+    figure = plotting.report_figure(paper, robot=robot)
+    axes = panels(figure)
+    assert len(figure.axes) == 7 * 5 * 2
+    below = axes["a1 motor_torque difference"]
+    [d] = lines(below, "elastic - rigid")
+    assert np.abs(d.get_ydata()).max() == pytest.approx(0.0179, abs=5e-4)
+    low, high = below.get_ylim()
+    assert high - low < 0.05  # the signal's panel spans +-1.5 Nm
+    assert "88.1 % of bound" in axes["a2 position"].get_title()  # the paper motion's binding limit
+    size = png_size(plotting.plot_report(paper, tmp_path / "paper.png", robot=robot))
+    assert np.abs(np.array(size) - figure.get_size_inches() * plotting.DPI).max() <= 1
+
+    goal = np.array([1.2, -0.8, 1.0, 1.5, -1.0, 1.2, 0.8])
+    bounds = planner.planning.link_side_limits(robot, np.vstack([np.zeros(7), goal]))
+    naive = planner.ruckig_trajectory(np.zeros(7), goal, smoothness=robot.required_order + 1, **bounds)
+    report = planner.check_limits(robot, naive, margin=0.1)
+    assert not report.feasible
+    axes = panels(plotting.report_figure(report, robot=robot))
+    for check in report.checks:
+        ax = axes[f"{check.joint} {check.quantity}"]
+        shaded = spans(ax, "violation")
+        assert len(shaded) == len(check.violations)
+        for (x0, x1), (t0, t1) in zip(shaded, check.violations):
+            assert x0 <= t0 + 1e-12 and x1 >= t1 - 1e-12
+        assert ("VIOLATED" in ax.get_title()) == (not check.feasible)
