@@ -14,9 +14,12 @@ $(STAMP): pyproject.toml
 demo: $(STAMP)
 	MPLBACKEND=Agg $(PY) examples/paper_experiment.py
 
-# the README's figure (docs/paper_experiment.png), as make demo draws it into out/
+# the README's figures: docs/paper_experiment.png (as make demo draws it into out/) and
+# docs/ruckig_plan.png (the limit plot of the fastest Ruckig plan on lbr2)
 figures: $(STAMP)
 	MPLBACKEND=Agg $(PY) examples/paper_experiment.py --figure docs/paper_experiment.png
+	MPLBACKEND=Agg $(VENV)/bin/limit-check plan --robot lbr2 --goal 2,2,2,2,2,2,2 --method ruckig \
+	  --plot docs/ruckig_plan.png --quiet
 
 test: $(STAMP) browser
 	MPLBACKEND=Agg $(PY) -m pytest -q

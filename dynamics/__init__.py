@@ -2,6 +2,7 @@
 
 The public names are loaded on first use (PEP 562): ``import dynamics.errors`` or
 ``from dynamics import taylor`` does not load Drake; ``dynamics.ElasticRobot`` does.
+``dynamics.__version__`` is the toolkit's version (``dynamics._version``).
 """
 
 from __future__ import annotations
@@ -10,7 +11,7 @@ import importlib
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from .errors import ElasticMotionError, InfeasibleError, InputError, SearchError
+    from .errors import ElasticMotionError, InfeasibleError, InputError, SearchError, UnknownNameError
     from .inverse import InverseDynamicsResult, inverse_dynamics
     from .model import ChainModel
     from .robot import ElasticRobot
@@ -24,6 +25,7 @@ _EXPORTS = {
     "InputError": "errors",
     "InverseDynamicsResult": "inverse",
     "SearchError": "errors",
+    "UnknownNameError": "errors",
     "couplings": "structure",
     "inverse_dynamics": "inverse",
 }
@@ -32,6 +34,10 @@ __all__ = sorted(_EXPORTS)
 
 
 def __getattr__(name: str) -> Any:
+    if name == "__version__":  # pyproject's version (dynamics._version)
+        from ._version import version
+
+        return version()
     if name in _EXPORTS:
         value = getattr(importlib.import_module(f".{_EXPORTS[name]}", __name__), name)
         globals()[name] = value
@@ -40,4 +46,4 @@ def __getattr__(name: str) -> Any:
 
 
 def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+    return sorted(set(globals()) | set(__all__) | {"__version__"})

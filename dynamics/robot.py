@@ -324,6 +324,8 @@ class ElasticRobot:
         return out
 
     def __repr__(self) -> str:
-        payload = f", payloads={list(self.payloads)}" if self.payloads else ""
-        return (f"ElasticRobot('{self.name}', joints={self.joint_names}, "
+        names = self.joint_names
+        shown = ", ".join(names) if len(names) <= 8 else f"{', '.join(names[:3])}, ..., {names[-1]}"
+        payload = (f", payload {sum(p.mass for p in self.payloads):g} kg" if self.payloads else "")
+        return (f"ElasticRobot({self.name!r}, {len(names)} joints [{shown}], "
                 f"required_order={self.required_order}{payload})")

@@ -43,7 +43,7 @@ def main() -> None:
     print(fastest.report.table())
     export_feedforward(directory / "feedforward.csv", robot, fastest.trajectory, rate=1000.0,
                        tail=fastest.report.tail)
-    plot_report(fastest.report, directory / "limits.png")
+    plot_report(fastest.report, directory / "limits.png", robot=robot)
     print(f"feed-forward and plot in {directory}/")
 
 

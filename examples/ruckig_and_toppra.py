@@ -47,7 +47,7 @@ def main() -> None:
     show("with the drivetrain bounds", planner.check_limits(robot, naive))
     fastest = planner.plan(robot, GOAL, START, method="ruckig")
     show(f"planned ({fastest.evaluations} evaluations)", fastest.report)
-    plot_report(fastest.report, OUT / "ruckig_plan.png")
+    plot_report(fastest.report, OUT / "ruckig_plan.png", robot=robot)
 
     print("TOPP-RA, start -> 2 waypoints -> goal")
     naive = planner.toppra_trajectory(path, bounds["max_velocity"], bounds["max_acceleration"],
@@ -55,7 +55,7 @@ def main() -> None:
     show("with the drivetrain bounds", planner.check_limits(robot, naive))
     fastest = planner.plan(robot, GOAL, START, method="toppra", waypoints=WAYPOINTS)
     show(f"planned ({fastest.evaluations} evaluations)", fastest.report)
-    plot_report(fastest.report, OUT / "toppra_plan.png")
+    plot_report(fastest.report, OUT / "toppra_plan.png", robot=robot)
     print(f"plots in {OUT}/")
 
 

@@ -26,10 +26,13 @@ def names() -> list[str]:
 
 
 def path(name: str) -> Path:
-    """Path of the bundled robot's YAML file; ValueError for an unknown name."""
+    """Path of the bundled robot's YAML file; an unknown name raises
+    ``dynamics.errors.UnknownNameError`` (a ValueError and KeyError) listing the bundled ones."""
     bundled = names()
     if name not in bundled:
-        raise ValueError(f"unknown robot {name!r}; bundled robots: {', '.join(bundled)}")
+        from dynamics.errors import unknown_name  # imports nothing heavy
+
+        raise unknown_name("robot", name, bundled, "bundled robots:")
     return _ROOT / name / f"{name}.yaml"
 
 

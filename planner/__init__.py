@@ -6,7 +6,7 @@ Drake), ``planner.filtered_step`` only the trajectory generators.
 
 Layers, each importing only the ones before it (``tests/test_layout.py``):
 ``planner.trajectories`` < ``planner.limits`` < ``planner.planning`` < ``planner.io`` <
-``planner.plotting`` < ``planner.cli``.
+``planner.plotting`` < ``planner.cli``. ``planner.__version__`` is the toolkit's version.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING
 from ._lazy import lazy_namespace
 
 if TYPE_CHECKING:
-    from dynamics.errors import InfeasibleError, InputError, SearchError
+    from dynamics.errors import InfeasibleError, InputError, SearchError, UnknownNameError
 
     from .limits.check import check_limits
     from .limits.report import LimitCheck, LimitReport
@@ -31,6 +31,7 @@ _EXPORTS = {
     "InputError": "_validate",
     "InfeasibleError": "planning.search",
     "SearchError": "planning.search",
+    "UnknownNameError": "_validate",
     "Trajectory": "trajectories.base",
     "filtered_step": "trajectories.filtered_step",
     "ruckig_trajectory": "trajectories.ruckig_profile",
@@ -44,4 +45,16 @@ _EXPORTS = {
 _SUBPACKAGES = ("trajectories", "limits", "planning", "io", "plotting", "cli")
 
 __all__ = sorted(_EXPORTS)
-__getattr__, __dir__ = lazy_namespace(__name__, globals(), _EXPORTS, _SUBPACKAGES)
+_getattr, _dir = lazy_namespace(__name__, globals(), _EXPORTS, _SUBPACKAGES)
+
+
+def __getattr__(name: str):
+    if name == "__version__":  # pyproject's version, as dynamics.__version__
+        from dynamics._version import version
+
+        return version()
+    return _getattr(name)
+
+
+def __dir__() -> list[str]:
+    return sorted(set(_dir()) | {"__version__"})

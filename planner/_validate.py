@@ -16,15 +16,15 @@ from typing import TYPE_CHECKING, Any, Sequence
 
 import numpy as np
 
-from dynamics.errors import InputError
+from dynamics.errors import InputError, UnknownNameError, unknown_name
 
 if TYPE_CHECKING:
     from dynamics.robot import ElasticRobot
 
-__all__ = ["MAX_SAMPLES", "InputError", "integer", "is_number", "joint_vector", "margin_fraction",
-           "max_rate", "non_negative_time", "number", "parse_number", "parse_vector",
+__all__ = ["MAX_SAMPLES", "InputError", "UnknownNameError", "integer", "is_number", "joint_vector",
+           "margin_fraction", "max_rate", "non_negative_time", "number", "parse_number", "parse_vector",
            "positive_limit", "positive_number", "require_robot", "require_sample_budget",
-           "waypoints"]
+           "unknown_name", "waypoints"]
 
 MAX_SAMPLES = 2_000_000  # a check or export grid larger than this is refused (memory, time)
 

@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any, Callable, Sequence
 
 import numpy as np
 
+from dynamics._version import version
 from dynamics.errors import InfeasibleError, InputError, SearchError
 
 from ._validate import MAX_SAMPLES, max_rate, parse_number, parse_vector, require_sample_budget
@@ -183,6 +184,8 @@ def build_parser() -> argparse.ArgumentParser:
         description="Check motions of elastic-joint robots against motor torque and velocity, "
                     "spring torque, deflection and joint limits with the elastic inverse "
                     "dynamics, or plan the fastest motion that keeps them.")
+    parser.add_argument("--version", action="version", version=f"%(prog)s {version()}",
+                        help="print the version (of the installed elastic-motion) and exit")
     sub = parser.add_subparsers(dest="command", required=True, metavar="{check,plan}")
     check = sub.add_parser("check", help="check a trajectory file (CSV or NPZ)",
                            formatter_class=formatter, description=CHECK_HELP, epilog=EPILOG)

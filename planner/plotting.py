@@ -29,7 +29,7 @@ from matplotlib.ticker import EngFormatter, MaxNLocator
 
 from ._validate import InputError
 from .limits.peaks import violation_intervals
-from .limits.ranges import QUANTITIES
+from .limits.ranges import QUANTITIES, quantity_key
 from .limits.report import LimitCheck, LimitReport
 
 if TYPE_CHECKING:
@@ -49,22 +49,21 @@ _DIFFERENCE = ("motor_torque", "motor_velocity", "spring_torque")
 
 
 def _quantities(quantities: Iterable[str] | None) -> list[str]:
+    """The columns: keys of QUANTITIES (or their labels, "motor torque"), in the order given."""
     if quantities is None:
         return list(QUANTITIES)
-    chosen = [quantities] if isinstance(quantities, str) else list(quantities)
-    unknown = [q for q in chosen if q not in QUANTITIES]
-    if unknown or not chosen:
-        raise InputError(f"unknown quantity {unknown[0] if unknown else chosen!r} to plot; choose from "
-                         f"{', '.join(QUANTITIES)}")
-    return chosen
+    chosen = [quantity_key(q) for q in ([quantities] if isinstance(quantities, str) else quantities)]
+    if not chosen:
+        raise InputError(f"quantities is empty; choose from {', '.join(QUANTITIES)}")
+    return list(dict.fromkeys(chosen))
 
 
 def report_figure(report: LimitReport, *, quantities: Iterable[str] | None = None,
                   robot: ElasticRobot | None = None) -> Figure:
     """The figure of :func:`plot_report` (see the module docstring for what it shows).
 
-    ``quantities``: the columns, keys of ``planner.limits.QUANTITIES`` in any order (default
-    all five; e.g. ``["motor_torque"]`` for one page per quantity). ``robot``: the robot of the
+    ``quantities``: the columns, keys of ``planner.limits.QUANTITIES`` or their labels, in any
+    order (default all five; e.g. ``["motor_torque"]`` for one page per quantity). ``robot``: the robot of the
     report; with it the joint-position panels show both ends of each joint range, without it
     the end the check measured against. A quantity a joint has no limit for (e.g. no
     ``max_joint_torque`` in the YAML) is drawn without limit lines, its title says "no limit".
@@ -253,8 +252,8 @@ def _draw_difference(ax: Axes, t: np.ndarray, difference: np.ndarray, unit: str)
     ax.yaxis.set_major_formatter(EngFormatter(sep=""))  # no offset text over the panel above
     ax.yaxis.set_major_locator(MaxNLocator(3))
     ax.text(0.99, 0.95, f"elastic - rigid: max {_g(np.max(np.abs(difference)))} {unit}",
-            transform=ax.transAxes, fontsize=6.5, ha="right", va="top", color=DIFFERENCE,
-            bbox=dict(facecolor="white", edgecolor="none", alpha=0.8, pad=1))
+            transform=ax.transAxes, fontsize=6.5, ha="right", va="top", color=DIFFERENCE, zorder=1,
+            bbox=dict(facecolor="white", edgecolor="none", alpha=0.7, pad=1))  # under the curve
 
 
 def _g(x: float) -> str:

@@ -220,8 +220,11 @@ def test_without_rigid_model_and_robot_and_a_subset_of_quantities(fast, planar2)
         assert levels(axes[f"{joint} position"], "limit") == [check.limit] == [planar2.joint_upper[j]]
     labels = [text.get_text() for text in figure.legends[0].get_texts()]
     assert "rigid model (theta = N q)" not in labels
-    with pytest.raises(ValueError, match="unknown quantity 'motor torque'.*motor_torque, motor_velocity"):
-        plotting.report_figure(report, quantities=["motor torque"])
+    assert [ax.get_label() for ax in plotting.report_figure(report, quantities="motor velocity").axes] == [
+        "j1 motor_velocity", "j2 motor_velocity"]  # the label form names the quantity too
+    with pytest.raises(KeyError, match="unknown quantity 'torque'; the quantities are motor_torque, "
+                                       "motor_velocity, spring_torque, deflection, position"):
+        plotting.report_figure(report, quantities=["torque"])
 
 
 def test_plot_needs_png(tmp_path, fast):
@@ -281,8 +284,8 @@ def test_lbr2_paper_motion_and_a_violating_ruckig_motion(tmp_path):
     low, high = below.get_ylim()
     assert high - low < 0.05  # the signal's panel spans +-1.5 Nm
     assert "88.1 % of bound" in axes["a2 position"].get_title()  # the paper motion's binding limit
-    size = png_size(plotting.plot_report(paper, tmp_path / "paper.png", robot=robot))
-    assert np.abs(np.array(size) - figure.get_size_inches() * plotting.DPI).max() <= 1
+    figure.savefig(tmp_path / "paper.png", dpi=plotting.DPI)  # as plot_report saves it
+    assert np.abs(np.array(png_size(tmp_path / "paper.png")) - figure.get_size_inches() * plotting.DPI).max() <= 1
 
     goal = np.array([1.2, -0.8, 1.0, 1.5, -1.0, 1.2, 0.8])
     bounds = planner.planning.link_side_limits(robot, np.vstack([np.zeros(7), goal]))

@@ -12,7 +12,7 @@ if TYPE_CHECKING:
     from .check import MIN_RATE, AtRest, add_rigid_model, check_at_rest, check_grid, check_limits
     from .evaluation import CHUNK, Evaluation, evaluate, signals
     from .peaks import violation_intervals
-    from .ranges import QUANTITIES, AdmissibleRange, admissible_ranges
+    from .ranges import QUANTITIES, AdmissibleRange, admissible_ranges, quantity_key
     from .report import LimitCheck, LimitReport, Uncertainty
     from .uncertainty import UNCERTAINTY, interpolation_uncertainty
 
@@ -21,7 +21,7 @@ _EXPORTS = {
     "check_grid": "check", "check_limits": "check",
     "CHUNK": "evaluation", "Evaluation": "evaluation", "evaluate": "evaluation", "signals": "evaluation",
     "violation_intervals": "peaks",
-    "QUANTITIES": "ranges", "AdmissibleRange": "ranges", "admissible_ranges": "ranges",
+    "QUANTITIES": "ranges", "AdmissibleRange": "ranges", "admissible_ranges": "ranges", "quantity_key": "ranges",
     "LimitCheck": "report", "LimitReport": "report", "Uncertainty": "report",
     "UNCERTAINTY": "uncertainty", "interpolation_uncertainty": "uncertainty",
 }

@@ -51,6 +51,11 @@ class Evaluation:
     elastic: InverseDynamicsResult | None
     rigid: InverseDynamicsResult | None
 
+    def __repr__(self) -> str:
+        models = [m for m in ("elastic", "rigid") if getattr(self, m) is not None]
+        return (f"Evaluation({len(self.t)} samples x {self.motion.shape[-1]} joints, "
+                f"{' + '.join(models) or 'no model'})")
+
     def signals(self, model: str = "elastic") -> dict[str, np.ndarray]:
         """{quantity: (T, N)} of the ``"elastic"`` or ``"rigid"`` model."""
         return signals_of(getattr(self, model), self.motion[:, 0])

@@ -18,12 +18,12 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .._validate import margin_fraction
+from .._validate import margin_fraction, unknown_name
 
 if TYPE_CHECKING:
     from dynamics.robot import ElasticRobot
 
-__all__ = ["LIMIT_ATTRIBUTE", "QUANTITIES", "AdmissibleRange", "admissible_ranges"]
+__all__ = ["LIMIT_ATTRIBUTE", "QUANTITIES", "AdmissibleRange", "admissible_ranges", "quantity_key"]
 
 #: quantity -> (unit, label); the order is the order of the report
 QUANTITIES: dict[str, tuple[str, str]] = {
@@ -42,6 +42,18 @@ LIMIT_ATTRIBUTE = {
 }
 
 
+def quantity_key(name: str) -> str:
+    """The key of QUANTITIES that ``name`` means: the key itself or its label, in any case, with
+    spaces, hyphens or underscores ("motor torque", "Motor-Torque", "joint position"); else an
+    :class:`~dynamics.errors.UnknownNameError` that lists the keys."""
+    if isinstance(name, str):
+        spelled = "_".join(name.lower().replace("-", " ").replace("_", " ").split())
+        for key, (_, label) in QUANTITIES.items():
+            if spelled in (key, label.replace(" ", "_")):
+                return key
+    raise unknown_name("quantity", name, QUANTITIES, "the quantities are")
+
+
 @dataclass(frozen=True)
 class AdmissibleRange:
     """Admissible range of one quantity for all joints: centre c, half width h (N,) in the
@@ -51,6 +63,18 @@ class AdmissibleRange:
     centre: np.ndarray
     half: np.ndarray
     allowed: float
+
+    def __repr__(self) -> str:
+        finite = self.half[np.isfinite(self.half)]
+        if self.quantity == "position":
+            bounded = np.isfinite(self.half)
+            low, high = (self.centre - self.half)[bounded], (self.centre + self.half)[bounded]
+            span = f"ranges within [{low.min():.3g}, {high.max():.3g}] rad" if finite.size else "no ranges"
+        else:
+            unit = QUANTITIES[self.quantity][0]
+            span = f"limits {finite.min():.3g}..{finite.max():.3g} {unit}" if finite.size else "no limits"
+        return (f"AdmissibleRange({self.quantity}, {self.half.size} joints ({finite.size} limited), "
+                f"{span}, allowed {100 * self.allowed:.3g} %)")
 
     def utilization(self, x: np.ndarray) -> np.ndarray:
         """rho = |x - c| / h for values x (..., N)."""

@@ -11,8 +11,9 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .._validate import UnknownNameError, unknown_name
 from .evaluation import signals_of
-from .ranges import QUANTITIES
+from .ranges import LIMIT_ATTRIBUTE, QUANTITIES, quantity_key
 
 if TYPE_CHECKING:
     from dynamics.inverse import InverseDynamicsResult
@@ -43,6 +44,12 @@ class LimitCheck:
     violations: list[tuple[float, float]]
     rigid_peak: float | None
 
+    def __repr__(self) -> str:
+        verdict = (f"{self.margin_percent:.1f} % headroom, feasible" if self.feasible else
+                   f"{100 - self.margin_percent:.1f} % of it, VIOLATED in {len(self.violations)} interval(s)")
+        return (f"LimitCheck({self.joint} {self.quantity}: peak {self.peak:.4g} {self.unit} at "
+                f"{self.time:.4g} s, limit {self.limit:.4g}, {verdict})")
+
     @property
     def utilization(self) -> float:
         """Peak utilisation relative to the allowed value (> 1: violated)."""
@@ -67,6 +74,10 @@ class Uncertainty:
 
     value: float
     compared: str
+
+    def __repr__(self) -> str:
+        compared = self.compared if len(self.compared) <= 120 else self.compared[:117] + "..."
+        return f"Uncertainty({100 * self.value:.2g} % of a limit; {compared})"
 
 
 @dataclass
@@ -105,6 +116,8 @@ class LimitReport:
         """{quantity: (T, N)} on :attr:`t` of the ``"elastic"`` or ``"rigid"`` model
         (``ranges.QUANTITIES``: motor torque [Nm], motor velocity [rad/s], spring torque [Nm],
         deflection [rad], joint position [rad])."""
+        if model not in ("elastic", "rigid"):
+            raise unknown_name("model", model, ("elastic", "rigid"), "the models are")
         result = getattr(self, model)
         if result is None:
             raise ValueError(f"the report has no {model} model (check_limits(..., rigid=False))")
@@ -124,11 +137,21 @@ class LimitReport:
         return [c for c in self.checks if not c.feasible]
 
     def check(self, joint: str, quantity: str) -> LimitCheck:
-        """The entry of ``joint`` and ``quantity`` (a key of ``QUANTITIES``)."""
+        """The entry of ``joint`` and ``quantity``: a key of ``QUANTITIES`` or its label
+        ("motor_torque" or "motor torque"). An unknown joint or quantity, or one without a
+        limit, raises :class:`~dynamics.errors.UnknownNameError` (a ``KeyError`` and
+        ``ValueError``) that lists the valid names."""
+        if joint not in self.joints:
+            raise unknown_name("joint", joint, self.joints, f"robot {self.robot} has the joints")
+        key = quantity_key(quantity)
         for c in self.checks:
-            if c.joint == joint and c.quantity == quantity:
+            if c.joint == joint and c.quantity == key:
                 return c
-        raise KeyError(f"no {quantity} check for joint {joint}")
+        checked = [c.quantity for c in self.checks if c.joint == joint]
+        why = (f"no {LIMIT_ATTRIBUTE[key]} in the robot's YAML" if key in LIMIT_ATTRIBUTE
+               else "its joint range is unbounded")
+        raise UnknownNameError(f"joint {joint} has no {key} check ({why}); its checks: "
+                               f"{', '.join(checked)}", tuple(checked))
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -174,6 +197,20 @@ class LimitReport:
 
     def __str__(self) -> str:
         return self.table()
+
+    def __repr__(self) -> str:
+        verdict = ("feasible" if self.feasible else f"VIOLATED ({len(self.violated)} of "
+                   f"{len(self.checks)} checks)")
+        worst = ""
+        if self.checks:
+            w = self.worst
+            worst = (f", worst {w.joint} {QUANTITIES[w.quantity][1]} "
+                     + (f"{w.margin_percent:.1f} % headroom" if w.feasible else
+                        f"at {100 - w.margin_percent:.1f} % of its limit"))
+        quantities = len({c.quantity for c in self.checks})
+        models = "elastic + rigid" if self.rigid is not None else "elastic"
+        return (f"LimitReport({self.robot!r}, {verdict}{worst}, {len(self.joints)} joints x {quantities} "
+                f"quantities, {self.duration:.4g} s + {self.tail:.3g} s tail, {len(self.t)} samples, {models})")
 
 
 def _format_intervals(intervals: list[tuple[float, float]], shown: int = 3) -> str:

@@ -45,7 +45,7 @@ def plan(robot: ElasticRobot, goal: Any = None, start: Any = None, method: str =
     """
     _validate.require_robot(robot)
     if not isinstance(method, str) or method not in METHODS:
-        raise InputError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
+        raise _validate.unknown_name("method", method, METHODS, "choose one of")
     margin, rate, tolerance, max_duration = search_options(margin, rate, tolerance, max_duration)
     need = robot.required_order + 1
     try:

@@ -54,6 +54,10 @@ class Candidate:
     def feasible(self) -> bool:
         return self.utilization <= 1.0
 
+    def __repr__(self) -> str:
+        return (f"Candidate(x={self.slowness:.4g}, {self.duration:.4g} s, {'feasible' if self.feasible else 'infeasible'}, "
+                f"worst {self.worst} at {100 * self.utilization:.1f} % of allowed)")
+
 
 @dataclass
 class Plan:
@@ -91,6 +95,13 @@ class Plan:
     @property
     def feasible(self) -> bool:
         return self.report.feasible
+
+    def __repr__(self) -> str:
+        worst = self.report.worst if self.report.checks else None
+        binding = (f", binding {worst.joint} {QUANTITIES[worst.quantity][1]} ({worst.margin_percent:.1f} % "
+                   f"headroom)" if worst else "")
+        return (f"Plan({self.method!r}, {self.duration:.4g} s, {self.evaluations} evaluations, "
+                f"{'feasible' if self.feasible else 'INFEASIBLE'}{binding})")
 
     def to_dict(self) -> dict[str, Any]:
         return {

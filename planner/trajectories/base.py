@@ -59,6 +59,18 @@ class Trajectory(ABC):
     def num_joints(self) -> int:
         return self.q_start.size
 
+    def __repr__(self) -> str:
+        """One line: ``FilteredStep(7 joints, 0 -> 2 rad, 2.5 s, C^15, ...)``, the generator's
+        own facts last (:meth:`_describe`)."""
+        smooth = "C^inf" if self.smoothness >= 10**6 else f"C^{self.smoothness - 1}"
+        parts = [f"{self.num_joints} joints", f"{_values(self.q_start)} -> {_values(self.q_goal)} rad",
+                 f"{self.duration:.4g} s", smooth, *self._describe()]
+        return f"{type(self).__name__}({', '.join(parts)})"
+
+    def _describe(self) -> list[str]:
+        """What a subclass adds to its repr (short phrases)."""
+        return []
+
     @property
     def breakpoints(self) -> np.ndarray:
         """Times [s] where the ``smoothness``-th derivative may jump."""
@@ -114,6 +126,14 @@ class Trajectory(ABC):
         [s]) and the derivatives there: (t, derivatives(t, order))."""
         t = uniform_grid(self.duration, rate_hz, name="rate_hz")
         return t, self.derivatives(t, order)
+
+
+def _values(q: np.ndarray) -> str:
+    """A joint vector in a few characters: one value if all are equal, else the first ones."""
+    if q.size and np.all(q == q[0]):
+        return f"{q[0]:.4g}"
+    shown = ", ".join(f"{x:.3g}" for x in q[:4])
+    return f"[{shown}{', ...' if q.size > 4 else ''}]"
 
 
 def default_tail(trajectory: Any) -> float:

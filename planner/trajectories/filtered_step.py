@@ -93,6 +93,9 @@ class FilteredStep(Trajectory):
         self.tolerance = tolerance
         super().__init__(q_start, q_goal, duration, smoothness=order)
 
+    def _describe(self) -> list[str]:
+        return [f"bandwidth {self.bandwidth:.4g} rad/s"]
+
     def _rest_masks(self, t: np.ndarray, side: str) -> tuple[np.ndarray, np.ndarray]:
         before = t < 0.0 if side == "right" else t <= 0.0
         return before, np.zeros_like(before)

@@ -58,6 +58,11 @@ class PolynomialPieces:
         values = np.asarray(values, dtype=float)
         return cls(breakpoints, values[:, None, :])
 
+    def __repr__(self) -> str:
+        b = self.breakpoints
+        return (f"PolynomialPieces({self.num_pieces} pieces on [{b[0]:.4g}, {b[-1]:.4g}] s, degree "
+                f"{self.degree}, {self.coeffs.shape[2]} columns)")
+
     @property
     def degree(self) -> int:
         return self.coeffs.shape[1] - 1
@@ -119,6 +124,9 @@ class PiecewiseTrajectory(Trajectory):
     @property
     def breakpoints(self) -> np.ndarray:
         return self.position.breakpoints.copy()
+
+    def _describe(self) -> list[str]:
+        return [f"{self.position.num_pieces} pieces"]
 
     def _evaluate(self, t: np.ndarray, order: int, side: str) -> np.ndarray:
         return self.position.derivatives(t, order, side)

@@ -67,6 +67,10 @@ class RuckigTrajectory(PiecewiseTrajectory):
         self.ruckig = solution
         self.max_velocity, self.max_acceleration, self.max_jerk = max_velocity, max_acceleration, max_jerk
 
+    def _describe(self) -> list[str]:
+        return [f"Ruckig {self.profile_duration:.4g} s + {self.smoothing_time:.3g} s smoothing "
+                f"({len(self.box_widths)} boxes)"]
+
 
 def _phase_table(profile) -> tuple[np.ndarray, np.ndarray]:
     """Phase start times (7+3,) and jerks (7+2,) of one joint (brake phases first)."""

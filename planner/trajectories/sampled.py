@@ -213,6 +213,12 @@ class SampledTrajectory(Trajectory):
             self.compared = f"natural splines of degree {degree} and {degree + 2} compared"
         self._require_consistent(qd, first)
 
+    def _describe(self) -> list[str]:
+        source = f" of {str(self.source).replace(chr(92), '/').rsplit('/', 1)[-1]}" if self.source else ""
+        how = (f"Hermite order {self.hermite_order}" if self.hermite_order is not None
+               else "natural spline")
+        return [f"{len(self.times)} samples{source}", f"derivatives 0..{self.given_order} given", how]
+
     @property
     def breakpoints(self) -> np.ndarray:
         """None declared (empty): q^(K+1) of the interpolant jumps at every sample, but nothing

@@ -48,6 +48,9 @@ class TimeScaled(Trajectory):
     def breakpoints(self) -> np.ndarray:
         return self._breakpoints.copy()
 
+    def _describe(self) -> list[str]:
+        return [f"{type(self.unit).__name__} of {self.unit.duration:.4g} s x {self.factor:.4g}"]
+
     @property
     def default_tail(self) -> float:
         return self.factor * self.unit.default_tail

@@ -67,6 +67,9 @@ class PathMotion(Trajectory):
     def breakpoints(self) -> np.ndarray:
         return self.path_parameter.breakpoints.copy()
 
+    def _describe(self) -> list[str]:
+        return [f"{len(self.path.points)} waypoints"]
+
     def _evaluate(self, t: np.ndarray, order: int, side: str) -> np.ndarray:
         inner = self.path_parameter.taylor(t, order, side)[:, :, 0]      # s^(k)/k!
         outer = self.path.taylor(inner[:, 0], order)                      # q^(k)(s)/k!
@@ -110,6 +113,10 @@ class PathTrajectory(PathMotion):
         self.limit_scale, self.iterations, self.peak_ratio = limit_scale, iterations, peak_ratio
         self.max_velocity, self.max_acceleration = max_velocity, max_acceleration
         self.max_joint_torque = max_joint_torque
+
+    def _describe(self) -> list[str]:
+        return [*super()._describe(), f"TOPP-RA {self.toppra_duration:.4g} s + {self.smoothing_time:.3g} s "
+                f"smoothing"]
 
 
 def path_parameter_profile(gridpoints: np.ndarray, path_velocity: np.ndarray) -> PolynomialPieces:

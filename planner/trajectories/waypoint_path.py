@@ -141,6 +141,10 @@ class WaypointPath(AbstractGeometricPath):
         dense = self(np.linspace(0.0, 1.0, 200 * points.shape[0]))
         self.overshoot = np.maximum(dense.max(axis=0) - high, low - dense.min(axis=0)).clip(0)
 
+    def __repr__(self) -> str:
+        return (f"WaypointPath({len(self.points)} waypoints, {self.dof} joints, C^{self.smoothness}, "
+                f"s in [0, 1], pieces of degree {self.degree})")
+
     @property
     def dof(self) -> int:
         return self.points.shape[1]
