@@ -63,8 +63,8 @@ def report_figure(report: LimitReport, *, quantities: Iterable[str] | None = Non
     """The figure of :func:`plot_report` (see the module docstring for what it shows).
 
     ``quantities``: the columns, keys of ``planner.limits.QUANTITIES`` or their labels, in any
-    order (default all five; e.g. ``["motor_torque"]`` for one page per quantity). ``robot``: the robot of the
-    report; with it the joint-position panels show both ends of each joint range, without it
+    order (default all five; e.g. ``["motor_torque"]`` for one page per quantity). ``robot``:
+    the robot of the report; with it the joint-position panels show both ends of each joint range, without it
     the end the check measured against. A quantity a joint has no limit for (e.g. no
     ``max_joint_torque`` in the YAML) is drawn without limit lines, its title says "no limit".
     A report without the rigid model (``check_limits(..., rigid=False)``) shows the elastic
@@ -99,22 +99,14 @@ def report_figure(report: LimitReport, *, quantities: Iterable[str] | None = Non
             title = _panel_title(check, quantity, unit)
             if j == 0:
                 title = f"{label} [{unit}]\n{title}"
-            ax.set_title(title, fontsize=8, y=1.0, pad=3, color=VIOLATION if check and not check.feasible else "black")
+            ax.set_title(title, fontsize=8, y=1.0, pad=3,
+                         color=VIOLATION if check and not check.feasible else "black")
             if k == 0:
                 ax.set_ylabel(joint, fontsize=10, fontweight="bold")
             if below is not None:
                 below.set_label(f"{joint} {quantity} difference")
-                if quantity in _DIFFERENCE:
-                    _draw_difference(below, report.t, elastic[quantity][:, j] - baseline[quantity][:, j], unit)
-                else:
-                    below.text(0.5, 0.5, "rigid model: 0 (theta = N q)" if quantity == "deflection"
-                               else "same q in both models", transform=below.transAxes, ha="center",
-                               va="center", fontsize=7, color="0.4")
-                    below.set_yticks([])
-                    for side in below.spines.values():
-                        side.set_visible(False)
-                    if j < n - 1:
-                        below.tick_params(bottom=False)
+                _draw_beneath(below, report.t, elastic[quantity][:, j] - baseline[quantity][:, j],
+                              quantity, unit, last=j == n - 1)
             ax.margins(y=0.08)
             for a in (ax, below):
                 if a is not None:
@@ -246,7 +238,19 @@ def _draw_violations(ax: Axes, report: LimitReport, check: LimitCheck | None,
             side.set_linewidth(2.0)
 
 
-def _draw_difference(ax: Axes, t: np.ndarray, difference: np.ndarray, unit: str) -> None:
+def _draw_beneath(ax: Axes, t: np.ndarray, difference: np.ndarray, quantity: str, unit: str,
+                  last: bool) -> None:
+    """The panel beneath: elastic - rigid on its own scale, or why there is none."""
+    if quantity not in _DIFFERENCE:
+        ax.text(0.5, 0.5, "rigid model: 0 (theta = N q)" if quantity == "deflection" else
+                "same q in both models", transform=ax.transAxes, ha="center", va="center",
+                fontsize=7, color="0.4")
+        ax.set_yticks([])
+        for side in ax.spines.values():
+            side.set_visible(False)
+        if not last:
+            ax.tick_params(bottom=False)
+        return
     ax.plot(t, difference, color=DIFFERENCE, lw=1.0, label="elastic - rigid")
     ax.axhline(0.0, color="0.6", lw=0.6)
     ax.yaxis.set_major_formatter(EngFormatter(sep=""))  # no offset text over the panel above

@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import ast
 import io
-import math
 import os
 import re
 import subprocess
@@ -312,4 +311,4 @@ def test_the_runner_sees_values_and_markers():
     assert not check_values(record, stated_values(code), block)
     assert check_values([(2, "x", (1.0, 3))], stated_values(code), block)
     assert Block("python", 1, "# not run: needs a robot\nx = 1\n").skipped
-    assert math.isfinite(len(PYTHON)) and len(SHELL) >= 2
+    assert len(PYTHON) >= 8 and len(SHELL) >= 3  # the README's python and limit-check blocks are found
