@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test benchmark clean browser
+.PHONY: demo test benchmark clean browser figures
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -13,6 +13,13 @@ $(STAMP): pyproject.toml
 
 demo: $(STAMP)
 	MPLBACKEND=Agg $(PY) examples/paper_experiment.py
+
+# the README's figures: docs/paper_experiment.png (as make demo draws it into out/) and
+# docs/ruckig_plan.png (the limit plot of the fastest Ruckig plan on lbr2)
+figures: $(STAMP)
+	MPLBACKEND=Agg $(PY) examples/paper_experiment.py --figure docs/paper_experiment.png
+	MPLBACKEND=Agg $(VENV)/bin/limit-check plan --robot lbr2 --goal 2,2,2,2,2,2,2 --method ruckig \
+	  --plot docs/ruckig_plan.png --quiet
 
 test: $(STAMP) browser
 	MPLBACKEND=Agg $(PY) -m pytest -q
