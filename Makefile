@@ -3,6 +3,7 @@ PYTHON ?= python3
 VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
+BENCH  := $(VENV)/.bench-installed
 
 .PHONY: demo test benchmark clean
 
@@ -17,7 +18,12 @@ demo: $(STAMP)
 test: $(STAMP)
 	MPLBACKEND=Agg $(PY) -m pytest -q
 
-benchmark: $(STAMP)
+# the optional Pinocchio comparison (pip package pin); the benchmark runs without it too
+$(BENCH): $(STAMP)
+	$(PY) -m pip install --quiet --disable-pip-version-check -e '.[test,bench]' && touch $(BENCH) \
+	  || echo "pin not installed: the benchmark runs without the Pinocchio loop"
+
+benchmark: $(STAMP) $(BENCH)
 	$(PY) examples/benchmark_dynamics.py
 
 clean:

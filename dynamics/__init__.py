@@ -6,5 +6,14 @@ from .model import ChainModel
 from .robot import ElasticRobot
 from .structure import couplings
 
-__all__ = ["ChainModel", "ElasticMotionError", "ElasticRobot", "InputError", "InverseDynamicsResult",
+__all__ = ["ChainModel", "ElasticMotionError", "ElasticRobot", "FeedForward", "InputError", "InverseDynamicsResult",
            "couplings", "inverse_dynamics"]
+
+
+def __getattr__(name: str):
+    # the compiled kernel (and numba) are imported on first use, not with the package
+    if name == "FeedForward":
+        from . import kernel
+
+        return getattr(kernel, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

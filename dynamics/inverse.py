@@ -21,12 +21,14 @@ from .kinematics import outboard
 from .model import ChainModel
 from .spatial import crf, fixed_force_transpose, rotz_force
 
-__all__ = ["InverseDynamicsResult", "inverse_dynamics", "check_derivatives"]
+__all__ = ["InverseDynamicsResult", "inverse_dynamics", "check_derivatives", "check_orders",
+           "reference_inverse_dynamics"]
 
 
 @dataclass(frozen=True, repr=False)
 class InverseDynamicsResult:
-    """Per-sample results, each ``(T, N)``, joint order of ``model.joint_names``.
+    """Per-sample results, each ``(T, N)`` (``(N,)`` for one sample of ``FeedForward``), joint
+    order of ``model.joint_names``.
 
     tau          motor torque at the motor shaft [Nm]
     theta        motor angle at the motor shaft, relative to the carrier link [rad]
@@ -44,8 +46,9 @@ class InverseDynamicsResult:
     rigid: bool
 
     def __repr__(self) -> str:
-        T, n = np.shape(self.tau)
-        return f"InverseDynamicsResult({'rigid' if self.rigid else 'elastic'}, {T} samples x {n} joints)"
+        shape = np.shape(self.tau)
+        samples = f"{shape[0]} samples x " if len(shape) == 2 else ""
+        return f"InverseDynamicsResult({'rigid' if self.rigid else 'elastic'}, {samples}{shape[-1]} joints)"
 
 
 def check_derivatives(model: ChainModel, qd, order: int) -> np.ndarray:
@@ -89,8 +92,21 @@ def _rotor_torque(axis: np.ndarray, inertia: float, V_carrier: np.ndarray, theta
     return inertia * (_pad(gyroscopic, length) + _pad(axial, length))
 
 
+def check_orders(model: ChainModel, rigid: bool, joint_orders=None) -> np.ndarray:
+    """The orders o_j to carry, (N,) ints: zeros for ``rigid``, else the model's or the validated
+    ``joint_orders`` (each >= the model's)."""
+    if rigid:
+        return np.zeros(model.num_joints, dtype=int)
+    orders = np.asarray(model.joint_orders if joint_orders is None else joint_orders, dtype=int)
+    if orders.shape != (model.num_joints,) or np.any(orders < model.joint_orders):
+        raise InputError(f"joint_orders must be {model.num_joints} integers >= the model's "
+                         f"{model.joint_orders.tolist()}, got {np.asarray(joint_orders).tolist()}")
+    return orders
+
+
 def inverse_dynamics(model: ChainModel, qd: np.ndarray, *, rigid: bool = False,
-                     joint_orders: np.ndarray | None = None) -> InverseDynamicsResult:
+                     joint_orders: np.ndarray | None = None,
+                     implementation: str = "compiled") -> InverseDynamicsResult:
     """Motor torques, motor angles and spring torques that realize the joint motion ``qd``.
 
     model         the constant ``ChainModel`` (``robot.model``; an ``ElasticRobot`` is accepted too)
@@ -100,17 +116,28 @@ def inverse_dynamics(model: ChainModel, qd: np.ndarray, *, rigid: bool = False,
                   gyroscopic terms kept (the baseline of the paper's Fig. 5)
     joint_orders  o_j to carry instead of the model's (N,) ints >= the model's; K must then be
                   >= max o_j + 2.  With every o_j = 2N this is the untruncated computation.
+    implementation  "compiled" (default): the numba kernel of ``kernel.py``; "numpy": this
+                  module's reference implementation of Algorithm 1.  Both validate alike and
+                  agree to ~1e-13 relative (``tests/test_kernel.py``).
     """
     model = getattr(model, "model", model)  # an ElasticRobot bundles its model
-    if rigid:
-        orders = np.zeros(model.num_joints, dtype=int)
-    else:
-        orders = np.asarray(model.joint_orders if joint_orders is None else joint_orders, dtype=int)
-        if orders.shape != (model.num_joints,) or np.any(orders < model.joint_orders):
-            raise InputError(f"joint_orders must be {model.num_joints} integers >= the model's "
-                             f"{model.joint_orders.tolist()}, got {np.asarray(joint_orders).tolist()}")
+    if implementation not in ("compiled", "numpy"):
+        raise InputError(f"implementation must be 'compiled' or 'numpy', got {implementation!r}")
+    orders = check_orders(model, rigid, joint_orders)
     order = 2 if rigid else int(orders.max()) + 2
     qd = check_derivatives(model, qd, order)
+    if implementation == "compiled":
+        from . import kernel  # numba is imported on first use only
+
+        out = kernel.run(model, qd, kernel.compiled_model(model).orders(rigid, orders))
+        return InverseDynamicsResult(*out, rigid=rigid)
+    return reference_inverse_dynamics(model, qd, orders, rigid)
+
+
+def reference_inverse_dynamics(model: ChainModel, qd: np.ndarray, orders: np.ndarray,
+                               rigid: bool) -> InverseDynamicsResult:
+    """Algorithm 1 in numpy on validated input (``inverse_dynamics(..., implementation="numpy")``)."""
+    order = 2 if rigid else int(orders.max()) + 2
     q = taylor.from_derivatives(qd[:, : order + 1, :])
     rot, V, Vg = outboard(model, q)
     u, theta = _inboard(model, q, rot, V, Vg, orders, rigid)

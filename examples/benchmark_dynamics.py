@@ -1,16 +1,28 @@
-"""Benchmark: elastic inverse dynamics vs. a Python loop over Drake's rigid inverse dynamics.
+"""Benchmark: the compiled elastic inverse dynamics against Python loops over rigid inverse dynamics.
 
-    .venv/bin/python examples/benchmark_dynamics.py [--samples 2000] [--repeat 5]
+    .venv/bin/python examples/benchmark_dynamics.py [--samples 2000] [--repeat 7] [--quick]
 
-Prints, for lbr2 at its full required order, the time of ``dynamics.inverse_dynamics`` on
-2000 samples, the time of a Python loop calling Drake's ``CalcInverseDynamics`` (gravity
-included) on the same 2000 states, and their ratio; then the cost for random arms of 2..12
-joints at their generic order 2N+2.  A script, not a test: the figures depend on the machine.
+1. lbr2 at its full required order (10), 2000 samples: the compiled kernel
+   (``dynamics.inverse_dynamics``), the numpy reference (``implementation="numpy"``), a Python loop
+   over Drake's rigid ``CalcInverseDynamics`` (gravity included) on the same states and, when
+   ``pin`` is installed (``pip install '.[bench]'``), a Python loop over Pinocchio's rigid
+   ``rnea`` on the same robot built from the same URDF; their ratios, from this one run.
+2. One sample (T = 1) online: ``dynamics.FeedForward`` on the derivatives of a 1 kHz trajectory,
+   median and 99th percentile over 10,000 calls (Python call included), and ``ff.at(trajectory, t)``.
+3. The cost against joints (random arms of 2..12 joints at their required orders) and samples
+   (1 .. 10,000), beside the Drake loop and the Pinocchio loop.
+4. The largest difference between the compiled and the numpy reference on these cases (relative
+   to each output column's largest magnitude).
+
+Times are medians of repeats (wall clock; the kernel uses every core for 256+ samples, the loops
+one).  A script, not a test: the figures depend on the machine and its load.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
+import platform
 import tempfile
 import time
 
@@ -19,52 +31,202 @@ import numpy as np
 import dynamics
 import models
 
+OUTPUTS = ("tau", "theta", "theta_dot", "theta_ddot", "u", "deflection")
 
-def best_time(fn, repeat: int) -> float:
-    fn()  # warm up
+try:  # the optional Pinocchio comparison (pip install pin)
+    import pinocchio
+except ImportError:  # pragma: no cover - depends on the installation
+    pinocchio = None
+
+
+def median_time(fn, repeat: int) -> float:
+    """Median wall time [s] of ``repeat`` calls after one warm-up call."""
+    fn()
     times = []
     for _ in range(repeat):
         start = time.perf_counter()
         fn()
         times.append(time.perf_counter() - start)
-    return min(times)
+    return float(np.median(times))
 
 
-def states(robot, order: int, samples: int, seed: int = 0) -> np.ndarray:
+def states(n: int, order: int, samples: int, seed: int = 0) -> np.ndarray:
+    """Random states (T, order+1, n): positions in [-pi, pi], derivatives of unit size."""
     rng = np.random.default_rng(seed)
-    qd = rng.normal(size=(samples, order + 1, robot.num_joints))
-    qd[:, 0] = rng.uniform(-np.pi, np.pi, (samples, robot.num_joints))
+    qd = rng.normal(size=(samples, order + 1, n))
+    qd[:, 0] = rng.uniform(-np.pi, np.pi, (samples, n))
     return qd
+
+
+def largest_difference(robot, qd, **kwargs) -> float:
+    """max over output columns of max |compiled - numpy| / max |numpy|."""
+    a = dynamics.inverse_dynamics(robot, qd, **kwargs)
+    b = dynamics.inverse_dynamics(robot, qd, implementation="numpy", **kwargs)
+    worst = 0.0
+    for name in OUTPUTS:
+        x, y = getattr(a, name), getattr(b, name)
+        scale = np.max(np.abs(y), axis=0)
+        diff = np.max(np.abs(x - y), axis=0)
+        worst = max(worst, float(np.max(np.where(diff == 0, 0.0, diff / np.where(scale == 0, np.inf, scale)))))
+    return worst
+
+
+class PinocchioLoop:
+    """A Python loop over Pinocchio's rigid ``rnea`` (gravity included) for the robot's URDF."""
+
+    def __init__(self, robot):
+        self.model = pinocchio.buildModelFromUrdf(str(robot.description))
+        self.model.gravity.linear = np.asarray(robot.gravity, dtype=float)
+        self.data = self.model.createData()
+        # our joint order -> Pinocchio's configuration indices (revolute: one coordinate each)
+        self.index = np.array([self.model.idx_qs[self.model.getJointId(name)] for name in robot.joint_names])
+        if self.model.nq != robot.num_joints:
+            raise ValueError(f"Pinocchio sees {self.model.nq} coordinates, the robot has {robot.num_joints}")
+
+    def __call__(self, q, qdot, qddot) -> np.ndarray:
+        nq, index = self.model.nq, self.index
+        Q, V, A = (np.zeros((len(q), nq)) for _ in range(3))
+        Q[:, index], V[:, index], A[:, index] = q, qdot, qddot
+        out = np.empty((len(q), nq))
+        for t in range(len(q)):  # Pinocchio's Python API is per state
+            out[t] = pinocchio.rnea(self.model, self.data, Q[t], V[t], A[t])
+        return out[:, index]
+
+
+def machine() -> str:
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo") as f:
+            cpu = next(line.split(":", 1)[1].strip() for line in f if line.startswith("model name"))
+    except (OSError, StopIteration):
+        pass
+    import numba
+
+    return (f"{cpu}, {os.cpu_count()} cores, numba {numba.__version__} ({numba.get_num_threads()} threads, "
+            f"{numba.threading_layer() if _threads_started() else 'threads not started'}), numpy {np.__version__}")
+
+
+def _threads_started() -> bool:
+    import numba
+
+    try:
+        numba.threading_layer()
+        return True
+    except ValueError:
+        return False
+
+
+def lbr2_case(args, report: dict) -> None:
+    robot = models.load("lbr2")
+    T, K = args.samples, robot.required_order
+    qd = states(7, K, T)
+    compiled = median_time(lambda: dynamics.inverse_dynamics(robot, qd), args.repeat)
+    serial_orders = dynamics.kernel.compiled_model(robot.model).orders(False, robot.model.joint_orders)
+    serial = median_time(lambda: dynamics.kernel.run(robot.model, qd, serial_orders, parallel=False), args.repeat)
+    rigid = median_time(lambda: dynamics.inverse_dynamics(robot, qd, rigid=True), args.repeat)
+    numpy_ref = median_time(lambda: dynamics.inverse_dynamics(robot, qd, implementation="numpy"), max(3, args.repeat // 2))
+    drake = median_time(lambda: robot.rigid_joint_torque(qd[:, 0], qd[:, 1], qd[:, 2]), max(3, args.repeat // 2))
+    print(f"lbr2, {T} samples, required_order {K} (generic {robot.generic_order}); medians of {args.repeat} runs:")
+    print(f"  compiled inverse_dynamics (elastic)      {compiled * 1e3:8.2f} ms")
+    print(f"  compiled, one thread                     {serial * 1e3:8.2f} ms")
+    print(f"  compiled, rigid=True                     {rigid * 1e3:8.2f} ms")
+    print(f"  numpy reference (implementation=numpy)   {numpy_ref * 1e3:8.2f} ms")
+    print(f"  Python loop, Drake rigid ID              {drake * 1e3:8.2f} ms")
+    line = f"  ratio compiled / Drake loop              {compiled / drake:8.3f}   (one thread: {serial / drake:.3f}; target <= 0.5)"
+    print(line)
+    print(f"  speed-up compiled / numpy reference      {numpy_ref / compiled:8.1f} x")
+    if pinocchio is not None:
+        pin = PinocchioLoop(robot)
+        check = np.max(np.abs(pin(qd[:50, 0], qd[:50, 1], qd[:50, 2])
+                              - robot.rigid_joint_torque(qd[:50, 0], qd[:50, 1], qd[:50, 2])))
+        t_pin = median_time(lambda: pin(qd[:, 0], qd[:, 1], qd[:, 2]), max(3, args.repeat // 2))
+        print(f"  Python loop, Pinocchio rigid rnea        {t_pin * 1e3:8.2f} ms   (equals Drake's to {check:.1e} Nm)")
+        print(f"  ratio compiled / Pinocchio loop          {compiled / t_pin:8.3f}   (one thread: {serial / t_pin:.3f}; goal <= 1)")
+    else:
+        print("  (Pinocchio loop: pip install pin, or .venv/bin/pip install '.[bench]')")
+    report["lbr2"] = largest_difference(robot, qd)
+    report["lbr2 rigid"] = largest_difference(robot, qd, rigid=True)
+
+
+def latency_case(args) -> None:
+    import planner
+
+    robot = models.load("lbr2")
+    ff = dynamics.FeedForward(robot)
+    step = planner.filtered_step(np.zeros(7), np.full(7, 2.0), order=16, duration=2.5)
+    calls = args.calls
+    t = np.arange(calls) * 1e-3 % 3.0  # a 1 kHz stream over the motion and its rest
+    qd = step.derivatives(t, ff.order)
+    ff(qd[0])
+    times = np.empty(calls)
+    for i in range(calls):
+        start = time.perf_counter()
+        ff(qd[i])
+        times[i] = time.perf_counter() - start
+    print(f"\nFeedForward(lbr2), one sample (T = 1, K = {ff.order}), {calls} calls on a 1 kHz stream of a filtered step:")
+    print(f"  ff(qd)            median {np.median(times) * 1e6:6.1f} us   99th percentile "
+          f"{np.percentile(times, 99) * 1e6:6.1f} us   (target <= 50 us)")
+    n_at = min(calls, 2000)
+    times = np.empty(n_at)
+    for i in range(n_at):
+        start = time.perf_counter()
+        ff.at(step, t[i])
+        times[i] = time.perf_counter() - start
+    print(f"  ff.at(step, t)    median {np.median(times) * 1e6:6.1f} us   99th percentile "
+          f"{np.percentile(times, 99) * 1e6:6.1f} us   (includes the trajectory's own derivatives)")
+
+
+def table_case(args, report: dict) -> None:
+    sizes = (1, 10, 100, 1000, 10000) if not args.quick else (1, 100, 1000)
+    print(f"\ncost against joints and samples: random arms (general axes) at their required order K;")
+    print("compiled elastic / Drake loop" + (" / Pinocchio loop" if pinocchio is not None else "") + " [ms], median of runs")
+    header = "   N   K " + "".join(f"{f'T={T}':>28s}" for T in sizes)
+    print(header)
+    with tempfile.TemporaryDirectory() as directory:
+        for n in range(2, 13):
+            arm = dynamics.ElasticRobot.from_file(models.random_arm(n, seed=n, directory=directory))
+            pin = PinocchioLoop(arm) if pinocchio is not None else None
+            cells = []
+            for T in sizes:
+                qd = states(n, arm.required_order, T, seed=T)
+                repeat = 9 if T <= 100 else 3
+                t_c = median_time(lambda: dynamics.inverse_dynamics(arm, qd), repeat)
+                t_d = median_time(lambda: arm.rigid_joint_torque(qd[:, 0], qd[:, 1], qd[:, 2]), 3 if T < 10000 else 1)
+                cell = f"{t_c * 1e3:.3g}/{t_d * 1e3:.3g}"
+                if pin is not None:
+                    t_p = median_time(lambda: pin(qd[:, 0], qd[:, 1], qd[:, 2]), 3 if T < 10000 else 1)
+                    cell += f"/{t_p * 1e3:.3g}"
+                cells.append(cell)
+                report[f"random{n} T={T}"] = largest_difference(arm, qd[:300])
+            print(f"  {n:2d}  {arm.required_order:2d} " + "".join(f"{c:>28s}" for c in cells))
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--samples", type=int, default=2000)
-    parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("--repeat", type=int, default=7)
+    parser.add_argument("--calls", type=int, default=10000, help="FeedForward calls for the latency")
+    parser.add_argument("--quick", action="store_true", help="fewer sample counts in the table")
     args = parser.parse_args()
-    T = args.samples
 
-    robot = models.load("lbr2")
-    qd = states(robot, robot.required_order, T)
-    elastic = best_time(lambda: dynamics.inverse_dynamics(robot, qd), args.repeat)
-    rigid = best_time(lambda: dynamics.inverse_dynamics(robot, qd, rigid=True), args.repeat)
-    drake = best_time(lambda: robot.rigid_joint_torque(qd[:, 0], qd[:, 1], qd[:, 2]), args.repeat)
-    print(f"lbr2, {T} samples, required_order {robot.required_order} (generic {robot.generic_order}):")
-    print(f"  inverse_dynamics (elastic)        {elastic * 1e3:8.1f} ms")
-    print(f"  inverse_dynamics (rigid=True)     {rigid * 1e3:8.1f} ms")
-    print(f"  Python loop, Drake rigid ID       {drake * 1e3:8.1f} ms")
-    print(f"  ratio elastic / Drake loop        {elastic / drake:8.2f}   (target <= 5, goal <= 1)")
+    start = time.perf_counter()
+    from dynamics import kernel  # noqa: F401  (numba, and the compiled code from its cache)
 
-    print(f"\nrandom arms, {T} samples, generic order 2N+2:")
-    print("   N  order   elastic [ms]   Drake loop [ms]   ratio")
-    with tempfile.TemporaryDirectory() as directory:
-        for n in range(2, 13):
-            arm = dynamics.ElasticRobot.from_file(models.random_arm(n, seed=n, directory=directory))
-            qd = states(arm, arm.required_order, T)
-            t_elastic = best_time(lambda: dynamics.inverse_dynamics(arm, qd), max(1, args.repeat // 2))
-            t_drake = best_time(lambda: arm.rigid_joint_torque(qd[:, 0], qd[:, 1], qd[:, 2]), 1)
-            print(f"  {n:2d}  {arm.required_order:5d}   {t_elastic * 1e3:12.1f}   {t_drake * 1e3:15.1f}   "
-                  f"{t_elastic / t_drake:5.1f}")
+    robot = models.load("planar2")
+    first = time.perf_counter()
+    dynamics.inverse_dynamics(robot, states(2, robot.required_order, 300))
+    dynamics.FeedForward(robot)(states(2, robot.required_order, 1)[0])
+    print(f"start: import of the kernel {first - start:.2f} s, first calls (serial, threaded, one sample) "
+          f"{time.perf_counter() - first:.2f} s (compiles on a machine's first run, else loads the cache)\n")
+
+    report: dict = {}
+    lbr2_case(args, report)
+    latency_case(args)
+    table_case(args, report)
+    worst = max(report, key=report.get)
+    print(f"\nlargest compiled-vs-numpy difference over {len(report)} cases (per output column, relative to "
+          f"its largest magnitude): {report[worst]:.1e} ({worst})")
+    print(f"machine: {machine()}")
 
 
 if __name__ == "__main__":
