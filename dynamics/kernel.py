@@ -1,37 +1,41 @@
 """The compiled elastic inverse dynamics: Algorithm 1 of ``inverse.py``, compiled with numba.
 
-The same algorithm, operation for operation, as the numpy reference ``inverse.py`` (which stays
-the readable version, with the equation numbers): the outboard sweep carries V_i (eq. 12) and the
-base's -g as Taylor arrays, exp(i q_i) by its recurrence, rotations about z as (real, imaginary)
-pairs multiplied by that Taylor array; the inboard sweep forms f_i (eq. 14, 22-25) with the
-rotor terms of the carried joints, u_i = H^T f_i + d_i qdot_i, theta_i by eq. 3 to the order
-o_i + 1 each joint needs, and the motor torques by eq. 32.  What changes is the layout: samples
-are processed in blocks of ``BLOCK``, the sample axis is the innermost (contiguous) one, and
-every Cauchy product is a loop over the samples of a block, which LLVM vectorizes.  No fast-math:
-each sample sees the same IEEE operations in every block and on every thread, so results do not
-depend on the block size or the number of threads; they differ from the numpy reference only by
-the order of summation (measured <= 1e-13 relative, ``tests/test_kernel.py``).
+The same algorithm as the numpy reference ``inverse.py`` (which stays the readable version, with
+the equation numbers): the outboard sweep carries V_i (eq. 12) and the base's -g as Taylor
+arrays, exp(i q_i) by its recurrence, rotations about z as (real, imaginary) pairs multiplied by
+that Taylor array; the inboard sweep forms f_i (eq. 14, 22-25) with the rotor terms of the
+carried joints, u_i = H^T f_i + d_i qdot_i, theta_i by eq. 3 to the order o_i + 1 each joint
+needs, and the motor torques by eq. 32; trees through the parent array.  What changes is the
+layout: samples are processed in blocks of ``BLOCK``, the sample axis is the innermost
+(contiguous) one, and every Cauchy product is a loop over the samples of a block, which LLVM
+vectorizes.  No fast-math: each sample sees the same IEEE operations in every block and on every
+thread, so results do not depend on the block size or the number of threads; they differ from
+the numpy reference only by the order of summation (<= 1e-13 relative, ``tests/test_kernel.py``).
+Large batches are split into contiguous ranges of blocks, one per core, run by Python threads
+(the compiled code releases the GIL); one sample runs the scalar B = 1 code on the calling thread.
 
 Per model, ``compiled_model`` derives once the flat arrays the kernel reads (parent array,
-children of every link as CSR arrays, the operators) and caches them while the ``ChainModel``
-lives; the per-call orders (theta lengths o_j + 1, force lengths max o along the path + 1) are
-cached on it per (rigid, joint_orders).  Compiled code is cached on disk (numba ``cache=True``,
-in ``dynamics/__pycache__``), so only the first process on a machine compiles.
+children of every link as CSR arrays, the operators, signed-permutation forms of the fixed
+rotations) and caches them while the ``ChainModel`` lives; the per-call orders (theta lengths
+o_j + 1, force lengths max o along the path + 1) are cached on it per (rigid, joint_orders).
+Compiled code is cached on disk (numba ``cache=True``, in ``dynamics/__pycache__``), so only the
+first process on a machine compiles (about 20 s); later processes load it in about 0.2 s.
 
 ``FeedForward`` is the online entry point: built once per robot, it preallocates the work arrays
-of a one-sample block and evaluates one sample's derivatives without thread or allocation
-overhead beyond its result.
+of a one-sample block and evaluates one sample's derivatives in about 10 us.
 """
 
 from __future__ import annotations
 
 import math
+import os
 import weakref
+from concurrent.futures import ThreadPoolExecutor
 from typing import NamedTuple
 
 import numba
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from .errors import InputError
 from .inverse import InverseDynamicsResult, check_orders
@@ -40,7 +44,7 @@ from .model import ChainModel
 __all__ = ["BLOCK", "FeedForward", "compiled_model", "run"]
 
 BLOCK = 64  # samples per block: the length of every vectorized inner loop
-PARALLEL_MIN_BLOCKS = 4  # fewer blocks run on the calling thread only
+PARALLEL_MIN_BLOCKS = 2  # blocks per thread, at least, to run on several threads
 SINGLE_MAX = 16  # at most this many samples past the last full block run one at a time
 
 _JIT = dict(cache=True, nogil=True, error_model="numpy")
@@ -215,7 +219,7 @@ def _block(qd, t0, nb, B, model, work, out):
         s = i + 1
         L = f_len[i]
         # momentum h = M V, one coefficient more than f needs, and f = M a with
-        # a = dV/dt + (0, -g) (eq. 14, 17): M a[k] = (k + 1) h[_u(k + 1)] + M (0, -g)[k]
+        # a = dV/dt + (0, -g) (eq. 14, 17): M a[k] = (k + 1) h[k + 1] + M (0, -g)[k]
         m00, m01, m02, m03, m04, m05 = M[i, 0, 0], M[i, 0, 1], M[i, 0, 2], M[i, 0, 3], M[i, 0, 4], M[i, 0, 5]
         m10, m11, m12, m13, m14, m15 = M[i, 1, 0], M[i, 1, 1], M[i, 1, 2], M[i, 1, 3], M[i, 1, 4], M[i, 1, 5]
         m20, m21, m22, m23, m24, m25 = M[i, 2, 0], M[i, 2, 1], M[i, 2, 2], M[i, 2, 3], M[i, 2, 4], M[i, 2, 5]
@@ -446,34 +450,20 @@ def _work(n, order, Lmax, TLmax, B):
 
 
 @njit(**_JIT)
-def _singles(qd, start, model, work1, out):
-    """Samples [start, T) one at a time (B = 1)."""
-    for t0 in range(start, qd.shape[0]):
+def _singles(qd, start, stop, model, work1, out):
+    """Samples [start, stop) one at a time (B = 1)."""
+    for t0 in range(start, stop):
         _block(qd, t0, 1, 1, model, work1, out)
 
 
 @njit(**_JIT)
-def _serial(qd, split, model, work, work1, out):
-    """On the calling thread: samples [0, split) in blocks of BLOCK (the last one padded) with
-    the work arrays ``work``, samples [split, T) one at a time with ``work1``."""
-    for t0 in range(0, split, BLOCK):
+def _serial(qd, start, split, stop, model, work, work1, out):
+    """Samples [start, split) in blocks of BLOCK (the last one padded) with the work arrays
+    ``work``, samples [split, stop) one at a time with ``work1``.  Releases the GIL, so that
+    threads can run disjoint ranges at once."""
+    for t0 in range(start, split, BLOCK):
         _block(qd, t0, min(BLOCK, split - t0), BLOCK, model, work, out)
-    _singles(qd, split, model, work1, out)
-
-
-@njit(parallel=True, **_JIT)
-def _parallel(qd, split, model, Lmax, TLmax, threads, work1, out):
-    """As ``_serial``, the blocks spread over ``threads`` chunks, each with its own work arrays.
-    Every block is computed alike wherever it runs, so the results are deterministic."""
-    n, order = model[2].shape[0], model[0]
-    blocks = (split + BLOCK - 1) // BLOCK
-    chunks = min(blocks, threads)
-    for chunk in prange(chunks):
-        work = _work(n, order, Lmax, TLmax, BLOCK)
-        for blk in range(chunk, blocks, chunks):
-            t0 = blk * BLOCK
-            _block(qd, t0, min(BLOCK, split - t0), BLOCK, model, work, out)
-    _singles(qd, split, model, work1, out)
+    _singles(qd, split, stop, model, work1, out)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -564,10 +554,27 @@ def _sizes(orders: _Orders) -> tuple[int, int]:
     return int(orders.f_len.max()), int(orders.th_len.max())
 
 
+def _threads() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
+_POOL: list = []
+
+
+def _pool() -> ThreadPoolExecutor:
+    if not _POOL:
+        _POOL.append(ThreadPoolExecutor(max_workers=_threads(), thread_name_prefix="elastic-kernel"))
+    return _POOL[0]
+
+
 def run(model: ChainModel, qd: np.ndarray, orders: _Orders, *, parallel: bool | None = None) -> np.ndarray:
     """The kernel on validated derivatives ``qd`` (T, >= order+1, N): (6, T, N) tau, theta,
-    theta_dot, theta_ddot, u, deflection.  ``parallel`` None: threads when there are at least
-    ``PARALLEL_MIN_BLOCKS`` blocks of samples."""
+    theta_dot, theta_ddot, u, deflection.  ``parallel``: split the blocks over one thread per
+    core (None: when there are at least ``PARALLEL_MIN_BLOCKS`` blocks per core).  Every block
+    is computed alike wherever it runs, so the results do not depend on it."""
     cm = compiled_model(model)
     qd = np.ascontiguousarray(qd[:, : orders.order + 1], dtype=np.float64)
     T, n = qd.shape[0], cm.num_joints
@@ -576,14 +583,22 @@ def run(model: ChainModel, qd: np.ndarray, orders: _Orders, *, parallel: bool | 
     Lmax, TLmax = _sizes(orders)
     rest = T % BLOCK  # samples past the last full block: one at a time if few, else a padded block
     split = T - rest if rest < SINGLE_MAX else T
-    work1 = _work(n, orders.order, Lmax, TLmax, 1)
+    blocks = -(-split // BLOCK)
+    threads = min(_threads(), blocks)
     if parallel is None:
-        parallel = split >= PARALLEL_MIN_BLOCKS * BLOCK and numba.get_num_threads() > 1
-    if parallel:
-        _parallel(qd, split, args, Lmax, TLmax, numba.get_num_threads(), work1, out)
-    else:
-        work = _work(n, orders.order, Lmax, TLmax, BLOCK if split else 1)
-        _serial(qd, split, args, work, work1, out)
+        parallel = threads > 1 and blocks >= PARALLEL_MIN_BLOCKS * threads
+    work1 = _work(n, orders.order, Lmax, TLmax, 1)
+    if not parallel or threads < 2:
+        _serial(qd, 0, split, T, args, _work(n, orders.order, Lmax, TLmax, BLOCK if split else 1), work1, out)
+        return out
+    # contiguous ranges of whole blocks, one per thread; the single samples go with the last
+    edges = [BLOCK * (blocks * c // threads) for c in range(threads)] + [split]
+    jobs = [_pool().submit(_serial, qd, edges[c], min(edges[c + 1], split), T if c == threads - 1 else edges[c + 1],
+                           args, _work(n, orders.order, Lmax, TLmax, BLOCK), work1 if c == threads - 1
+                           else _work(n, orders.order, Lmax, TLmax, 1), out)
+            for c in range(threads)]
+    for job in jobs:
+        job.result()
     return out
 
 
@@ -631,7 +646,7 @@ class FeedForward:
         buf[0] = qd[:K1]
         if not np.isfinite(buf).all():
             raise InputError("qd contains NaN or inf")
-        _singles(buf, 0, self._args, self._work, self._out)
+        _singles(buf, 0, 1, self._args, self._work, self._out)
         return InverseDynamicsResult(*self._out[:, 0].copy(), rigid=self.rigid)
 
     def at(self, trajectory, t: float) -> InverseDynamicsResult:

@@ -14,8 +14,8 @@
 4. The largest difference between the compiled and the numpy reference on these cases (relative
    to each output column's largest magnitude).
 
-Times are medians of repeats (wall clock; the kernel uses every core for 256+ samples, the loops
-one).  A script, not a test: the figures depend on the machine and its load.
+Times are medians of repeats (wall clock; the kernel runs one thread per core from two blocks of
+64 samples per core on, the loops one thread).  A script, not a test: the figures depend on the machine and its load.
 """
 
 from __future__ import annotations
@@ -102,18 +102,7 @@ def machine() -> str:
         pass
     import numba
 
-    return (f"{cpu}, {os.cpu_count()} cores, numba {numba.__version__} ({numba.get_num_threads()} threads, "
-            f"{numba.threading_layer() if _threads_started() else 'threads not started'}), numpy {np.__version__}")
-
-
-def _threads_started() -> bool:
-    import numba
-
-    try:
-        numba.threading_layer()
-        return True
-    except ValueError:
-        return False
+    return f"{cpu}, {os.cpu_count()} cores, numba {numba.__version__}, numpy {np.__version__}"
 
 
 def lbr2_case(args, report: dict) -> None:

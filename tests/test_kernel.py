@@ -27,7 +27,7 @@ OUTPUTS = ("tau", "theta", "theta_dot", "theta_ddot", "u", "deflection")
 SOFT = {"stiffness": 0.2, "rotor_inertia": 1.0e-4, "reduction": 160.0}
 TOL = 1e-12
 # one sample; a partial block (singles); a padded block; several blocks (threads) + singles
-SAMPLES = (1, 7, kernel.BLOCK - 3, kernel.PARALLEL_MIN_BLOCKS * kernel.BLOCK + 5)
+SAMPLES = (1, 7, kernel.BLOCK - 3, 2 * kernel.PARALLEL_MIN_BLOCKS * kernel.BLOCK + 5)
 
 
 def column_errors(a: np.ndarray, b: np.ndarray) -> np.ndarray:
