@@ -8,11 +8,12 @@ carried joints, u_i = H^T f_i + d_i qdot_i, theta_i by eq. 3 to the order o_i + 
 needs, and the motor torques by eq. 32; trees through the parent array.  What changes is the
 layout: samples are processed in blocks of ``BLOCK``, the sample axis is the innermost
 (contiguous) one, and every Cauchy product is a loop over the samples of a block, which LLVM
-vectorizes.  No fast-math: each sample sees the same IEEE operations in every block and on every
-thread, so results do not depend on the block size or the number of threads; they differ from
-the numpy reference only by the order of summation (<= 1e-13 relative, ``tests/test_kernel.py``).
-Large batches are split into contiguous ranges of blocks, one per core, run by Python threads
-(the compiled code releases the GIL); one sample runs the scalar B = 1 code on the calling thread.
+vectorizes.  No fast-math beyond fused multiply-adds (no reassociation): each sample sees the
+same IEEE operations in every block and on every thread, so results do not depend on the block
+size or the number of threads; they differ from the numpy reference only by rounding (order of
+summation, fused multiply-adds: <= 1e-13 relative, ``tests/test_kernel.py``).
+Large batches are spread over one Python thread per core (the compiled code releases the GIL),
+which take chunks of blocks in turn; one sample runs the scalar B = 1 code on the calling thread.
 
 Per model, ``compiled_model`` derives once the flat arrays the kernel reads (parent array,
 children of every link as CSR arrays, the operators, signed-permutation forms of the fixed
@@ -22,13 +23,15 @@ Compiled code is cached on disk (numba ``cache=True``, in ``dynamics/__pycache__
 first process on a machine compiles (about 20 s); later processes load it in about 0.2 s.
 
 ``FeedForward`` is the online entry point: built once per robot, it preallocates the work arrays
-of a one-sample block and evaluates one sample's derivatives in about 10 us.
+of a one-sample block and evaluates one sample's derivatives in about 12 us (lbr2).
 """
 
 from __future__ import annotations
 
+import itertools
 import math
 import os
+import threading
 import weakref
 from concurrent.futures import ThreadPoolExecutor
 from typing import NamedTuple
@@ -45,9 +48,10 @@ __all__ = ["BLOCK", "FeedForward", "compiled_model", "run"]
 
 BLOCK = 64  # samples per block: the length of every vectorized inner loop
 PARALLEL_MIN_BLOCKS = 2  # blocks per thread, at least, to run on several threads
+CHUNK_BLOCKS = 2  # blocks a thread takes at a time
 SINGLE_MAX = 16  # at most this many samples past the last full block run one at a time
 
-_JIT = dict(cache=True, nogil=True, error_model="numpy")
+_JIT = dict(cache=True, nogil=True, error_model="numpy", fastmath={"contract"})  # FMA only: no reassociation
 _u = np.uint64  # unsigned indices: no wraparound test, so the addresses stay affine
 
 
@@ -562,43 +566,63 @@ def _threads() -> int:
 
 
 _POOL: list = []
+_LOCAL = threading.local()
 
 
 def _pool() -> ThreadPoolExecutor:
     if not _POOL:
-        _POOL.append(ThreadPoolExecutor(max_workers=_threads(), thread_name_prefix="elastic-kernel"))
+        _POOL.append(ThreadPoolExecutor(max_workers=max(1, _threads() - 1), thread_name_prefix="elastic-kernel"))
     return _POOL[0]
+
+
+def _thread_work(n: int, order: int, Lmax: int, TLmax: int, B: int) -> tuple:
+    """Work arrays of this thread for these sizes, allocated once and reused (a thread runs one
+    block at a time)."""
+    cache = getattr(_LOCAL, "work", None)
+    if cache is None or len(cache) > 16:
+        cache = _LOCAL.work = {}
+    key = (n, order, Lmax, TLmax, B)
+    if key not in cache:
+        cache[key] = _work(n, order, Lmax, TLmax, B)
+    return cache[key]
 
 
 def run(model: ChainModel, qd: np.ndarray, orders: _Orders, *, parallel: bool | None = None) -> np.ndarray:
     """The kernel on validated derivatives ``qd`` (T, >= order+1, N): (6, T, N) tau, theta,
-    theta_dot, theta_ddot, u, deflection.  ``parallel``: split the blocks over one thread per
-    core (None: when there are at least ``PARALLEL_MIN_BLOCKS`` blocks per core).  Every block
-    is computed alike wherever it runs, so the results do not depend on it."""
+    theta_dot, theta_ddot, u, deflection.  ``parallel``: spread the blocks over one thread per
+    core (None: when there are at least ``PARALLEL_MIN_BLOCKS`` blocks per core).  The threads
+    take chunks of ``CHUNK_BLOCKS`` blocks in turn, so that a core busy with other work takes
+    fewer; every block is computed alike wherever it runs, so the results do not depend on it."""
     cm = compiled_model(model)
     qd = np.ascontiguousarray(qd[:, : orders.order + 1], dtype=np.float64)
     T, n = qd.shape[0], cm.num_joints
     out = np.empty((6, T, n))
     args = cm.arguments(orders)
-    Lmax, TLmax = _sizes(orders)
+    sizes = (n, orders.order) + _sizes(orders)
     rest = T % BLOCK  # samples past the last full block: one at a time if few, else a padded block
     split = T - rest if rest < SINGLE_MAX else T
     blocks = -(-split // BLOCK)
     threads = min(_threads(), blocks)
     if parallel is None:
         parallel = threads > 1 and blocks >= PARALLEL_MIN_BLOCKS * threads
-    work1 = _work(n, orders.order, Lmax, TLmax, 1)
+    work1 = _thread_work(*sizes, 1)
     if not parallel or threads < 2:
-        _serial(qd, 0, split, T, args, _work(n, orders.order, Lmax, TLmax, BLOCK if split else 1), work1, out)
+        _serial(qd, 0, split, T, args, _thread_work(*sizes, BLOCK if split else 1), work1, out)
         return out
-    # contiguous ranges of whole blocks, one per thread; the single samples go with the last
-    edges = [BLOCK * (blocks * c // threads) for c in range(threads)] + [split]
-    jobs = [_pool().submit(_serial, qd, edges[c], min(edges[c + 1], split), T if c == threads - 1 else edges[c + 1],
-                           args, _work(n, orders.order, Lmax, TLmax, BLOCK), work1 if c == threads - 1
-                           else _work(n, orders.order, Lmax, TLmax, 1), out)
-            for c in range(threads)]
-    for job in jobs:
-        job.result()
+    chunk = CHUNK_BLOCKS * BLOCK
+    chunks, counter = -(-split // chunk), itertools.count()
+
+    def worker() -> None:
+        work, single = _thread_work(*sizes, BLOCK), _thread_work(*sizes, 1)
+        while (c := next(counter)) < chunks:  # itertools.count is atomic under the GIL
+            start, stop = c * chunk, min(c * chunk + chunk, split)
+            _serial(qd, start, stop, stop, args, work, single, out)
+
+    helpers = [_pool().submit(worker) for _ in range(threads - 1)]
+    worker()  # the calling thread takes chunks too
+    for helper in helpers:
+        helper.result()
+    _singles(qd, split, T, args, work1, out)
     return out
 
 
@@ -612,7 +636,7 @@ class FeedForward:
 
     Built once per robot (``model``: a ``ChainModel`` or an ``ElasticRobot``), it fixes the
     orders, converts the model and preallocates the work arrays of a one-sample block; a call
-    then runs the scalar (B = 1) kernel on the calling thread: about 10 us on lbr2.
+    then runs the scalar (B = 1) kernel on the calling thread: about 12 us on lbr2 (the kernel 8 us).
 
         ff = dynamics.FeedForward(robot)          # rigid=False, joint_orders=None as inverse_dynamics
         s = ff(qd)                                # qd (K+1, N): q and its derivatives at one instant

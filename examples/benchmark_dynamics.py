@@ -14,8 +14,9 @@
 4. The largest difference between the compiled and the numpy reference on these cases (relative
    to each output column's largest magnitude).
 
-Times are medians of repeats (wall clock; the kernel runs one thread per core from two blocks of
-64 samples per core on, the loops one thread).  A script, not a test: the figures depend on the machine and its load.
+Times are medians of interleaved rounds (wall clock; each round runs every candidate once, so that
+they share the machine's load; ratios are medians of the rounds' ratios).  The kernel runs one
+thread per core from two blocks of 64 samples per core on, the loops one thread.  A script, not a test: the figures depend on the machine and its load.
 """
 
 from __future__ import annotations
@@ -48,6 +49,28 @@ def median_time(fn, repeat: int) -> float:
         fn()
         times.append(time.perf_counter() - start)
     return float(np.median(times))
+
+
+def interleaved(fns: dict, repeat: int) -> tuple[dict, list[dict]]:
+    """Each function once per round, ``repeat`` rounds after a warm-up: the candidates share the
+    machine's load of the moment, so their per-round ratios are fair even on a busy machine.
+    Returns the median time [s] of each and the rounds' times."""
+    for fn in fns.values():
+        fn()
+    rounds = []
+    for _ in range(repeat):
+        times = {}
+        for name, fn in fns.items():
+            start = time.perf_counter()
+            fn()
+            times[name] = time.perf_counter() - start
+        rounds.append(times)
+    return {name: float(np.median([r[name] for r in rounds])) for name in fns}, rounds
+
+
+def ratio(rounds: list[dict], a: str, b: str) -> float:
+    """Median over the rounds of time a / time b."""
+    return float(np.median([r[a] / r[b] for r in rounds]))
 
 
 def states(n: int, order: int, samples: int, seed: int = 0) -> np.ndarray:
@@ -109,28 +132,34 @@ def lbr2_case(args, report: dict) -> None:
     robot = models.load("lbr2")
     T, K = args.samples, robot.required_order
     qd = states(7, K, T)
-    compiled = median_time(lambda: dynamics.inverse_dynamics(robot, qd), args.repeat)
-    serial_orders = dynamics.kernel.compiled_model(robot.model).orders(False, robot.model.joint_orders)
-    serial = median_time(lambda: dynamics.kernel.run(robot.model, qd, serial_orders, parallel=False), args.repeat)
-    rigid = median_time(lambda: dynamics.inverse_dynamics(robot, qd, rigid=True), args.repeat)
-    numpy_ref = median_time(lambda: dynamics.inverse_dynamics(robot, qd, implementation="numpy"), max(3, args.repeat // 2))
-    drake = median_time(lambda: robot.rigid_joint_torque(qd[:, 0], qd[:, 1], qd[:, 2]), max(3, args.repeat // 2))
-    print(f"lbr2, {T} samples, required_order {K} (generic {robot.generic_order}); medians of {args.repeat} runs:")
-    print(f"  compiled inverse_dynamics (elastic)      {compiled * 1e3:8.2f} ms")
-    print(f"  compiled, one thread                     {serial * 1e3:8.2f} ms")
-    print(f"  compiled, rigid=True                     {rigid * 1e3:8.2f} ms")
-    print(f"  numpy reference (implementation=numpy)   {numpy_ref * 1e3:8.2f} ms")
-    print(f"  Python loop, Drake rigid ID              {drake * 1e3:8.2f} ms")
-    line = f"  ratio compiled / Drake loop              {compiled / drake:8.3f}   (one thread: {serial / drake:.3f}; target <= 0.5)"
-    print(line)
-    print(f"  speed-up compiled / numpy reference      {numpy_ref / compiled:8.1f} x")
+    orders = dynamics.kernel.compiled_model(robot.model).orders(False, robot.model.joint_orders)
+    fns = {
+        "compiled": lambda: dynamics.inverse_dynamics(robot, qd),
+        "one thread": lambda: dynamics.kernel.run(robot.model, qd, orders, parallel=False),
+        "rigid": lambda: dynamics.inverse_dynamics(robot, qd, rigid=True),
+        "drake": lambda: robot.rigid_joint_torque(qd[:, 0], qd[:, 1], qd[:, 2]),
+    }
     if pinocchio is not None:
         pin = PinocchioLoop(robot)
+        fns["pinocchio"] = lambda: pin(qd[:, 0], qd[:, 1], qd[:, 2])
+    t, rounds = interleaved(fns, args.repeat)
+    numpy_ref = median_time(lambda: dynamics.inverse_dynamics(robot, qd, implementation="numpy"), 3)
+    print(f"lbr2, {T} samples, required_order {K} (generic {robot.generic_order}); medians of {args.repeat} "
+          f"interleaved rounds:")
+    print(f"  compiled inverse_dynamics (elastic)      {t['compiled'] * 1e3:8.2f} ms")
+    print(f"  compiled, one thread                     {t['one thread'] * 1e3:8.2f} ms")
+    print(f"  compiled, rigid=True                     {t['rigid'] * 1e3:8.2f} ms")
+    print(f"  numpy reference (implementation=numpy)   {numpy_ref * 1e3:8.2f} ms")
+    print(f"  Python loop, Drake rigid ID              {t['drake'] * 1e3:8.2f} ms")
+    print(f"  ratio compiled / Drake loop              {ratio(rounds, 'compiled', 'drake'):8.3f}   "
+          f"(one thread: {ratio(rounds, 'one thread', 'drake'):.3f}; target <= 0.5)")
+    print(f"  speed-up compiled / numpy reference      {numpy_ref / t['compiled']:8.1f} x")
+    if pinocchio is not None:
         check = np.max(np.abs(pin(qd[:50, 0], qd[:50, 1], qd[:50, 2])
                               - robot.rigid_joint_torque(qd[:50, 0], qd[:50, 1], qd[:50, 2])))
-        t_pin = median_time(lambda: pin(qd[:, 0], qd[:, 1], qd[:, 2]), max(3, args.repeat // 2))
-        print(f"  Python loop, Pinocchio rigid rnea        {t_pin * 1e3:8.2f} ms   (equals Drake's to {check:.1e} Nm)")
-        print(f"  ratio compiled / Pinocchio loop          {compiled / t_pin:8.3f}   (one thread: {serial / t_pin:.3f}; goal <= 1)")
+        print(f"  Python loop, Pinocchio rigid rnea        {t['pinocchio'] * 1e3:8.2f} ms   (equals Drake's to {check:.1e} Nm)")
+        print(f"  ratio compiled / Pinocchio loop          {ratio(rounds, 'compiled', 'pinocchio'):8.3f}   "
+              f"(one thread: {ratio(rounds, 'one thread', 'pinocchio'):.3f}; goal <= 1)")
     else:
         print("  (Pinocchio loop: pip install pin, or .venv/bin/pip install '.[bench]')")
     report["lbr2"] = largest_difference(robot, qd)
@@ -175,17 +204,19 @@ def table_case(args, report: dict) -> None:
         for n in range(2, 13):
             arm = dynamics.ElasticRobot.from_file(models.random_arm(n, seed=n, directory=directory))
             pin = PinocchioLoop(arm) if pinocchio is not None else None
+            if pin is not None:  # the same robot: Pinocchio's rnea equals Drake's inverse dynamics
+                x = states(n, 2, 20, seed=1)
+                gap = np.max(np.abs(pin(x[:, 0], x[:, 1], x[:, 2]) - arm.rigid_joint_torque(x[:, 0], x[:, 1], x[:, 2])))
+                report["pinocchio vs drake"] = max(report.get("pinocchio vs drake", 0.0), float(gap))
             cells = []
             for T in sizes:
                 qd = states(n, arm.required_order, T, seed=T)
-                repeat = 9 if T <= 100 else 3
-                t_c = median_time(lambda: dynamics.inverse_dynamics(arm, qd), repeat)
-                t_d = median_time(lambda: arm.rigid_joint_torque(qd[:, 0], qd[:, 1], qd[:, 2]), 3 if T < 10000 else 1)
-                cell = f"{t_c * 1e3:.3g}/{t_d * 1e3:.3g}"
+                fns = {"compiled": lambda: dynamics.inverse_dynamics(arm, qd),
+                       "drake": lambda: arm.rigid_joint_torque(qd[:, 0], qd[:, 1], qd[:, 2])}
                 if pin is not None:
-                    t_p = median_time(lambda: pin(qd[:, 0], qd[:, 1], qd[:, 2]), 3 if T < 10000 else 1)
-                    cell += f"/{t_p * 1e3:.3g}"
-                cells.append(cell)
+                    fns["pinocchio"] = lambda: pin(qd[:, 0], qd[:, 1], qd[:, 2])
+                t, _ = interleaved(fns, 9 if T <= 100 else 3 if T < 10000 else 1)
+                cells.append("/".join(f"{t[name] * 1e3:.3g}" for name in fns))
                 report[f"random{n} T={T}"] = largest_difference(arm, qd[:300])
             print(f"  {n:2d}  {arm.required_order:2d} " + "".join(f"{c:>28s}" for c in cells))
 
@@ -212,9 +243,12 @@ def main() -> None:
     lbr2_case(args, report)
     latency_case(args)
     table_case(args, report)
+    gap = report.pop("pinocchio vs drake", None)
     worst = max(report, key=report.get)
     print(f"\nlargest compiled-vs-numpy difference over {len(report)} cases (per output column, relative to "
           f"its largest magnitude): {report[worst]:.1e} ({worst})")
+    if gap is not None:
+        print(f"Pinocchio's rnea equals Drake's inverse dynamics on every arm of the table to {gap:.1e} Nm")
     print(f"machine: {machine()}")
 
 
