@@ -290,3 +290,29 @@ def test_compiled_model_is_cached_per_model_and_not_kept_alive(robots):
     del copy
     gc.collect()
     assert ref() is None and key not in kernel._MODELS
+
+
+def test_a_second_process_loads_the_compiled_code_from_the_cache(robots):
+    """After this process has compiled (and cached) the kernel, a new process compiles nothing:
+    every compiled function it calls comes from numba's on-disk cache."""
+    import subprocess
+    import sys
+
+    robot = robots["planar2"]
+    dynamics.inverse_dynamics(robot, random_states(2, robot.required_order, 300, seed=1))  # blocks, threads, singles
+    dynamics.FeedForward(robot)(random_states(2, robot.required_order, 1, seed=1)[0])
+    script = (
+        "import numpy as np, dynamics, models\n"
+        "from dynamics import kernel\n"
+        "robot = models.load('planar2')\n"
+        "qd = np.random.default_rng(0).normal(size=(300, robot.required_order + 1, 2))\n"
+        "dynamics.inverse_dynamics(robot, qd)\n"
+        "dynamics.FeedForward(robot)(qd[0])\n"
+        "for f in (kernel._serial, kernel._singles, kernel._work):\n"
+        "    print(f.__name__, sum(f.stats.cache_hits.values()), sum(f.stats.cache_misses.values()))\n"
+    )
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=600, check=True)
+    rows = [line.split() for line in done.stdout.split("\n") if line.strip()]
+    assert [row[0] for row in rows] == ["_serial", "_singles", "_work"], done.stdout
+    for name, hits, misses in rows:
+        assert int(hits) >= 1 and int(misses) == 0, (name, hits, misses)
