@@ -3,6 +3,7 @@ PYTHON ?= python3
 VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
+BENCH  := $(VENV)/.bench-installed
 
 .PHONY: demo test benchmark clean browser figures
 
@@ -33,7 +34,12 @@ browser:
 	  DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq --no-install-recommends chromium >/dev/null; } || \
 	echo "make browser: chromium could not be installed; the browser tests will be skipped"
 
-benchmark: $(STAMP)
+# the optional Pinocchio comparison (pip package pin); the benchmark runs without it too
+$(BENCH): $(STAMP)
+	$(PY) -m pip install --quiet --disable-pip-version-check -e '.[test,bench]' && touch $(BENCH) \
+	  || echo "pin not installed: the benchmark runs without the Pinocchio loop"
+
+benchmark: $(STAMP) $(BENCH)
 	$(PY) examples/benchmark_dynamics.py
 	$(PY) examples/benchmark_batch.py
 

@@ -11,6 +11,7 @@ import importlib
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
+    from .compiled import FeedForward
     from .errors import ElasticMotionError, InfeasibleError, InputError, SearchError, UnknownNameError
     from .inverse import InverseDynamicsResult, inverse_dynamics
     from .model import ChainModel
@@ -21,6 +22,7 @@ _EXPORTS = {
     "ChainModel": "model",
     "ElasticMotionError": "errors",
     "ElasticRobot": "robot",
+    "FeedForward": "compiled",
     "InfeasibleError": "errors",
     "InputError": "errors",
     "InverseDynamicsResult": "inverse",

@@ -11,7 +11,6 @@ further in.  Motor torques follow from the rotor torque balance (eq. 32).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -19,50 +18,11 @@ from . import taylor
 from .errors import InputError
 from .kinematics import outboard
 from .model import ChainModel
+from .result import InverseDynamicsResult, check_derivatives, check_orders
 from .spatial import crf, fixed_force_transpose, rotz_force
 
-__all__ = ["InverseDynamicsResult", "inverse_dynamics", "check_derivatives"]
-
-
-@dataclass(frozen=True, repr=False)
-class InverseDynamicsResult:
-    """Per-sample results, each ``(T, N)``, joint order of ``model.joint_names``.
-
-    tau          motor torque at the motor shaft [Nm]
-    theta        motor angle at the motor shaft, relative to the carrier link [rad]
-    theta_dot    motor velocity [rad/s];  theta_ddot  motor acceleration [rad/s^2]
-    u            spring (joint, torque-sensor) torque on the link, u = K (theta/N - q) [Nm]
-    deflection   q - theta/N [rad]
-    """
-
-    tau: np.ndarray
-    theta: np.ndarray
-    theta_dot: np.ndarray
-    theta_ddot: np.ndarray
-    u: np.ndarray
-    deflection: np.ndarray
-    rigid: bool
-
-    def __repr__(self) -> str:
-        T, n = np.shape(self.tau)
-        return f"InverseDynamicsResult({'rigid' if self.rigid else 'elastic'}, {T} samples x {n} joints)"
-
-
-def check_derivatives(model: ChainModel, qd, order: int) -> np.ndarray:
-    """Validate a derivative array ``qd`` (T, K+1, N) with K >= ``order``; returns it as floats."""
-    qd = np.asarray(qd, dtype=float)
-    n = model.num_joints
-    if qd.ndim != 3 or qd.shape[2] != n or qd.shape[0] < 1:
-        raise InputError(f"qd must have shape (T, K+1, {n}) for the joints {', '.join(model.joint_names)}; "
-                         f"got shape {qd.shape}")
-    if qd.shape[1] < order + 1:
-        raise InputError(f"the model needs derivatives of q up to order {order} "
-                         f"(qd.shape[1] >= {order + 1}); got up to order {qd.shape[1] - 1}")
-    bad = ~np.isfinite(qd[:, : order + 1])
-    if bad.any():
-        t, k, j = np.argwhere(bad)[0]
-        raise InputError(f"qd contains NaN or inf: sample {t}, derivative {k}, joint '{model.joint_names[j]}'")
-    return qd
+__all__ = ["InverseDynamicsResult", "inverse_dynamics", "check_derivatives", "check_orders",
+           "reference_inverse_dynamics"]
 
 
 def _pad(x: np.ndarray, length: int) -> np.ndarray:
@@ -90,7 +50,8 @@ def _rotor_torque(axis: np.ndarray, inertia: float, V_carrier: np.ndarray, theta
 
 
 def inverse_dynamics(model: ChainModel, qd: np.ndarray, *, rigid: bool = False,
-                     joint_orders: np.ndarray | None = None) -> InverseDynamicsResult:
+                     joint_orders: np.ndarray | None = None,
+                     implementation: str = "compiled") -> InverseDynamicsResult:
     """Motor torques, motor angles and spring torques that realize the joint motion ``qd``.
 
     model         the constant ``ChainModel`` (``robot.model``; an ``ElasticRobot`` is accepted too)
@@ -100,17 +61,28 @@ def inverse_dynamics(model: ChainModel, qd: np.ndarray, *, rigid: bool = False,
                   gyroscopic terms kept (the baseline of the paper's Fig. 5)
     joint_orders  o_j to carry instead of the model's (N,) ints >= the model's; K must then be
                   >= max o_j + 2.  With every o_j = 2N this is the untruncated computation.
+    implementation  "compiled" (default): the numba kernel of ``kernel.py``; "numpy": this
+                  module's reference implementation of Algorithm 1.  Both validate alike and
+                  agree to ~1e-13 relative (``tests/dynamics/test_kernel.py``).
     """
     model = getattr(model, "model", model)  # an ElasticRobot bundles its model
-    if rigid:
-        orders = np.zeros(model.num_joints, dtype=int)
-    else:
-        orders = np.asarray(model.joint_orders if joint_orders is None else joint_orders, dtype=int)
-        if orders.shape != (model.num_joints,) or np.any(orders < model.joint_orders):
-            raise InputError(f"joint_orders must be {model.num_joints} integers >= the model's "
-                             f"{model.joint_orders.tolist()}, got {np.asarray(joint_orders).tolist()}")
+    if implementation not in ("compiled", "numpy"):
+        raise InputError(f"implementation must be 'compiled' or 'numpy', got {implementation!r}")
+    orders = check_orders(model, rigid, joint_orders)
     order = 2 if rigid else int(orders.max()) + 2
     qd = check_derivatives(model, qd, order)
+    if implementation == "compiled":
+        from . import compiled  # numba is imported on first use only
+
+        out = compiled.run(model, qd, compiled.compiled_model(model).orders(rigid, orders))
+        return InverseDynamicsResult(*out, rigid=rigid)
+    return reference_inverse_dynamics(model, qd, orders, rigid)
+
+
+def reference_inverse_dynamics(model: ChainModel, qd: np.ndarray, orders: np.ndarray,
+                               rigid: bool) -> InverseDynamicsResult:
+    """Algorithm 1 in numpy on validated input (``inverse_dynamics(..., implementation="numpy")``)."""
+    order = 2 if rigid else int(orders.max()) + 2
     q = taylor.from_derivatives(qd[:, : order + 1, :])
     rot, V, Vg = outboard(model, q)
     u, theta = _inboard(model, q, rot, V, Vg, orders, rigid)

@@ -15,9 +15,12 @@ for descriptions edited by hand (a payload link added, transmissions removed).
 
 from __future__ import annotations
 
+import re
+from pathlib import Path
 from typing import Callable
 
 import numpy as np
+import yaml
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import MultibodyForces_
@@ -25,8 +28,33 @@ from scipy.interpolate import make_interp_spline
 
 from .rotor_plant import RotorPlant
 
-__all__ = ["sinusoids", "random_states", "rel_err", "rotor_plant_errors", "simulate_tracking_error",
+__all__ = ["SOFT_DRIVE", "soft_drives", "sinusoids", "random_states", "rel_err", "rotor_plant_errors", "simulate_tracking_error",
            "drake_plant", "drake_inverse_dynamics"]
+
+
+#: soft, heavy drives on which every derivative order of the motor angles shows (a wrong
+#: coefficient of a high order cannot hide behind a tiny elastic term)
+SOFT_DRIVE = {"stiffness": 0.2, "rotor_inertia": 1.0e-4, "reduction": 160.0}
+
+
+def soft_drives(path: Path, directory: Path, drive: dict = SOFT_DRIVE):
+    """The robot of the YAML ``path`` with every joint's drive replaced by ``drive``, written as
+    a copy into ``directory`` (the description's <transmission> blocks removed, since the new
+    drive replaces their gear ratio and rotor inertia)."""
+    from .robot import ElasticRobot
+
+    data = yaml.safe_load(path.read_text())
+    description = (path.parent / data["description"]).resolve()
+    text = description.read_text()
+    if "<transmission" in text:
+        description = directory / f"soft_{description.name}"
+        description.write_text(re.sub(r"<transmission\b.*?</transmission>", "", text, flags=re.S))
+    data["description"] = str(description)
+    for joint in data["joints"]:
+        joint.update(drive)
+    soft = directory / f"soft_{path.name}"
+    soft.write_text(yaml.safe_dump(data))
+    return ElasticRobot.from_file(soft)
 
 
 def sinusoids(n: int, seed: int, frequencies: tuple[float, float] = (1.5, 4.0)):

@@ -10,35 +10,19 @@ derivatives), and theta_ddot with a finite difference of theta_dot in time.
 
 from __future__ import annotations
 
-import re
-from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
 
 import dynamics
 import models
 from dynamics import verification
 
-SOFT = {"stiffness": 0.2, "rotor_inertia": 1.0e-4, "reduction": 160.0}
+SOFT = verification.SOFT_DRIVE
 OUTPUTS = ("tau", "theta", "theta_dot", "theta_ddot", "u")
 
 
-def soft_copy(path: Path, directory: Path) -> dynamics.ElasticRobot:
-    """The robot of the YAML ``path`` with every drive replaced by ``SOFT``."""
-    data = yaml.safe_load(path.read_text())
-    description = (path.parent / data["description"]).resolve()
-    text = description.read_text()
-    if "<transmission" in text:  # the soft drive replaces the description's gear ratio and rotor inertia
-        description = directory / f"soft_{description.name}"
-        description.write_text(re.sub(r"<transmission\b.*?</transmission>", "", text, flags=re.S))
-    data["description"] = str(description)
-    for joint in data["joints"]:
-        joint.update(SOFT)
-    soft = directory / f"soft_{path.name}"
-    soft.write_text(yaml.safe_dump(data))
-    return dynamics.ElasticRobot.from_file(soft)
+soft_copy = verification.soft_drives
 
 
 def sinusoids(n: int, seed: int):

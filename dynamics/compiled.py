@@ -1,0 +1,247 @@
+"""Driving the compiled kernel (``kernel.py``): the model as flat arrays, threads, one sample.
+
+Per model, ``compiled_model`` derives once the flat arrays the kernel reads (parent array,
+children of every link as CSR arrays, the operators, signed-permutation forms of the fixed
+rotations) and caches them while the ``ChainModel`` lives; the per-call orders (theta lengths
+o_j + 1, force lengths max o along the path + 1) are cached on it per (rigid, joint_orders).
+Large batches are spread over one Python thread per core (the compiled code releases the GIL),
+which take chunks of blocks in turn; one sample runs the scalar B = 1 code on the calling thread.
+
+``FeedForward`` is the online entry point: built once per robot, it preallocates the work arrays
+of a one-sample block and evaluates one sample's derivatives in about 12 us (lbr2).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import os
+import threading
+import weakref
+from concurrent.futures import ThreadPoolExecutor
+from typing import NamedTuple
+
+import numpy as np
+
+from .errors import InputError
+from .kernel import BLOCK, _serial, _singles, _work
+from .model import ChainModel
+from .result import InverseDynamicsResult, check_orders
+
+__all__ = ["FeedForward", "compiled_model", "run"]
+
+PARALLEL_MIN_BLOCKS = 2  # blocks per thread, at least, to run on several threads
+CHUNK_BLOCKS = 2  # blocks a thread takes at a time
+SINGLE_MAX = 16  # at most this many samples past the last full block run one at a time
+
+
+# ---------------------------------------------------------------------------------------------
+# the model as flat arrays, cached per ChainModel
+# ---------------------------------------------------------------------------------------------
+
+
+class _Orders(NamedTuple):
+    order: int  # K: derivatives of q used
+    rigid: bool
+    th_len: np.ndarray  # (N,) coefficients of theta_j: o_j + 1 (rigid: 3)
+    f_len: np.ndarray  # (N,) coefficients of f_i: max o along the path to the base + 1 (rigid: 1)
+
+
+class CompiledModel:
+    """The arrays the kernel reads, derived once from a ``ChainModel`` (which is not changed)."""
+
+    def __init__(self, model: ChainModel):
+        n = model.num_joints
+        self.num_joints = n
+        self.parent = np.ascontiguousarray(model.parent, dtype=np.int64)
+        children = [model.children(i) for i in range(n)]
+        self.child_ptr = np.cumsum([0] + [len(c) for c in children]).astype(np.int64)
+        self.child_idx = np.array([j for c in children for j in c], dtype=np.int64)
+        self.paths = [model.path_to_base(i) for i in range(n)]
+        f64 = lambda x: np.ascontiguousarray(x, dtype=np.float64)  # noqa: E731
+        self.E, self.r, self.inertia, self.axis = f64(model.E), f64(model.r), f64(model.inertia), f64(model.rotor_axis)
+        self.reduction, self.stiffness = f64(model.reduction), f64(model.stiffness)
+        self.rotor_inertia, self.damping = f64(model.rotor_inertia), f64(model.damping)
+        self.gravity = f64(model.base_acceleration)
+        # E_i that are signed permutations (exact zeros and +-1, as for axes along the frame
+        # axes): perm[i, c] the column of row c's entry, perm[i, 3 + d] the row of column d's;
+        # -1 for a general rotation.  Skipping exact zeros gives the same numbers.
+        self.perm = np.full((n, 6), -1, dtype=np.int64)
+        for i, E in enumerate(self.E):
+            if np.all((E == 0) | (np.abs(E) == 1)) and np.all((E != 0).sum(axis=0) == 1) and np.all((E != 0).sum(axis=1) == 1):
+                self.perm[i, :3] = np.argmax(E != 0, axis=1)
+                self.perm[i, 3:] = np.argmax(E != 0, axis=0)
+        self._orders: dict = {}
+
+    def orders(self, rigid: bool, joint_orders: np.ndarray) -> _Orders:
+        """Per-joint truncation as ``inverse._inboard`` has it, for validated ``joint_orders``."""
+        key = (bool(rigid), tuple(int(o) for o in joint_orders))
+        hit = self._orders.get(key)
+        if hit is None:
+            o = np.zeros(self.num_joints, dtype=np.int64) if rigid else np.asarray(key[1], dtype=np.int64)
+            f_len = np.array([max(o[k] for k in path) + 1 for path in self.paths], dtype=np.int64)
+            th_len = np.full(self.num_joints, 3, dtype=np.int64) if rigid else o + 1
+            hit = self._orders[key] = _Orders(2 if rigid else int(o.max()) + 2, bool(rigid), th_len, f_len)
+        return hit
+
+    def arguments(self, orders: _Orders) -> tuple:
+        """The kernel's model arguments, in its order."""
+        return (orders.order, orders.rigid, self.parent, self.child_ptr, self.child_idx, orders.th_len,
+                orders.f_len, self.E, self.r, self.inertia, self.axis, self.reduction, self.stiffness,
+                self.rotor_inertia, self.damping, self.gravity, _factorials(orders.order + 1), self.perm)
+
+
+_FACTORIALS: dict = {}
+
+
+def _factorials(n: int) -> np.ndarray:
+    if n not in _FACTORIALS:
+        _FACTORIALS[n] = np.array([math.factorial(k) for k in range(n)], dtype=np.float64)
+    return _FACTORIALS[n]
+
+
+_MODELS: dict[int, tuple[weakref.ref, CompiledModel]] = {}
+
+
+def compiled_model(model: ChainModel) -> CompiledModel:
+    """The ``CompiledModel`` of ``model``, built on first use and kept while the model lives."""
+    key = id(model)
+    hit = _MODELS.get(key)
+    if hit is not None and hit[0]() is model:
+        return hit[1]
+    compiled = CompiledModel(model)
+
+    def forget(ref, key=key):
+        if _MODELS.get(key, (None,))[0] is ref:
+            del _MODELS[key]
+
+    _MODELS[key] = (weakref.ref(model, forget), compiled)
+    return compiled
+
+
+def _sizes(orders: _Orders) -> tuple[int, int]:
+    return int(orders.f_len.max()), int(orders.th_len.max())
+
+
+def _threads() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
+_POOL: list = []
+_LOCAL = threading.local()
+
+
+def _pool() -> ThreadPoolExecutor:
+    if not _POOL:
+        _POOL.append(ThreadPoolExecutor(max_workers=max(1, _threads() - 1), thread_name_prefix="elastic-kernel"))
+    return _POOL[0]
+
+
+def _thread_work(n: int, order: int, Lmax: int, TLmax: int, B: int) -> tuple:
+    """Work arrays of this thread for these sizes, allocated once and reused (a thread runs one
+    block at a time)."""
+    cache = getattr(_LOCAL, "work", None)
+    if cache is None or len(cache) > 16:
+        cache = _LOCAL.work = {}
+    key = (n, order, Lmax, TLmax, B)
+    if key not in cache:
+        cache[key] = _work(n, order, Lmax, TLmax, B)
+    return cache[key]
+
+
+def run(model: ChainModel, qd: np.ndarray, orders: _Orders, *, parallel: bool | None = None) -> np.ndarray:
+    """The kernel on validated derivatives ``qd`` (T, >= order+1, N): (6, T, N) tau, theta,
+    theta_dot, theta_ddot, u, deflection.  ``parallel``: spread the blocks over one thread per
+    core (None: when there are at least ``PARALLEL_MIN_BLOCKS`` blocks per core).  The threads
+    take chunks of ``CHUNK_BLOCKS`` blocks in turn, so that a core busy with other work takes
+    fewer; every block is computed alike wherever it runs, so the results do not depend on it."""
+    cm = compiled_model(model)
+    qd = np.ascontiguousarray(qd[:, : orders.order + 1], dtype=np.float64)
+    T, n = qd.shape[0], cm.num_joints
+    out = np.empty((6, T, n))
+    args = cm.arguments(orders)
+    sizes = (n, orders.order) + _sizes(orders)
+    rest = T % BLOCK  # samples past the last full block: one at a time if few, else a padded block
+    split = T - rest if rest < SINGLE_MAX else T
+    blocks = -(-split // BLOCK)
+    threads = min(_threads(), blocks)
+    if parallel is None:
+        parallel = threads > 1 and blocks >= PARALLEL_MIN_BLOCKS * threads
+    work1 = _thread_work(*sizes, 1)
+    if not parallel or threads < 2:
+        _serial(qd, 0, split, T, args, _thread_work(*sizes, BLOCK if split else 1), work1, out)
+        return out
+    chunk = CHUNK_BLOCKS * BLOCK
+    chunks, counter = -(-split // chunk), itertools.count()
+
+    def worker() -> None:
+        work, single = _thread_work(*sizes, BLOCK), _thread_work(*sizes, 1)
+        while (c := next(counter)) < chunks:  # itertools.count is atomic under the GIL
+            start, stop = c * chunk, min(c * chunk + chunk, split)
+            _serial(qd, start, stop, stop, args, work, single, out)
+
+    helpers = [_pool().submit(worker) for _ in range(threads - 1)]
+    worker()  # the calling thread takes chunks too
+    for helper in helpers:
+        helper.result()
+    _singles(qd, split, T, args, work1, out)
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+# the online API
+# ---------------------------------------------------------------------------------------------
+
+
+class FeedForward:
+    """The elastic (or rigid) inverse dynamics of one sample at a time, for online use.
+
+    Built once per robot (``model``: a ``ChainModel`` or an ``ElasticRobot``), it fixes the
+    orders, converts the model and preallocates the work arrays of a one-sample block; a call
+    then runs the scalar (B = 1) kernel on the calling thread: about 12 us on lbr2 (the kernel 8 us).
+
+        ff = dynamics.FeedForward(robot)          # rigid=False, joint_orders=None as inverse_dynamics
+        s = ff(qd)                                # qd (K+1, N): q and its derivatives at one instant
+        s.tau, s.theta, s.theta_dot, s.u          # each (N,) [Nm, rad, rad/s, Nm]: InverseDynamicsResult
+        s = ff.at(trajectory, t)                  # ff(trajectory.derivatives([t], ff.order)[0])
+
+    ``ff.order`` is the K needed (``robot.required_order``; 2 for ``rigid=True``); more rows of
+    ``qd`` are ignored.  The kernel and its operations per sample are those of ``inverse_dynamics``
+    (tested equal).  Each call returns new arrays.
+    """
+
+    def __init__(self, model, *, rigid: bool = False, joint_orders=None):
+        model = getattr(model, "model", model)
+        self.model = model
+        self.rigid = bool(rigid)
+        self._orders = compiled_model(model).orders(rigid, check_orders(model, rigid, joint_orders))
+        self.order = self._orders.order
+        self.num_joints = model.num_joints
+        self._args = compiled_model(model).arguments(self._orders)
+        Lmax, TLmax = _sizes(self._orders)
+        self._work = _work(self.num_joints, self.order, Lmax, TLmax, 1)
+        self._qd = np.zeros((1, self.order + 1, self.num_joints))
+        self._out = np.empty((6, 1, self.num_joints))
+
+    def __call__(self, qd) -> InverseDynamicsResult:
+        qd = np.asarray(qd, dtype=np.float64)
+        n, K1 = self.num_joints, self.order + 1
+        if qd.ndim != 2 or qd.shape[1] != n or qd.shape[0] < K1:
+            raise InputError(f"qd must have shape (K+1, {n}) with K >= {self.order}; got shape {qd.shape}")
+        buf = self._qd
+        buf[0] = qd[:K1]
+        if not np.isfinite(buf).all():
+            raise InputError("qd contains NaN or inf")
+        _singles(buf, 0, 1, self._args, self._work, self._out)
+        return InverseDynamicsResult(*self._out[:, 0].copy(), rigid=self.rigid)
+
+    def at(self, trajectory, t: float) -> InverseDynamicsResult:
+        """The sample of ``trajectory`` (anything with ``derivatives(times, order)``) at time t [s]."""
+        return self(trajectory.derivatives(np.array([float(t)]), self.order)[0])
+
+    def __repr__(self) -> str:
+        kind = "rigid" if self.rigid else "elastic"
+        return f"FeedForward({kind}, {self.num_joints} joints, order {self.order})"

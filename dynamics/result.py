@@ -1,0 +1,71 @@
+"""What both implementations of Algorithm 1 share: the result and the argument checks.
+
+``inverse.py`` (the numpy reference) and ``kernel.py`` (the compiled one) validate alike and
+return the same ``InverseDynamicsResult``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import InputError
+from .model import ChainModel
+
+__all__ = ["InverseDynamicsResult", "check_derivatives", "check_orders"]
+
+
+@dataclass(frozen=True, repr=False)
+class InverseDynamicsResult:
+    """Per-sample results, each ``(T, N)`` (``(N,)`` for one sample of ``FeedForward``), joint
+    order of ``model.joint_names``.
+
+    tau          motor torque at the motor shaft [Nm]
+    theta        motor angle at the motor shaft, relative to the carrier link [rad]
+    theta_dot    motor velocity [rad/s];  theta_ddot  motor acceleration [rad/s^2]
+    u            spring (joint, torque-sensor) torque on the link, u = K (theta/N - q) [Nm]
+    deflection   q - theta/N [rad]
+    """
+
+    tau: np.ndarray
+    theta: np.ndarray
+    theta_dot: np.ndarray
+    theta_ddot: np.ndarray
+    u: np.ndarray
+    deflection: np.ndarray
+    rigid: bool
+
+    def __repr__(self) -> str:
+        shape = np.shape(self.tau)
+        samples = f"{shape[0]} samples x " if len(shape) == 2 else ""
+        return f"InverseDynamicsResult({'rigid' if self.rigid else 'elastic'}, {samples}{shape[-1]} joints)"
+
+
+def check_derivatives(model: ChainModel, qd, order: int) -> np.ndarray:
+    """Validate a derivative array ``qd`` (T, K+1, N) with K >= ``order``; returns it as floats."""
+    qd = np.asarray(qd, dtype=float)
+    n = model.num_joints
+    if qd.ndim != 3 or qd.shape[2] != n or qd.shape[0] < 1:
+        raise InputError(f"qd must have shape (T, K+1, {n}) for the joints {', '.join(model.joint_names)}; "
+                         f"got shape {qd.shape}")
+    if qd.shape[1] < order + 1:
+        raise InputError(f"the model needs derivatives of q up to order {order} "
+                         f"(qd.shape[1] >= {order + 1}); got up to order {qd.shape[1] - 1}")
+    bad = ~np.isfinite(qd[:, : order + 1])
+    if bad.any():
+        t, k, j = np.argwhere(bad)[0]
+        raise InputError(f"qd contains NaN or inf: sample {t}, derivative {k}, joint '{model.joint_names[j]}'")
+    return qd
+
+
+def check_orders(model: ChainModel, rigid: bool, joint_orders=None) -> np.ndarray:
+    """The orders o_j to carry, (N,) ints: zeros for ``rigid``, else the model's or the validated
+    ``joint_orders`` (each >= the model's)."""
+    if rigid:
+        return np.zeros(model.num_joints, dtype=int)
+    orders = np.asarray(model.joint_orders if joint_orders is None else joint_orders, dtype=int)
+    if orders.shape != (model.num_joints,) or np.any(orders < model.joint_orders):
+        raise InputError(f"joint_orders must be {model.num_joints} integers >= the model's "
+                         f"{model.joint_orders.tolist()}, got {np.asarray(joint_orders).tolist()}")
+    return orders
