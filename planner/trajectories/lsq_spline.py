@@ -1,0 +1,197 @@
+"""Least-squares smoothing splines of logged samples, with their covariance.
+
+A log gives q (and maybe q_dot, q_ddot) at times t_i, each value rounded (printed with d
+significant digits) or noisy. The motion is reconstructed as the B-spline s(t) of degree p
+(p >= K + 1 for a robot needing q^(K): q^(K) continuous) on a knot vector with spacing H far
+coarser than the samples, minimising
+
+    sum_g sum_i ((s^(g)(t_i) - y_g,i) / sigma_g)^2        (g = 0 .. G: the orders given)
+
+per joint. The normal equations A c = b are banded (bandwidth p); their inverse gives the
+coefficient covariance sigma-weighted, Cov(c) = A^-1, and so the standard deviation of every
+derivative of the fit at any t: std(s^(k)(t)) = sqrt(d_k(t)^T A^-1 d_k(t)), d_k(t) the k-th
+derivative of the basis at t (:meth:`SplineFit.std`). Nothing here knows about dynamics; how
+large H should be (the bias-variance balance of the limited signals) is decided by the limit
+check (:mod:`planner.limits.logs`).
+
+Ends: where the log rests at an end (:func:`rests`), the spline is tied to rest there (its
+first / last p coefficients equal: derivatives 1..p-1 vanish at the end), so that the end does
+not carry the large variance of an unconstrained boundary; otherwise the end is free and its
+larger variance is reported as it is (nothing beyond the log is extrapolated).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.interpolate import BSpline
+from scipy.linalg import cho_factor, cho_solve
+
+from .._validate import InputError
+from .pieces import PolynomialPieces
+
+__all__ = ["SplineFit", "design", "fit_spline", "knot_vector", "rests"]
+
+
+def knot_vector(t0: float, t1: float, spacing: float, degree: int,
+                breaks: tuple[tuple[float, int], ...] = ()) -> np.ndarray:
+    """Clamped knots on [t0, t1] [s]: interior spacing <= ``spacing``, ends of multiplicity
+    degree + 1; ``breaks`` (time, k) add a knot of multiplicity degree - k + 1 at that time (C^(k-1) there), so
+    that the k-th derivative may jump there."""
+    intervals = max(int(np.ceil((t1 - t0) / spacing - 1e-9)), 1)
+    inner = np.linspace(t0, t1, intervals + 1)
+    extra = [np.full(max(degree - k + 1, 0), tau) for tau, k in breaks if t0 < tau < t1]
+    for tau, _ in breaks:  # a uniform knot next to a break would make the basis degenerate
+        near = (np.abs(inner - tau) < 0.25 * spacing) & (inner > t0) & (inner < t1)
+        inner = inner[~near]
+    return np.sort(np.r_[np.full(degree, t0), inner, np.full(degree, t1), *extra])
+
+
+def design(x: np.ndarray, knots: np.ndarray, degree: int, order: int) -> sp.csr_matrix:
+    """The matrix D (len(x), ncoef) with (D c)_i = s^(order)(x_i) for the spline of ``degree``
+    on ``knots`` with coefficients c (sparse: degree + 1 - order nonzeros per row)."""
+    n = len(knots) - degree - 1
+    x = np.clip(np.asarray(x, dtype=float), knots[degree], knots[n])
+    if order > degree:
+        return sp.csr_matrix((len(x), n))
+    # d/dt of sum c_i B_{i,p} = sum p (c_{i+1} - c_i) / (t_{i+p+1} - t_{i+1}) B_{i+1,p-1}
+    chain = sp.identity(n, format="csr")
+    for level in range(order):
+        p = degree - level
+        m = n - level
+        width = knots[level + 1 + p:level + m + p] - knots[level + 1:level + m]
+        scale = np.where(width > 0, p / np.where(width > 0, width, 1.0), 0.0)
+        diff = sp.diags([-scale, scale], [0, 1], shape=(m - 1, m), format="csr")
+        chain = diff @ chain
+    inner = knots[order:len(knots) - order]
+    basis = BSpline.design_matrix(x, inner, degree - order, extrapolate=False)
+    return (basis @ chain).tocsr()
+
+
+def rests(t: np.ndarray, y: np.ndarray, unit: np.ndarray, end: str) -> bool:
+    """Whether every joint of q samples ``y`` (T, N) rests at the ``end`` ("start" or
+    "end") of the log: over the first/last max(50 samples, 50 ms) it moves by at most 4
+    rounding units ``unit`` (N,)."""
+    span = max(50, int(np.searchsorted(t, t[0] + 0.05)))
+    part = y[:span] if end == "start" else y[-span:]
+    return bool(np.all(np.ptp(part, axis=0) <= 4 * unit + 1e-15 * np.abs(part).max(axis=0)))
+
+
+def _tie(n: int, degree: int, rest: tuple[bool, bool]) -> sp.csr_matrix:
+    """P (n, m): c = P c_free, the first / last ``degree`` coefficients tied where at rest."""
+    columns = np.arange(n)
+    if rest[0]:
+        columns = np.where(columns < degree, 0, columns)
+    if rest[1]:
+        columns = np.where(columns >= n - degree, n - degree, columns)
+    _, free = np.unique(columns, return_inverse=True)
+    return sp.csr_matrix((np.ones(n), (np.arange(n), free)), shape=(n, free.max() + 1))
+
+
+@dataclass
+class SplineFit:
+    """The fitted B-spline: ``knots``, ``degree`` p, ``coeffs`` (ncoef, N), knot ``spacing``
+    H [s], ``sigma`` (G+1, N) the noise of the fitted columns, ``tie`` the matrix P of the
+    rest constraints (c = P c_free), ``covariance`` (groups, m, m) and per joint ``group``
+    and ``scale``: Cov(c_free of joint j) = scale_j^2 covariance[group_j]; ``residual``
+    (G+1, N): the RMS of (fit - data) / sigma per column; ``rest`` (start, end) tied."""
+
+    knots: np.ndarray
+    degree: int
+    coeffs: np.ndarray
+    spacing: float
+    sigma: np.ndarray
+    tie: sp.csr_matrix
+    covariance: np.ndarray
+    group: np.ndarray
+    scale: np.ndarray
+    residual: np.ndarray
+    rest: tuple[bool, bool]
+
+    @property
+    def span(self) -> tuple[float, float]:
+        return float(self.knots[0]), float(self.knots[-1])
+
+    def derivatives(self, t: Any, order: int) -> np.ndarray:
+        """s^(k)(t) for k = 0..order: (len(t), order+1, N)."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        return np.stack([design(t, self.knots, self.degree, k) @ self.coeffs
+                         for k in range(order + 1)], axis=1)
+
+    def std(self, t: Any, order: int) -> np.ndarray:
+        """Standard deviation of s^(k)(t), k = 0..order, from the noise: (len(t), order+1, N)."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        out = np.empty((len(t), order + 1, self.coeffs.shape[1]))
+        m = self.covariance.shape[1]
+        rows = np.arange(len(t))
+        for k in range(order + 1):
+            d = (design(t, self.knots, self.degree, k) @ self.tie).tocsr()
+            d.sum_duplicates()
+            d.sort_indices()
+            counts = np.diff(d.indptr)
+            width = int(counts.max(initial=1))
+            first = np.zeros(len(t), dtype=int)
+            first[counts > 0] = d.indices[d.indptr[:-1][counts > 0]]
+            first = np.minimum(first, max(m - width, 0))
+            cols = first[:, None] + np.arange(width)[None, :]                    # (T, w)
+            dense = np.zeros((len(t), width))
+            owner = np.repeat(rows, counts)
+            dense[owner, d.indices - first[owner]] = d.data
+            for g in range(self.covariance.shape[0]):
+                block = self.covariance[g][cols[:, :, None], cols[:, None, :]]   # (T, w, w)
+                var = np.maximum(np.einsum("tm,tmn,tn->t", dense, block, dense), 0.0)
+                joints = np.flatnonzero(self.group == g)
+                out[:, k, joints] = np.sqrt(var)[:, None] * self.scale[joints]
+        return out
+
+    def pieces(self) -> PolynomialPieces:
+        """The fit as exact local Taylor coefficients (one piece per knot interval)."""
+        p = self.degree
+        spline = BSpline(self.knots, self.coeffs, p, extrapolate=False)
+        edges = np.unique(self.knots)
+        fac = np.cumprod(np.r_[1.0, np.arange(1, p + 1)])
+        coeffs = np.stack([spline(edges[:-1], nu=i) / fac[i] for i in range(p + 1)], axis=1)
+        return PolynomialPieces(edges, coeffs)
+
+
+def fit_spline(t: np.ndarray, y: np.ndarray, sigma: np.ndarray, spacing: float, degree: int,
+               rest: tuple[bool, bool] = (False, False),
+               breaks: tuple[tuple[float, int], ...] = ()) -> SplineFit:
+    """Least-squares spline of ``degree`` with knot ``spacing`` [s] (and ``breaks``, see
+    :func:`knot_vector`) through samples t (T,), y (T, G+1, N) (orders 0..G given), each
+    column weighted by 1/``sigma`` (G+1, N)."""
+    t = np.asarray(t, dtype=float)
+    G, n_joints = y.shape[1] - 1, y.shape[2]
+    knots = knot_vector(t[0], t[-1], spacing, degree, breaks)
+    n = len(knots) - degree - 1
+    tie = _tie(n, degree, rest)
+    mats = [(design(t, knots, degree, g) @ tie).tocsc() for g in range(G + 1)]
+    m = tie.shape[1]
+    if m > len(t) * (G + 1):
+        raise InputError(f"knot spacing {spacing:g} s is too fine for {len(t)} samples")
+    sigma = np.maximum(np.asarray(sigma, dtype=float), 1e-300)
+    ratios = sigma / sigma[:1]                                   # weights relative to q's
+    keys, group = np.unique(np.round(np.log(ratios.T), 9), axis=0, return_inverse=True)
+    group = np.asarray(group).ravel()
+    grams = [(d.T @ d).toarray() for d in mats]
+    coeffs = np.empty((n, n_joints))
+    cov = np.empty((len(keys), m, m))
+    residual = np.empty((G + 1, n_joints))
+    for g_index in range(len(keys)):
+        joints = np.flatnonzero(group == g_index)
+        w = 1.0 / ratios[:, joints[0]] ** 2                      # unit weight for q
+        a = sum(w[g] * grams[g] for g in range(G + 1))
+        b = sum(w[g] * (mats[g].T @ (y[:, g, joints] / sigma[0, joints])) for g in range(G + 1))
+        scale = np.sqrt(np.maximum(np.diag(a), 1e-300))
+        factor = cho_factor(a / np.outer(scale, scale) + 1e-13 * np.eye(m))
+        c = cho_solve(factor, b / scale[:, None]) / scale[:, None] * sigma[0, joints]
+        cov[g_index] = cho_solve(factor, np.diag(1.0 / scale)) / scale[:, None]
+        coeffs[:, joints] = tie @ c
+        for g in range(G + 1):
+            r = (mats[g] @ c - y[:, g, joints]) / sigma[g, joints]
+            residual[g, joints] = np.sqrt(np.mean(r ** 2, axis=0))
+    return SplineFit(knots, degree, coeffs, float(spacing), sigma, tie, cov, group,
+                     sigma[0].copy(), residual, rest)
