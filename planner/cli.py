@@ -18,17 +18,52 @@ from dynamics.errors import InfeasibleError, InputError, SearchError
 
 from ._validate import MAX_SAMPLES, max_rate, parse_number, parse_vector, require_sample_budget
 
+
+def milliseconds_hint(t: np.ndarray) -> str:
+    """"; t looks like milliseconds ..." when the time column does (median step ~1 over a
+    span > 1e4, or integer steps of 1), else ""."""
+    t = np.asarray(t, dtype=float)
+    if len(t) < 3:
+        return ""
+    step = np.diff(t)
+    median = float(np.median(step))
+    if (0.5 <= median <= 2.0 and t[-1] - t[0] > 1e4) or np.all(step == 1.0):
+        return "; t looks like milliseconds: convert it to seconds (divide by 1000)"
+    return ""
+
+
+def _degrees_hint(robot: ElasticRobot, q: np.ndarray) -> str:
+    lower, upper = np.asarray(robot.joint_lower), np.asarray(robot.joint_upper)
+    radians = q / 57.29577951308232
+    if np.any(np.abs(q) > 2 * np.pi) and np.all((radians >= lower) & (radians <= upper)):
+        return f" (the values look like degrees: in radians they are {', '.join(f'{x:.4g}' for x in radians)})"
+    return ""
+
+
+def _require_in_range(robot: ElasticRobot, option: str, q: np.ndarray) -> None:
+    """A start or goal outside the joint range is bad input (exit 2), with a degrees hint."""
+    lower, upper = np.asarray(robot.joint_lower), np.asarray(robot.joint_upper)
+    bad = np.flatnonzero((q < lower) | (q > upper))
+    if bad.size:
+        j = bad[0]
+        raise InputError(f"{option}: joint {robot.joint_names[j]} = {q[j]:.6g} rad is outside its "
+                         f"range [{lower[j]:.6g}, {upper[j]:.6g}] rad{_degrees_hint(robot, q)}")
+
 if TYPE_CHECKING:
     from dynamics.robot import ElasticRobot
 
 EPILOG = """\
-exit status: 0 every limit holds, 1 a limit is violated (or no motion is feasible),
-2 bad input: an option, robot or file that is wrong (one line on stderr:
+exit status: 0 every limit holds (verdict feasible), 1 a limit is violated, the motion
+is not smooth enough (a jump in a derivative the robot needs continuous), or no motion
+is feasible, 2 bad input: an option, robot or file that is wrong (one line on stderr:
 "limit-check: error: ..."), 3 an internal error, a bug worth reporting (one line:
-"limit-check: internal error: <type>: ..."; LIMIT_CHECK_DEBUG=1 shows the traceback).
+"limit-check: internal error: <type>: ..."; LIMIT_CHECK_DEBUG=1 shows the traceback),
+4 undecided: a log whose uncertainty band of some peak straddles its limit.
 
---json prints one object (stable schema):
-  {"feasible": bool, "robot": str, "duration": float [s] (null if no plan exists),
+--json prints one object on every exit, errors included (stable schema; an error gives
+{"error": str, "exit_status": int, "verdict": null, ...} with the keys known so far):
+  {"feasible": bool, "verdict": "feasible" | "violated" | "undecided",
+   "exit_status": int, "robot": str, "duration": float [s] (null if no plan exists),
    "tail": float [s], "rate": float [Hz], "margin": float (fraction),
    "joints": [str, ...],
    "checks": [{"joint": str, "quantity": "motor_torque" | "motor_velocity" |
@@ -38,6 +73,10 @@ exit status: 0 every limit holds, 1 a limit is violated (or no motion is feasibl
                (headroom to the nominal limit, 100 (1 - |peak|/limit)),
                "violations": [[t0, t1], ...] [s], "rigid_peak": float}, ...],
    "notes": [str, ...],
+   "bands": [{"joint", "quantity", "peak_percent", "band_percent": [lo, hi],
+              "time_band": [t0, t1], "allowed_percent", "verdict"}, ...] | null
+            (logs reconstructed from fewer derivatives than the robot needs),
+   "jumps": [str, ...] (derivatives that jump: not smooth enough),
    "trajectory": {"file": str, "samples": int, "interpolation": str} | null,
    "plan": {"method": str, "duration": float, "evaluations": int,
             "parameters": {...}, "history": [{"duration", "utilization",
@@ -61,12 +100,13 @@ Trajectory files:
   NPZ  t (T,), q (T, N), optionally qd (T, K+1, N) with qd[:, k] the k-th derivative
        (or q_dot, q_ddot, ... arrays) and joint_names (N,): columns are mapped by name.
 Samples that carry every derivative the robot needs (K) are joined by Hermite
-polynomials of the highest orders, the lower ones integrated; with fewer derivatives
-the highest given one is interpolated by an exact natural spline (the output says
-which). Refused: too few samples, non-increasing t, derivative columns that are not
-the derivatives of q, and samples too coarse for the derivatives the robot needs (two
-admissible interpolants differ by more than 2 % of a limit; the output states this
-uncertainty).
+polynomials of the highest orders, the lower ones integrated (refused when two admissible
+interpolants differ by more than 2 % of a limit). Logs with fewer derivatives (positions,
+maybe velocities, 6-17 printed digits) are reconstructed by a least-squares spline whose
+noise is the print precision; every peak gets an uncertainty band, and the verdict is
+feasible (0), violated (1; also when the samples show a jump in a derivative the robot
+needs continuous) or undecided (4: a band straddles a limit). Refused: too few samples,
+non-increasing t, derivative columns that are not the derivatives of q.
 
 example:
   limit-check check motion.csv --robot lbr2 --margin 0.1 --plot motion.png
@@ -89,6 +129,7 @@ examples:
 """
 
 
+VERDICT_STATUS = {"feasible": 0, "violated": 1, "undecided": 4}  # = planner.limits.report.VERDICTS
 RATE_RANGE = (10.0, 100_000.0)  # [Hz] accepted by --rate (the check grid itself is >= 1 kHz)
 
 
@@ -262,10 +303,19 @@ def _refuse_large(option: str, span: float, rate: float, why: str) -> None:
 def _check(args: argparse.Namespace, robot: ElasticRobot, lib: SimpleNamespace) -> tuple[Any, Any, dict]:
     with _input(f"trajectory file {args.trajectory}"):
         trajectory = lib.load_trajectory(args.trajectory, robot)
-    _refuse_large("", trajectory.duration, max(args.rate, 1000.0), "the trajectory's time span")
+    try:
+        _refuse_large("", trajectory.duration, max(args.rate, 1000.0), "the trajectory's time span")
+    except InputError as err:
+        raise InputError(f"{err}{milliseconds_hint(trajectory.times)}") from None
     with _input("the check request", (InputError,)):
         report = lib.check_limits(robot, trajectory, margin=args.margin, rate=args.rate)
     uncertainty = report.uncertainty
+    if uncertainty is None:  # a log, reconstructed: the bands are the uncertainty
+        method = next((n for n in report.notes if n.startswith("reconstructed")), "reconstructed")
+        extra = {"trajectory": {"file": str(args.trajectory), "samples": len(trajectory.times),
+                                "interpolation": method}, "plan": None}
+        report.notes.extend(trajectory.notes)
+        return report.reconstruction.trajectory, report, extra
     method = (f"{trajectory.method}; interpolation uncertainty {100 * uncertainty.value:.2g} % of a "
               f"limit ({uncertainty.compared})")
     shift = f", times relative to its first sample t = {trajectory.start_time:g} s" if trajectory.start_time else ""
@@ -287,6 +337,9 @@ def _check(args: argparse.Namespace, robot: ElasticRobot, lib: SimpleNamespace) 
 def _plan(args: argparse.Namespace, robot: ElasticRobot, lib: SimpleNamespace) -> tuple[Any, Any, dict]:
     goal = parse_vector("--goal", args.goal, robot) if args.goal else None
     start = parse_vector("--start", args.start, robot) if args.start else None
+    for option, q in (("--goal", goal), ("--start", start)):
+        if q is not None:
+            _require_in_range(robot, option, q)
     if goal is None and args.waypoints is None:
         raise InputError("plan needs --goal (or --waypoints)")
     if args.waypoints and args.method != "toppra":
@@ -318,7 +371,8 @@ def _infeasible(args: argparse.Namespace, robot: ElasticRobot, err: InfeasibleEr
         data = report.to_dict() if report is not None else {
             "feasible": False, "robot": robot.name, "tail": 0.0, "rate": args.rate,
             "margin": args.margin, "joints": list(robot.joint_names), "checks": [], "notes": []}
-        data.update(duration=None, trajectory=None, plan=None, error=str(err))
+        data.update(duration=None, trajectory=None, plan=None, error=str(err), exit_status=1,
+                    verdict="violated")
         print(json.dumps(data, indent=2))
     return 1
 
@@ -355,11 +409,12 @@ def run(args: argparse.Namespace) -> int:
         with _input(f"--html {args.html}"):
             lib.write_motion_page(args.html, robot, report)
         report.notes.append(f"motion page written to {args.html}")
+    status = VERDICT_STATUS[report.verdict]
     if args.json:
-        print(json.dumps({**report.to_dict(), **extra, "error": None}, indent=2))
+        print(json.dumps({**report.to_dict(), **extra, "error": None, "exit_status": status}, indent=2))
     else:
         print(report.table())
-    return 0 if report.feasible else 1
+    return status
 
 
 def _one_line(err: BaseException) -> str:
@@ -368,8 +423,18 @@ def _one_line(err: BaseException) -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Console entry point; returns the exit status (0 feasible, 1 violated, 2 bad input,
-    3 internal error)."""
+    """Console entry point; returns the exit status (0 feasible, 1 violated or not smooth, 2 bad
+    input, 3 internal error, 4 undecided)."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    wants_json = "--json" in argv
+
+    def failed(message: str, status: int) -> int:
+        if wants_json:
+            print(json.dumps({"feasible": False, "verdict": None, "exit_status": status,
+                              "error": message, "checks": [], "notes": [], "bands": None,
+                              "jumps": [], "trajectory": None, "plan": None}, indent=2))
+        return status
+
     try:
         try:
             args = build_parser().parse_args(argv)
@@ -384,12 +449,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 141
     except InputError as err:
         print(f"limit-check: error: {_one_line(err)}", file=sys.stderr)
-        return 2
+        return failed(_one_line(err), 2)
     except Exception as err:  # a bug: say so, do not pass it off as bad input
         if os.environ.get("LIMIT_CHECK_DEBUG"):
             raise
         print(f"limit-check: internal error: {type(err).__name__}: {_one_line(err)}", file=sys.stderr)
-        return 3
+        return failed(f"internal error: {type(err).__name__}: {_one_line(err)}", 3)
 
 
 if __name__ == "__main__":

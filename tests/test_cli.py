@@ -292,11 +292,12 @@ def test_plan_with_waypoints_by_name(run, tmp_path):
 
 
 def test_plan_infeasible_goal(run):
+    """A goal outside the joint range is bad input (exit 2, issue 10), with JSON on that exit too."""
     result = run("plan", "--robot", "planar2", "--goal", "3,0", "--json", "--quiet")
-    assert result.returncode == 1
+    assert result.returncode == 2
     assert "outside its range" in result.stderr and "Traceback" not in result.stderr
     data = json.loads(result.stdout)
-    assert data["feasible"] is False and data["error"]
+    assert data["feasible"] is False and data["error"] and data["exit_status"] == 2
 
 
 # ---------------------------------------------------------------------------------------

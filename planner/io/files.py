@@ -16,7 +16,9 @@ Trajectories (:func:`load_trajectory`)
           report says so; other names are refused), by position without them.
 
 The samples become a :class:`planner.trajectories.sampled.SampledTrajectory` (exact
-interpolation; see there). Whether they are dense enough for the robot's dynamics is measured
+interpolation; see there), with the print precision of each CSV column
+(:mod:`planner.io.precision`: the noise of a log's reconstruction); NPZ arrays are binary
+floats (full precision). Whether they are dense enough for the robot's dynamics is measured
 by the limit check (the interpolation uncertainty, :mod:`planner.limits.uncertainty`).
 
 Waypoints (:func:`read_joint_vectors`): CSV rows (a header row naming the joints maps the
@@ -38,6 +40,7 @@ from .. import _validate
 from .._validate import InputError, is_number
 from ..trajectories.sampled import SampledTrajectory, derivative_name
 from .export import OUTPUT_ONLY
+from .precision import column_precision
 
 if TYPE_CHECKING:
     from dynamics.robot import ElasticRobot
@@ -168,7 +171,23 @@ def _read_csv(path: Path, robot_name: str, joints: list[str]):
     qd = np.stack([data[:, [columns[(k, j)][0] for j in range(len(joints))]] for k in orders], axis=1)
     labels = [[f"{derivative_name(k)} of joint {joints[j]} (column {header[columns[(k, j)][0]]})"
                for j in range(len(joints))] for k in orders]
-    return data[:, seen["t"]], qd, labels, []
+    precision = _precision(body, data, [[columns[(k, j)][0] for j in range(len(joints))] for k in orders],
+                           seen["t"])
+    return data[:, seen["t"]], qd, labels, [], precision
+
+
+def _precision(body, data, columns: list[list[int]], t_column: int) -> dict:
+    """The print precision of the columns (:mod:`planner.io.precision`): rounding units
+    (orders, N), the digits of the q columns, the unit of t."""
+    units = np.zeros((len(columns), len(columns[0])))
+    digits = []
+    for k, row in enumerate(columns):
+        for j, c in enumerate(row):
+            d, units[k, j] = column_precision([r[c] for _, r in body], data[:, c])
+            if k == 0:
+                digits.append(d)
+    return {"units": units, "digits": digits,
+            "time_unit": column_precision([r[t_column] for _, r in body], data[:, t_column])[1]}
 
 
 def _npz_arrays(path: Path) -> dict[str, np.ndarray]:
@@ -257,7 +276,7 @@ def _read_npz(path: Path, robot_name: str, joints: list[str]):
     column = order or list(range(n))
     labels = [[f"{derivative_name(k)} of joint {joints[j]} (array {array_of[k].format(c=column[j])})"
                for j in range(n)] for k in range(qd.shape[1])]
-    return t, qd[:, :, column], labels, notes
+    return t, qd[:, :, column], labels, notes, {}
 
 
 def _require_file(path: Path, kind: str) -> None:
@@ -279,13 +298,14 @@ def load_trajectory(path: str | Path, robot: ElasticRobot) -> SampledTrajectory:
     suffix = path.suffix.lower()
     joints = list(robot.joint_names)
     if suffix == ".csv":
-        t, qd, labels, notes = _read_csv(path, robot.name, joints)
+        t, qd, labels, notes, precision = _read_csv(path, robot.name, joints)
     elif suffix == ".npz":
-        t, qd, labels, notes = _read_npz(path, robot.name, joints)
+        t, qd, labels, notes, precision = _read_npz(path, robot.name, joints)
     else:
         raise InputError(f"{path}: unknown trajectory format '{suffix}'; use .csv or .npz")
     try:
-        return SampledTrajectory(t, qd, robot, labels=labels, notes=notes, source=str(path))
+        return SampledTrajectory(t, qd, robot, labels=labels, notes=notes, source=str(path),
+                                 **precision)
     except ValueError as err:  # the samples' own validation (and scipy's, for odd data)
         raise InputError(f"{path}: {err}") from None
 

@@ -122,6 +122,9 @@ def check_limits(robot: ElasticRobot, trajectory: Trajectory, *, margin: float =
                      f"{MIN_RATE:g} Hz the check never goes under)")
         rate = MIN_RATE
     uncertainty = None
+    if isinstance(trajectory, SampledTrajectory) and trajectory.given_order < robot.required_order:
+        from .logs import check_log  # a log: reconstructed, with bands and a verdict
+        return check_log(robot, trajectory, margin, rate, bool(refine), bool(rigid), notes, _check)
     if isinstance(trajectory, SampledTrajectory):
         uncertainty = interpolation_uncertainty(robot, trajectory)
     return _check(robot, trajectory, margin, rate, tail, bool(refine), bool(rigid), notes, uncertainty)

@@ -17,7 +17,10 @@ from .ranges import QUANTITIES
 if TYPE_CHECKING:
     from dynamics.inverse import InverseDynamicsResult
 
-__all__ = ["LimitCheck", "LimitReport", "Uncertainty"]
+__all__ = ["VERDICTS", "Band", "LimitCheck", "LimitReport", "Uncertainty"]
+
+#: the verdicts of a check, and the exit status the command line gives each
+VERDICTS = {"feasible": 0, "violated": 1, "undecided": 4}
 
 
 @dataclass(frozen=True)
@@ -69,6 +72,36 @@ class Uncertainty:
     compared: str
 
 
+@dataclass(frozen=True)
+class Band:
+    """The uncertainty band of one peak of a reconstructed log (utilisations: fractions of the
+    nominal limit): the reported ``peak``, the band [``lo``, ``hi``] that contains the exact
+    peak, the ``allowed`` utilisation (1 - margin), the times [``t_lo``, ``t_hi``] [s] where the
+    exact peak may lie, and ``variance_share`` (the part of the band at the peak that is the
+    noise's rather than the reconstruction's bias)."""
+
+    joint: str
+    quantity: str
+    peak: float
+    lo: float
+    hi: float
+    allowed: float
+    t_lo: float
+    t_hi: float
+    variance_share: float = 0.0
+
+    @property
+    def verdict(self) -> str:
+        if self.hi <= self.allowed:
+            return "feasible"
+        return "violated" if self.lo > self.allowed else "undecided"
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"joint": self.joint, "quantity": self.quantity, "peak_percent": 100 * self.peak,
+                "band_percent": [100 * self.lo, 100 * self.hi], "time_band": [self.t_lo, self.t_hi],
+                "allowed_percent": 100 * self.allowed, "verdict": self.verdict}
+
+
 @dataclass
 class LimitReport:
     """Result of ``check_limits``.
@@ -95,6 +128,20 @@ class LimitReport:
     samples: int = 0
     notes: list[str] = field(default_factory=list)
     uncertainty: Uncertainty | None = None
+    bands: list[Band] | None = None
+    jumps: list[str] = field(default_factory=list)
+    reconstruction: Any = None
+
+    @property
+    def verdict(self) -> str:
+        """"feasible", "violated" or "undecided" (a reconstructed log whose band straddles a
+        limit); a jump in a derivative the robot needs continuous is "violated"."""
+        if self.jumps or not all(c.feasible for c in self.checks) and self.bands is None:
+            return "violated"
+        if self.bands is None:
+            return "feasible"
+        verdicts = {b.verdict for b in self.bands}
+        return "violated" if "violated" in verdicts else "undecided" if "undecided" in verdicts else "feasible"
 
     @property
     def q(self) -> np.ndarray:
@@ -112,7 +159,7 @@ class LimitReport:
 
     @property
     def feasible(self) -> bool:
-        return all(c.feasible for c in self.checks)
+        return self.verdict == "feasible"
 
     @property
     def worst(self) -> LimitCheck:
@@ -141,10 +188,23 @@ class LimitReport:
             "joints": list(self.joints),
             "checks": [c.to_dict() for c in self.checks],
             "notes": list(self.notes),
+            "verdict": self.verdict,
+            "bands": None if self.bands is None else [b.to_dict() for b in self.bands],
+            "jumps": list(self.jumps),
         }
 
     def summary(self) -> str:
         """One line: feasible, or the worst violation."""
+        if self.jumps:
+            return f"NOT SMOOTH ({len(self.jumps)} jump(s)): " + self.jumps[0]
+        if self.bands is not None and self.verdict != "violated":
+            w = max(self.bands, key=lambda b: b.hi / b.allowed)
+            return (f"{self.verdict.upper()}: highest band {100 * w.lo:.2f}..{100 * w.hi:.2f} % of the "
+                    f"limit ({w.joint} {QUANTITIES[w.quantity][1]}, allowed {100 * w.allowed:.3g} %)")
+        if self.bands is not None:
+            parts = [f"{b.joint} {QUANTITIES[b.quantity][1]} {100 * b.lo:.1f}..{100 * b.hi:.1f} % "
+                     f"of limit" for b in self.bands if b.verdict == "violated"]
+            return f"VIOLATED ({len(parts)} of {len(self.bands)} checks): " + "; ".join(parts)
         if self.feasible:
             w = self.worst
             return (f"FEASIBLE: smallest headroom {w.margin_percent:.1f} % "
@@ -159,18 +219,21 @@ class LimitReport:
                 f"grid {self.rate:.0f} Hz + peak refinement, margin {100 * self.margin:.3g} %"
                 + (f" (violation: above {100 * (1 - self.margin):.3g} % of a motor/spring limit)"
                    if self.margin else ""))
+        bands = {(b.joint, b.quantity): b for b in self.bands or []}
         columns = ("joint", "quantity", "peak", "at [s]", "limit", "headroom", "rigid peak",
-                   "violations")
+                   "violations") + (("band [% of limit]",) if bands else ())
         rows = [columns] + [
             (c.joint, QUANTITIES[c.quantity][1], f"{c.peak:.5g} {c.unit}", f"{c.time:.4f}",
              f"{c.limit:.5g}", f"{c.margin_percent:.1f} %",
              "-" if c.rigid_peak is None else f"{c.rigid_peak:.5g}",
              _format_intervals(c.violations) if c.violations else "-")
+            + ((f"{100 * bands[(c.joint, c.quantity)].lo:.2f}..{100 * bands[(c.joint, c.quantity)].hi:.2f}",)
+               if bands else ())
             for c in self.checks]
         widths = [max(len(r[k]) for r in rows) for k in range(len(columns))]
         lines = ["  ".join(s.ljust(w) for s, w in zip(r, widths)).rstrip() for r in rows]
         lines.insert(1, "  ".join("-" * w for w in widths))
-        return "\n".join([head, *self.notes, "", *lines, "", self.summary()])
+        return "\n".join([head, *self.notes, *self.jumps, "", *lines, "", self.summary()])
 
     def __str__(self) -> str:
         return self.table()

@@ -7,10 +7,12 @@ coarser than the samples, minimising
 
     sum_g sum_i ((s^(g)(t_i) - y_g,i) / sigma_g)^2        (g = 0 .. G: the orders given)
 
-per joint. The normal equations A c = b are banded (bandwidth p); their inverse gives the
-coefficient covariance sigma-weighted, Cov(c) = A^-1, and so the standard deviation of every
-derivative of the fit at any t: std(s^(k)(t)) = sqrt(d_k(t)^T A^-1 d_k(t)), d_k(t) the k-th
-derivative of the basis at t (:meth:`SplineFit.std`). Nothing here knows about dynamics; how
+per joint. The normal equations A c = b are banded (bandwidth p) and solved by a banded
+Cholesky factorisation; the band of their inverse (the coefficient covariance, sigma-weighted,
+Cov(c) = A^-1) follows from the factor by the Takahashi recursion in O(n p^2), and gives the
+standard deviation of every derivative of the fit at any t: std(s^(k)(t)) =
+sqrt(d_k(t)^T A^-1 d_k(t)), d_k(t) the k-th derivative of the basis at t, which has at most
+p + 1 nonzeros (:meth:`SplineFit.std`). Memory and time are linear in the samples. Nothing here knows about dynamics; how
 large H should be (the bias-variance balance of the limited signals) is decided by the limit
 check (:mod:`planner.limits.logs`).
 
@@ -28,7 +30,7 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 from scipy.interpolate import BSpline
-from scipy.linalg import cho_factor, cho_solve
+from scipy.linalg import cho_solve_banded, cholesky_banded
 
 from .._validate import InputError
 from .pieces import PolynomialPieces
@@ -91,12 +93,49 @@ def _tie(n: int, degree: int, rest: tuple[bool, bool]) -> sp.csr_matrix:
     return sp.csr_matrix((np.ones(n), (np.arange(n), free)), shape=(n, free.max() + 1))
 
 
+def _banded(a: sp.spmatrix, width: int) -> np.ndarray:
+    """Lower banded storage ab[o, i] = A[i + o, i], o = 0..width, of a symmetric matrix."""
+    a = a.tocsr()
+    m = a.shape[0]
+    ab = np.zeros((width + 1, m))
+    for o in range(min(width + 1, m)):
+        ab[o, :m - o] = a.diagonal(-o)
+    return ab
+
+
+def _inverse_band(factor: np.ndarray) -> np.ndarray:
+    """S (m, w+1) with S[i, o] = (A^-1)[i, i + o], from the lower banded Cholesky factor of A
+    (Takahashi: with A = L D L^T, L unit lower, Sigma_ij = delta_ij / d_i - sum_{k>i} L_ki
+    Sigma_kj, only ever inside the band)."""
+    w, m = factor.shape[0] - 1, factor.shape[1]
+    diag = factor[0]
+    lower = factor[1:] / diag[None, :]            # L[i + o, i] = lower[o - 1, i]
+    inv_d = 1.0 / diag ** 2
+    band = np.zeros((m, w + 1))
+    offsets = np.arange(w)
+    for i in range(m - 1, -1, -1):
+        n = min(w, m - 1 - i)
+        if n == 0:
+            band[i, 0] = inv_d[i]
+            continue
+        l = lower[:n, i]                          # L[i+1..i+n, i]
+        ks = i + 1 + offsets[:n]
+        # Sigma[k, j] for k, j in i+1..i+n, from the band of the later rows
+        a, b = np.minimum.outer(ks, ks), np.abs(np.subtract.outer(ks, ks))
+        block = band[a, b]
+        row = -l @ block                          # Sigma[i, i+1..i+n]
+        band[i, 1:n + 1] = row
+        band[i, 0] = inv_d[i] - l @ row
+    return band
+
+
 @dataclass
 class SplineFit:
     """The fitted B-spline: ``knots``, ``degree`` p, ``coeffs`` (ncoef, N), knot ``spacing``
     H [s], ``sigma`` (G+1, N) the noise of the fitted columns, ``tie`` the matrix P of the
-    rest constraints (c = P c_free), ``covariance`` (groups, m, m) and per joint ``group``
-    and ``scale``: Cov(c_free of joint j) = scale_j^2 covariance[group_j]; ``residual``
+    rest constraints (c = P c_free), ``covariance`` (groups, m, w+1): the band of A^-1 (entry
+    [i, o] is (A^-1)[i, i+o]), and per joint ``group`` and ``scale``: Cov(c_free of joint j) =
+    scale_j^2 A^-1 of group_j; ``residual``
     (G+1, N): the RMS of (fit - data) / sigma per column; ``rest`` (start, end) tied."""
 
     knots: np.ndarray
@@ -140,8 +179,10 @@ class SplineFit:
             dense = np.zeros((len(t), width))
             owner = np.repeat(rows, counts)
             dense[owner, d.indices - first[owner]] = d.data
+            low = np.minimum(cols[:, :, None], cols[:, None, :])
+            offset = np.abs(cols[:, :, None] - cols[:, None, :])
             for g in range(self.covariance.shape[0]):
-                block = self.covariance[g][cols[:, :, None], cols[:, None, :]]   # (T, w, w)
+                block = self.covariance[g][low, offset]                          # (T, w, w)
                 var = np.maximum(np.einsum("tm,tmn,tn->t", dense, block, dense), 0.0)
                 joints = np.flatnonzero(self.group == g)
                 out[:, k, joints] = np.sqrt(var)[:, None] * self.scale[joints]
@@ -176,19 +217,25 @@ def fit_spline(t: np.ndarray, y: np.ndarray, sigma: np.ndarray, spacing: float, 
     ratios = sigma / sigma[:1]                                   # weights relative to q's
     keys, group = np.unique(np.round(np.log(ratios.T), 9), axis=0, return_inverse=True)
     group = np.asarray(group).ravel()
-    grams = [(d.T @ d).toarray() for d in mats]
+    grams = [(d.T @ d).tocsr() for d in mats]
     coeffs = np.empty((n, n_joints))
-    cov = np.empty((len(keys), m, m))
+    cov = np.empty((len(keys), m, degree + 1))
     residual = np.empty((G + 1, n_joints))
     for g_index in range(len(keys)):
         joints = np.flatnonzero(group == g_index)
         w = 1.0 / ratios[:, joints[0]] ** 2                      # unit weight for q
-        a = sum(w[g] * grams[g] for g in range(G + 1))
+        a = _banded(sum(w[g] * grams[g] for g in range(G + 1)), degree)
         b = sum(w[g] * (mats[g].T @ (y[:, g, joints] / sigma[0, joints])) for g in range(G + 1))
-        scale = np.sqrt(np.maximum(np.diag(a), 1e-300))
-        factor = cho_factor(a / np.outer(scale, scale) + 1e-13 * np.eye(m))
-        c = cho_solve(factor, b / scale[:, None]) / scale[:, None] * sigma[0, joints]
-        cov[g_index] = cho_solve(factor, np.diag(1.0 / scale)) / scale[:, None]
+        scale = np.sqrt(np.maximum(a[0], 1e-300))              # equilibrate: unit diagonal
+        for o in range(min(degree + 1, m)):
+            a[o, :m - o] /= scale[:m - o] * scale[o:]
+        a[0] += 1e-13
+        factor = cholesky_banded(a, lower=True)
+        c = cho_solve_banded((factor, True), b / scale[:, None]) / scale[:, None] * sigma[0, joints]
+        band = _inverse_band(factor)
+        for o in range(min(degree + 1, m)):
+            band[:m - o, o] /= scale[:m - o] * scale[o:]
+        cov[g_index] = band
         coeffs[:, joints] = tie @ c
         for g in range(G + 1):
             r = (mats[g] @ c - y[:, g, joints]) / sigma[g, joints]

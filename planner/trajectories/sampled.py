@@ -45,7 +45,9 @@ if TYPE_CHECKING:
 __all__ = ["CONSISTENCY", "EXTRA_ORDERS", "Comparison", "SampledTrajectory", "derivative_name",
            "hermite_pieces", "mid_points", "spline_pieces"]
 
+
 CONSISTENCY = 0.01  # derivative columns: integration residual, fraction of one step's change
+CONSISTENCY_SAMPLES = 200_000  # longer logs skip that test (its interpolant is global)
 EXTRA_ORDERS = 4  # derivative orders above the robot's K that the Hermite pieces still use
 
 
@@ -158,15 +160,17 @@ class SampledTrajectory(Trajectory):
     labels: list[list[str]]
     notes: list[str]
     source: str | None
-    position: PolynomialPieces
-    alternative: PolynomialPieces
+    units: np.ndarray | None
+    time_unit: float | None
+    digits: list[int] | None
     hermite_order: int | None
     method: str
     compared: str
 
     def __init__(self, t: np.ndarray, qd: np.ndarray, robot: ElasticRobot, *,
                  labels: Sequence[Sequence[str]] | None = None, notes: Sequence[str] = (),
-                 source: str | None = None) -> None:
+                 source: str | None = None, units: np.ndarray | None = None,
+                 time_unit: float | None = None, digits: Sequence[int] | None = None) -> None:
         t = np.asarray(t, dtype=float)
         qd = np.asarray(qd, dtype=float)
         joints = list(robot.joint_names)
@@ -175,6 +179,9 @@ class SampledTrajectory(Trajectory):
             for k in range(qd.shape[1] if qd.ndim == 3 else 1)]
         _validate_samples(t, qd, joints, self.labels)
         self.notes, self.source = list(notes), source
+        self.units = None if units is None else np.asarray(units, dtype=float)
+        self.time_unit = time_unit
+        self.digits = None if digits is None else [int(d) for d in digits]
         self.robot_name, self.joint_names = robot.name, joints
         self.start_time = float(t[0])
         self.times = t - t[0]
@@ -188,8 +195,8 @@ class SampledTrajectory(Trajectory):
         if G >= K:
             m, other = self._hermite_order(qd, K)
             self.hermite_order = m
-            self.position = hermite_pieces(self.times, qd, m)
-            self.alternative = hermite_pieces(self.times, qd, other)
+            self._position = hermite_pieces(self.times, qd, m)
+            self._alternative = hermite_pieces(self.times, qd, other)
             first = G - m
             self.method = (f"Hermite interpolation of the given derivatives {derivative_name(first)}.."
                            f"{derivative_name(G)} (degree {2 * m + 1} in each interval), the lower "
@@ -204,14 +211,34 @@ class SampledTrajectory(Trajectory):
                     f"checked against a degree-{degree + 2} one, which needs at least {degree + 3} "
                     f"samples (or give the derivatives up to {derivative_name(K)})")
             self.hermite_order = None
-            self.position = spline_pieces(self.times, qd, degree)
-            self.alternative = spline_pieces(self.times, qd, degree + 2)
+            self._position = self._alternative = None  # built on first use (a long log may
+            self._degree = degree                      # never need them: its check fits)
             first = G
             self.method = (f"interpolated {derivative_name(G)} by an exact natural degree-{degree} "
                            f"spline (q is C^{G + degree - 1}): the file gives derivatives up to order "
                            f"{G}, robot {robot.name} needs {K}")
             self.compared = f"natural splines of degree {degree} and {degree + 2} compared"
-        self._require_consistent(qd, first)
+        self._first = first
+        if G >= K or len(t) <= CONSISTENCY_SAMPLES:
+            self._require_consistent(qd, first)
+
+    @property
+    def position(self) -> PolynomialPieces:
+        """The interpolant (:class:`PolynomialPieces`)."""
+        if self._position is None:
+            self._position = spline_pieces(self.times, self.samples, self._degree)
+        return self._position
+
+    @property
+    def alternative(self) -> PolynomialPieces:
+        """The other admissible interpolant the uncertainty compares it with."""
+        if self._alternative is None:
+            self._alternative = spline_pieces(self.times, self.samples, self._degree + 2)
+        return self._alternative
+
+    def require_consistent(self) -> None:
+        """Derivative columns must be the derivatives of q (see :meth:`_require_consistent`)."""
+        self._require_consistent(self.samples, self._first)
 
     @property
     def breakpoints(self) -> np.ndarray:
@@ -288,6 +315,9 @@ class SampledTrajectory(Trajectory):
         scale = _scales(qd)
         step = np.diff(self.times)[:, None, None]
         allowed = CONSISTENCY * step * scale[None, 1:first + 1] + 1e-11 * scale[None, :first]
+        if self.units is not None:  # the rounding of the printed values: both ends, and the
+            # derivative's rounding integrated over one step
+            allowed = allowed + 2 * self.units[None, :first] + step * self.units[None, 1:first + 1]
         ratio = residual / allowed
         if not np.all(ratio <= 1):
             i, k, j = np.unravel_index(np.nanargmax(np.where(np.isnan(ratio), np.inf, ratio)), ratio.shape)

@@ -240,6 +240,7 @@ def test_reading_a_file_runs_no_dynamics(robots, tmp_path, monkeypatch):
     with monkeypatch.context() as patch:
         patch.setattr(limits.evaluation, "inverse_dynamics", forbidden)
         sampled = io.load_trajectory(path, robot)
-    report = planner.check_limits(robot, sampled)  # the check measures the uncertainty
-    assert report.uncertainty.value == limits.interpolation_uncertainty(robot, sampled).value
-    assert report.uncertainty.value < 1e-3 and "spline" in report.uncertainty.compared
+    report = planner.check_limits(robot, sampled)  # the check reconstructs it, with bands
+    exact = planner.check_limits(robot, motion, tail=0.1)
+    assert report.uncertainty is None and report.verdict == exact.verdict == "violated"
+    assert any("least-squares spline" in note for note in report.notes)
