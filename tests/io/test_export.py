@@ -40,12 +40,17 @@ def test_exported_feasible_plan_rechecks_feasible(robots, lbr2_plan, tmp_path, r
 
 
 @pytest.mark.slow
-def test_q_only_export_is_refused_not_ringing(robots, lbr2_plan, tmp_path):
+def test_q_only_export_gets_a_verdict_not_ringing(robots, lbr2_plan, tmp_path):
+    """The toolkit's own export with its derivative columns removed (issue 10: was refused as
+    too coarse): reconstructed, a verdict, and every band holds the plan's exact peak."""
     robot = robots["lbr2"]
     ff = io.feedforward(robot, lbr2_plan.trajectory, rate=1000.0, tail=lbr2_plan.report.tail)
     path = write_csv(tmp_path / "q.csv", ff["t"], {f"q_{j}": ff["q"][:, k] for k, j in enumerate(robot.joint_names)})
-    with pytest.raises(ValueError, match=r"too coarse .* add the derivative columns q_dot_<joint>"):
-        limits.interpolation_uncertainty(robot, io.load_trajectory(path, robot))
+    report = planner.check_limits(robot, io.load_trajectory(path, robot))
+    assert report.verdict in ("feasible", "undecided") and report.bands
+    exact = {(c.joint, c.quantity): (100 - c.margin_percent) / 100 for c in lbr2_plan.report.checks}
+    for b in report.bands:
+        assert b.lo - 1e-6 <= exact[(b.joint, b.quantity)] <= b.hi + 1e-6, b
 
 
 @pytest.mark.parametrize("rate", [1000.0, 3000.0, 4096.0])
