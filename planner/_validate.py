@@ -196,3 +196,18 @@ def require_sample_budget(samples: float, grid: str, remedy: str) -> None:
     if samples > MAX_SAMPLES:
         raise InputError(f"{grid} gives {samples:.3g} samples, more than the {MAX_SAMPLES:,} "
                          f"allowed: {remedy}")
+
+
+def range_violation(robot: ElasticRobot, label: str, q: np.ndarray) -> str | None:
+    """The message for the first joint of ``q`` [rad] outside its range, or None; with a hint
+    when the values look like degrees (some |q| > 2 pi, and q / 57.3 in range)."""
+    lower, upper = np.asarray(robot.joint_lower), np.asarray(robot.joint_upper)
+    bad = np.flatnonzero((q < lower) | (q > upper))
+    if not bad.size:
+        return None
+    j, hint = bad[0], ""
+    radians = np.asarray(q, dtype=float) / 57.29577951308232
+    if np.any(np.abs(q) > 2 * np.pi) and np.all((radians >= lower) & (radians <= upper)):
+        hint = f" (the values look like degrees: in radians they are {', '.join(f'{x:.4g}' for x in radians)})"
+    return (f"{label}: joint {robot.joint_names[j]} = {q[j]:.6g} rad is outside its range "
+            f"[{lower[j]:.6g}, {upper[j]:.6g}] rad{hint}")

@@ -85,11 +85,9 @@ def plan(robot: ElasticRobot, goal: Any = None, start: Any = None, method: str =
 
 def _require_in_range(robot: ElasticRobot, label: str, q: np.ndarray) -> None:
     """A point of the path must lie in the joint ranges: else no duration helps."""
-    lower, upper = np.asarray(robot.joint_lower), np.asarray(robot.joint_upper)
-    for j in np.flatnonzero((q < lower) | (q > upper)):
-        raise InfeasibleError(
-            f"{label}: joint {robot.joint_names[j]} = {q[j]:.6g} rad is outside its range "
-            f"[{lower[j]:.6g}, {upper[j]:.6g}] rad")
+    message = _validate.range_violation(robot, label, q)
+    if message:
+        raise InfeasibleError(message)
 
 
 def _path(n: int, goal: Any, start: Any, waypoints: Any, method: str) -> np.ndarray:

@@ -89,7 +89,7 @@ def test_serial_rows_equal_limit_check_check(library, serial_rows, capsys):
     for path, row in zip(files, serial_rows):
         code, out, err = _cli_check(capsys, path)
         if row.verdict == "error":
-            assert code == 2 and out == ""
+            assert code == 2 and json.loads(out)["error"] == row.error  # --json: an object on every exit
             assert err.strip() == f"limit-check: error: {row.error}"
             assert row.binding == "" and row.headroom_percent is None and row.duration is None
             continue

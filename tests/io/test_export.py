@@ -40,12 +40,17 @@ def test_exported_feasible_plan_rechecks_feasible(robots, lbr2_plan, tmp_path, r
 
 
 @pytest.mark.slow
-def test_q_only_export_is_refused_not_ringing(robots, lbr2_plan, tmp_path):
+def test_q_only_export_gets_a_verdict_not_ringing(robots, lbr2_plan, tmp_path):
+    """The toolkit's own export with its derivative columns removed (issue 10: was refused as
+    too coarse): reconstructed, a verdict, and every band holds the plan's exact peak."""
     robot = robots["lbr2"]
     ff = io.feedforward(robot, lbr2_plan.trajectory, rate=1000.0, tail=lbr2_plan.report.tail)
     path = write_csv(tmp_path / "q.csv", ff["t"], {f"q_{j}": ff["q"][:, k] for k, j in enumerate(robot.joint_names)})
-    with pytest.raises(ValueError, match=r"too coarse .* add the derivative columns q_dot_<joint>"):
-        limits.interpolation_uncertainty(robot, io.load_trajectory(path, robot))
+    report = planner.check_limits(robot, io.load_trajectory(path, robot))
+    assert report.verdict in ("feasible", "undecided") and report.bands
+    exact = {(c.joint, c.quantity): (100 - c.margin_percent) / 100 for c in lbr2_plan.report.checks}
+    for b in report.bands:
+        assert b.lo - 1e-6 <= exact[(b.joint, b.quantity)] <= b.hi + 1e-6, b
 
 
 @pytest.mark.parametrize("rate", [1000.0, 3000.0, 4096.0])
@@ -78,8 +83,8 @@ def test_export_reuses_the_check_on_the_same_grid(robots, tmp_path, monkeypatch)
     robot = robots["planar2"]
     motion = planner.filtered_step([0, 0], [0.5, 0.3], order=12, duration=0.5)
     path = io.export_feedforward(tmp_path / "ff.csv", robot, motion, rate=1000.0) and tmp_path / "ff.csv"
-    sampled = io.load_trajectory(path, robot)
-    report = planner.check_limits(robot, sampled, rate=1000.0)
+    report = planner.check_limits(robot, io.load_trajectory(path, robot), rate=1000.0)
+    sampled = report.reconstruction.trajectory  # q, q_dot, q_ddot only: the reconstruction is checked
 
     def forbidden(*args, **kwargs):
         raise AssertionError("the export ran the inverse dynamics again")
@@ -91,9 +96,9 @@ def test_export_reuses_the_check_on_the_same_grid(robots, tmp_path, monkeypatch)
     t = np.arange(len(data["t"])) / 1000.0
     assert np.array_equal(data["t"], t) and t[-1] == pytest.approx(sampled.duration)
     reference = dynamics.inverse_dynamics(robot, sampled.derivatives(t, robot.required_order))
-    for name in ("theta", "theta_dot", "tau", "u"):
-        scale = np.abs(getattr(reference, name)).max()
-        np.testing.assert_allclose(data[name], getattr(reference, name), rtol=0, atol=1e-12 * scale)
+    for name in ("theta", "theta_dot", "tau", "u"):  # grid points and k / rate differ by an ulp,
+        scale = np.abs(getattr(reference, name)).max()  # which can pick the piece on the other
+        np.testing.assert_allclose(data[name], getattr(reference, name), rtol=0, atol=1e-8 * scale)  # side of a knot
     # another rate is not on the grid: evaluated afresh
     with monkeypatch.context() as patch:
         patch.setattr(limits.evaluation, "inverse_dynamics", forbidden)
