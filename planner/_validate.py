@@ -3,16 +3,24 @@
 Each function returns the value in the form the code uses (a float array, a float, an int) or
 raises :class:`dynamics.errors.InputError` (a ``ValueError``) whose message names the argument
 and says what was expected.  Text (command-line options, CSV cells) is parsed here too, so that
-"a number" means the same everywhere.  Also the one sample budget: no grid of more than
-``MAX_SAMPLES`` samples is evaluated (memory and time).
+"a number" means the same everywhere.  Also the budgets, each in one place: no grid of more
+than ``MAX_SAMPLES`` samples is evaluated (memory and time); no input file larger than
+``MAX_INPUT_BYTES`` is read, and no NPZ/NPY array whose header declares more is loaded (the
+headers are read first); input files must be regular files (a FIFO or ``/dev/zero`` would block
+or never end); joint positions beyond ``MAX_POSITION``, file derivatives beyond
+``MAX_DERIVATIVE`` and time stamps beyond ``MAX_TIME`` or too coarsely rounded for their steps
+are refused with a message that names the value.
 
-This module imports only numpy and the error module: the command line can use it without
-loading the dynamics.
+This module imports only numpy, the standard library and the error module: the command line can
+use it without loading the dynamics.
 """
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any, Sequence
+import os
+import stat
+import zipfile
+from typing import IO, TYPE_CHECKING, Any, Sequence
 
 import numpy as np
 
@@ -21,12 +29,33 @@ from dynamics.errors import InputError
 if TYPE_CHECKING:
     from dynamics.robot import ElasticRobot
 
-__all__ = ["MAX_SAMPLES", "InputError", "integer", "is_number", "joint_vector", "margin_fraction",
-           "max_rate", "non_negative_time", "number", "parse_number", "parse_vector",
-           "positive_limit", "positive_number", "require_robot", "require_sample_budget",
-           "waypoints"]
+__all__ = ["MAX_DERIVATIVE", "MAX_INPUT_BYTES", "MAX_POSITION", "MAX_SAMPLES", "MAX_SAMPLE_STEP",
+           "MAX_TIME", "TIME_PRECISION", "InputError", "integer", "is_number", "joint_positions",
+           "joint_vector", "margin_fraction", "max_rate", "non_negative_time", "number",
+           "parse_number", "parse_vector", "positive_limit", "positive_number",
+           "require_array_budget", "require_input_file", "require_robot", "require_sample_budget",
+           "sample_times", "sample_values", "waypoints"]
 
 MAX_SAMPLES = 2_000_000  # a check or export grid larger than this is refused (memory, time)
+#: the largest input file read [bytes] (a CSV's size; an NPZ's or NPY's size and the sum of
+#: the array sizes its headers declare): 2 GiB, 268 M float64 values, e.g. 3.6 M samples of
+#: 12 joints with q and 5 derivatives. The CSV reader needs about 6 times the file's size.
+MAX_INPUT_BYTES = 2 * 1024**3
+#: the largest |joint position| [rad] accepted anywhere (about 16,000 turns): beyond it a value
+#: is a unit error (degrees, encoder counts) or corrupt, and double precision leaves less than
+#: 1e-11 rad for the motion
+MAX_POSITION = 1e5
+#: the largest |derivative| [rad/s^k] a trajectory file may give: products of such values in the
+#: inverse dynamics would overflow double precision
+MAX_DERIVATIVE = 1e100
+#: the largest |time stamp| [s] of a trajectory file (116 days)
+MAX_TIME = 1e7
+#: time stamps must be stored to this fraction of the smallest step (their rounding, half an
+#: ulp of the largest |t|, enters every derivative)
+TIME_PRECISION = 1e-7
+#: a median time step of this many seconds or more is refused: no elastic motor torque is
+#: resolved by such samples; it is how a file with t in milliseconds looks
+MAX_SAMPLE_STEP = 1.0
 
 
 # ---------------------------------------------------------------------------------------
@@ -118,6 +147,23 @@ def joint_vector(name: str, value: Any, num_joints: int | None = None) -> np.nda
     return array
 
 
+def joint_positions(name: str, value: Any, num_joints: int | None = None) -> np.ndarray:
+    """A :func:`joint_vector` of joint positions [rad]: also |q| <= MAX_POSITION."""
+    array = joint_vector(name, value, num_joints)
+    _require_positions(name, array)
+    return array
+
+
+def _require_positions(name: str, array: np.ndarray) -> None:
+    big = np.argwhere(np.abs(array) > MAX_POSITION)
+    if big.size:
+        index = tuple(int(i) for i in big[0])
+        label = f"{name}[{']['.join(str(i) for i in index)}]"
+        raise InputError(f"{label} = {array[index]:.6g} rad is beyond the {MAX_POSITION:.0e} rad "
+                         f"(about {MAX_POSITION / (2 * np.pi):,.0f} turns) a joint position may "
+                         f"have: is it in degrees, encoder counts or another unit?")
+
+
 def parse_vector(name: str, text: str, robot: ElasticRobot) -> np.ndarray:
     """Comma-separated joint values [rad] in ``text``, one per joint of ``robot``."""
     try:
@@ -157,6 +203,7 @@ def waypoints(value: Any, num_joints: int | None = None, *, minimum: int = 2,
         joint = joint_names[j] if joint_names is not None else j + 1
         raise InputError(f"{name}[{i}][{j}] = {v} is not finite (waypoint {i + 1}, joint {joint} "
                          f"is {v}); waypoints must be finite")
+    _require_positions(name, array)
     return array
 
 
@@ -196,3 +243,138 @@ def require_sample_budget(samples: float, grid: str, remedy: str) -> None:
     if samples > MAX_SAMPLES:
         raise InputError(f"{grid} gives {samples:.3g} samples, more than the {MAX_SAMPLES:,} "
                          f"allowed: {remedy}")
+
+
+# ---------------------------------------------------------------------------------------
+# input files and the values in them
+
+
+def require_input_file(path: str | os.PathLike, kind: str) -> int:
+    """``path`` must be an existing regular file of at most MAX_INPUT_BYTES; returns its size.
+    ``kind`` names it ("trajectory", "waypoint"). Nothing is opened: a FIFO or a device is
+    refused as "not a regular file" (reading it could block or never end)."""
+    try:
+        info = os.stat(path)
+    except FileNotFoundError:
+        raise FileNotFoundError(f"{kind} file '{path}' not found") from None
+    except OSError as err:
+        raise OSError(f"{kind} file '{path}' cannot be read: {err.strerror or err}") from None
+    if stat.S_ISDIR(info.st_mode):
+        raise IsADirectoryError(f"{kind} file '{path}' is a directory")
+    if not stat.S_ISREG(info.st_mode):
+        what = ("a FIFO" if stat.S_ISFIFO(info.st_mode) else "a device" if
+                stat.S_ISCHR(info.st_mode) or stat.S_ISBLK(info.st_mode) else "a special file")
+        raise InputError(f"{kind} file '{path}' is not a regular file ({what}); give a file on disk")
+    if info.st_size > MAX_INPUT_BYTES:
+        raise InputError(f"{kind} file '{path}' has {_size(info.st_size)}, more than the "
+                         f"{_size(MAX_INPUT_BYTES)} an input file may have (MAX_INPUT_BYTES)")
+    return int(info.st_size)
+
+
+def _size(count: int) -> str:
+    for unit, scale in (("GiB", 1024**3), ("MiB", 1024**2), ("KiB", 1024)):
+        if count >= scale:
+            return f"{count / scale:.3g} {unit}"
+    return f"{count} bytes"
+
+
+def _declared(stream: IO[bytes], label: str) -> tuple[tuple[int, ...], np.dtype]:
+    """Shape and dtype an NPY header declares, read without loading the data."""
+    fmt = np.lib.format
+    try:
+        version = fmt.read_magic(stream)
+        if version == (1, 0):
+            shape, _, dtype = fmt.read_array_header_1_0(stream)
+        elif version == (2, 0):
+            shape, _, dtype = fmt.read_array_header_2_0(stream)
+        else:
+            raise ValueError(f"NPY format version {version[0]}.{version[1]} is not supported")
+    except (ValueError, OSError, EOFError, zipfile.BadZipFile, SyntaxError) as err:
+        raise InputError(f"{label}: not a readable NPY array ({err})") from None
+    return tuple(int(n) for n in shape), np.dtype(dtype)
+
+
+def _array_bytes(shape: tuple[int, ...], dtype: np.dtype) -> int:
+    count = 1
+    for n in shape:
+        count *= n
+    return count * dtype.itemsize
+
+
+def require_array_budget(path: str | os.PathLike) -> None:
+    """Read the headers of an NPZ archive's (or an NPY file's) arrays, without loading them:
+    arrays of Python objects are refused, and so are declared sizes whose sum exceeds
+    MAX_INPUT_BYTES (a huge header, a compressed bomb), naming the array and its size."""
+    total, members = 0, []
+    try:
+        if zipfile.is_zipfile(path):
+            with zipfile.ZipFile(path) as archive:
+                for info in archive.infolist():
+                    key = info.filename[:-4] if info.filename.endswith(".npy") else info.filename
+                    if not info.filename.endswith(".npy"):  # np.load would read it as bytes
+                        members.append((key, None, None, info.file_size))
+                        continue
+                    with archive.open(info) as stream:
+                        shape, dtype = _declared(stream, f"{path}: array '{key}'")
+                    members.append((key, shape, dtype, _array_bytes(shape, dtype)))
+        else:
+            with open(path, "rb") as stream:
+                shape, dtype = _declared(stream, str(path))
+            members.append(("the array", shape, dtype, _array_bytes(shape, dtype)))
+    except (OSError, zipfile.BadZipFile, zipfile.LargeZipFile, EOFError, ValueError) as err:
+        raise InputError(f"{path}: not a readable NPZ/NPY file ({err})") from None
+    for key, shape, dtype, size in members:
+        if dtype is not None and dtype.hasobject:
+            raise InputError(f"{path}: array '{key}' holds Python objects; arrays must be numbers "
+                             f"(joint_names: strings)")
+        total += size
+        if total > MAX_INPUT_BYTES:
+            declared = f"shape {shape} of {dtype}, " if shape is not None else ""
+            raise InputError(f"{path}: array '{key}' declares {declared}{_size(size)}; the arrays "
+                             f"of an input file may hold at most {_size(MAX_INPUT_BYTES)} "
+                             f"(MAX_INPUT_BYTES): not loaded")
+
+
+def sample_times(t: np.ndarray) -> None:
+    """Time stamps t (T,) [s] of a file, finite and increasing: |t| <= MAX_TIME, stored to
+    TIME_PRECISION of the smallest step, median step below MAX_SAMPLE_STEP (else the message
+    names the value and what to change)."""
+    big = np.flatnonzero(np.abs(t) > MAX_TIME)
+    if big.size:
+        k = int(big[0])
+        raise InputError(f"t[{k}] = {t[k]:.6g} s: time stamps beyond {MAX_TIME:.0e} s (116 days) "
+                         f"are refused; give t in seconds, relative to the start of the motion")
+    if len(t) < 2:
+        return
+    step = np.diff(t)
+    rounding = float(np.spacing(np.max(np.abs(t))))
+    if rounding > TIME_PRECISION * step.min():
+        raise InputError(
+            f"time stamps up to {np.max(np.abs(t)):.9g} s are stored to {rounding:.2g} s, "
+            f"{rounding / step.min():.2g} of the smallest step {step.min():.3g} s (at most "
+            f"{TIME_PRECISION:g} allowed): the rounding enters every derivative; give t relative "
+            f"to the first sample")
+    median = float(np.median(step))
+    if median >= MAX_SAMPLE_STEP:
+        raise InputError(
+            f"t advances by {median:g} per sample (median step, from t = {t[0]:.9g}): samples "
+            f"{MAX_SAMPLE_STEP:g} s or more apart cannot resolve elastic motor torques; if t is "
+            f"in milliseconds, divide it by 1000 (t must be in seconds)")
+
+
+def sample_values(t: np.ndarray, qd: np.ndarray, labels: Sequence[Sequence[str]]) -> None:
+    """Finite file samples qd (T, G+1, N): |q| <= MAX_POSITION [rad] and |q^(k)| <=
+    MAX_DERIVATIVE [rad/s^k]; ``labels[k][j]`` names order k of joint j in the message."""
+    bound = np.r_[MAX_POSITION, np.full(qd.shape[1] - 1, MAX_DERIVATIVE)][None, :, None]
+    big = np.argwhere(np.abs(qd) > bound)
+    if not big.size:
+        return
+    k, d, j = (int(i) for i in big[0])
+    unit = "rad" if d == 0 else "rad/s" if d == 1 else f"rad/s^{d}"
+    sample = f"{labels[d][j]} is {qd[k, d, j]:.6g} {unit} at sample {k} (t = {t[k]:g} s)"
+    if d == 0:
+        raise InputError(f"{sample}: beyond the {MAX_POSITION:.0e} rad (about "
+                         f"{MAX_POSITION / (2 * np.pi):,.0f} turns) a joint position may have; is "
+                         f"it in degrees, encoder counts or another unit, or corrupt?")
+    raise InputError(f"{sample}: beyond {MAX_DERIVATIVE:.0e}, where the inverse dynamics would "
+                     f"overflow double precision; is the column in the right unit, or corrupt?")

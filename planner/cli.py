@@ -17,6 +17,7 @@ import numpy as np
 from dynamics.errors import InfeasibleError, InputError, SearchError
 
 from ._validate import MAX_SAMPLES, max_rate, parse_number, parse_vector, require_sample_budget
+from .io.outputs import Outputs, check_outputs, file_inputs, refuse_inputs
 
 if TYPE_CHECKING:
     from dynamics.robot import ElasticRobot
@@ -323,38 +324,61 @@ def _infeasible(args: argparse.Namespace, robot: ElasticRobot, err: InfeasibleEr
     return 1
 
 
+def _inputs(args: argparse.Namespace) -> dict[str, str]:
+    """The run's input files known from its arguments (the robot's files follow its loading)."""
+    found = {"trajectory file": getattr(args, "trajectory", None),
+             "waypoint file": getattr(args, "waypoints", None)}
+    if Path(args.robot).suffix.lower() in (".yaml", ".yml") or Path(args.robot).exists():
+        found["robot file"] = args.robot
+    return {label: path for label, path in found.items() if path}
+
+
+def _write(staged: Outputs, what: str, path: str, writer: Callable[[Path], Any]) -> None:
+    """``writer(staged file)`` for output ``path``; a failure names ``path`` (bad input)."""
+    with _input(f"{what} {path}"):
+        staged.write(path, what, writer)
+
+
 def run(args: argparse.Namespace) -> int:
-    """Carry out parsed arguments; returns the exit status (raises InputError on bad input)."""
+    """Carry out parsed arguments; returns the exit status (raises InputError on bad input).
+
+    The outputs are one transaction: validated before any work (check_outputs), each written
+    to a staged file beside its target, all renamed into place only once every one is
+    complete; a run that fails leaves no output and every existing file as it was."""
     outputs = (("--export", args.export, (".csv", ".npz")), ("--plot", args.plot, (".png",)),
                ("--html", args.html, (".html", ".htm")))
-    for option, name, suffixes in outputs:
-        if name and Path(name).suffix.lower() not in suffixes:
-            raise InputError(f"{option} file '{name}' must end in {' or '.join(suffixes)}")
+    with _input("the output paths"):  # all of them, before any work
+        check_outputs(outputs, _inputs(args))
     lib = _library()
     with _input(f"robot {args.robot}"):
         robot = load_robot(args.robot, lib)
         if args.payload:
             robot = robot.with_payload(args.payload[0], com=args.payload[1])
+    for option, name, _ in outputs:
+        if name:
+            refuse_inputs(name, file_inputs(robot), option)
     try:
         trajectory, report, extra = (_check if args.command == "check" else _plan)(args, robot, lib)
     except InfeasibleError as err:
         return _infeasible(args, robot, err)
     except SearchError as err:  # the tolerance cannot be reached
         raise InputError(_one_line(err)) from err
-    if args.export:
-        with _input(f"--export {args.export}"):  # reuses the report's arrays where it can
-            lib.export_feedforward(args.export, robot, trajectory, rate=args.rate, tail=report.tail,
-                                   report=report)
-        report.notes.append(f"feed-forward written to {args.export} at {args.rate:g} Hz "
-                            f"(t = k / {args.rate:g} s)")
-    if args.plot:
-        with _input(f"--plot {args.plot}"):
-            lib.plot_report(report, args.plot)
-        report.notes.append(f"plot written to {args.plot}")
-    if args.html:
-        with _input(f"--html {args.html}"):
-            lib.write_motion_page(args.html, robot, report)
-        report.notes.append(f"motion page written to {args.html}")
+    written = []
+    with Outputs() as staged:
+        if args.export:  # reuses the report's arrays where it can
+            _write(staged, "--export", args.export, lambda path: lib.export_feedforward(
+                path, robot, trajectory, rate=args.rate, tail=report.tail, report=report))
+            written.append(f"feed-forward written to {args.export} at {args.rate:g} Hz "
+                           f"(t = k / {args.rate:g} s)")
+        if args.plot:
+            _write(staged, "--plot", args.plot, lambda path: lib.plot_report(report, path))
+            written.append(f"plot written to {args.plot}")
+        if args.html:
+            _write(staged, "--html", args.html, lambda path: lib.write_motion_page(path, robot, report))
+            written.append(f"motion page written to {args.html}")
+        with _input("the outputs"):
+            staged.commit()
+    report.notes.extend(written)
     if args.json:
         print(json.dumps({**report.to_dict(), **extra, "error": None}, indent=2))
     else:

@@ -13,9 +13,7 @@ from __future__ import annotations
 import html
 import json
 import logging
-import os
 import tempfile
-import uuid
 import xml.etree.ElementTree as ET
 from contextlib import contextmanager
 from pathlib import Path
@@ -29,6 +27,7 @@ from pydrake.multibody.tree import BodyIndex
 from pydrake.systems.framework import DiagramBuilder
 
 from ._validate import InputError, positive_number
+from .io import outputs
 from .limits.ranges import QUANTITIES, admissible_ranges
 from .limits.report import LimitReport
 
@@ -76,6 +75,8 @@ def write_motion_page(path: str | Path, robot: Any, report: LimitReport, *,
         raise InputError(f"motion page file '{path}' must end in .html or .htm")
     if not path.parent.is_dir():
         raise FileNotFoundError(f"motion page file '{path}': directory '{path.parent}' does not exist")
+    outputs.check_output(path, "motion page file")
+    outputs.refuse_inputs(path, outputs.file_inputs(robot), "motion page file")
     _require_report(robot, report)
     frame_rate = positive_number("frame_rate", frame_rate, "frames/s")
     end = float(report.t[-1])
@@ -421,12 +422,5 @@ def _require_report(robot: Any, report: Any) -> None:
 
 def _write_atomically(path: Path, text: str) -> None:
     """Write ``text`` to a new file beside ``path`` and rename it to ``path``."""
-    partial = path.with_name(f".{path.name}.{uuid.uuid4().hex[:12]}.partial")
-    descriptor = os.open(partial, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)  # umask applies
-    try:
-        with os.fdopen(descriptor, "w", encoding="utf-8") as stream:
-            stream.write(text)
-        os.replace(partial, path)
-    except BaseException:
-        partial.unlink(missing_ok=True)
-        raise
+    with outputs.atomic_file(path, "w", what="motion page file", encoding="utf-8") as stream:
+        stream.write(text)

@@ -14,6 +14,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from ._validate import InputError
+from .io import outputs
 from .limits.peaks import violation_intervals
 from .limits.report import LimitReport
 
@@ -112,6 +113,9 @@ def _require_png(path: str | Path) -> None:
 
 
 def _save(fig: Figure, path: str | Path) -> Path:
+    """Save as PNG; the file appears only when complete (``planner.io.outputs``)."""
     path = Path(path)
-    fig.savefig(path, dpi=DPI)
+    outputs.check_output(path, "plot file")
+    with outputs.atomic_file(path, "wb", what="plot file") as stream:
+        fig.savefig(stream, dpi=DPI, format="png")
     return path

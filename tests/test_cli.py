@@ -338,7 +338,7 @@ def test_malformed_npz(run, tmp_path):
     (["check", ".", "--robot", "planar2"], ["directory"]),
     (["check", "slow.csv", "--robot", "nothere.yaml"], ["not found"]),
     (["check", "slow.csv", "--robot", "planar2", "--export", "x.txt"], ["--export"]),
-    (["check", "slow.csv", "--robot", "planar2", "--export", "nodir/x.csv"], ["cannot write export file", "nodir"]),
+    (["check", "slow.csv", "--robot", "planar2", "--export", "nodir/x.csv"], ["--export", "nodir", "does not exist"]),
     (["plan", "--robot", "planar2", "--goal", "1,2,3"], ["--goal", "2 joints"]),
     (["plan", "--robot", "planar2", "--goal", "1,a"], ["--goal"]),
     (["plan", "--robot", "planar2", "--goal", "1,1", "--order", "3"], ["--order", ">= 7"]),

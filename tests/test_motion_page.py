@@ -17,6 +17,7 @@ import dynamics
 import models
 import planner
 from planner import motion_page
+from planner.io import outputs
 from planner.motion_page import frame_positions, frame_times, write_motion_page
 
 from . import browser
@@ -235,7 +236,7 @@ def test_the_file_appears_only_when_complete(robot, report, tmp_path, monkeypatc
     def interrupted(*_):
         raise OSError("interrupted")
 
-    monkeypatch.setattr(motion_page.os, "replace", interrupted)  # the written file is not renamed
+    monkeypatch.setattr(outputs.os, "replace", interrupted)  # the written file is not renamed
     with pytest.raises(OSError, match="interrupted"):
         write_motion_page(path, robot, report)
     assert path.read_text() == "old" and [p.name for p in tmp_path.iterdir()] == ["motion.html"]

@@ -7,6 +7,7 @@ given. When a limit report of the same trajectory already holds the elastic mode
 export time -- its check grid has a point within 1e-9 of a step of each t_k, e.g. a file
 checked and exported at the same rate -- its arrays are reused and no dynamics runs (the
 values are those at the grid points, which differ from k / rate by rounding, < 1e-12 s).
+The file is written atomically (:mod:`planner.io.outputs`): complete or not at all.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .._validate import InputError
+from . import outputs
 from ..limits.evaluation import evaluate
 from ..limits.report import LimitReport
 from ..trajectories.base import default_tail, rate_grid
@@ -69,22 +71,23 @@ def export_feedforward(path: str | Path, robot: ElasticRobot, trajectory: Any, r
                        tail: float | None = None, *,
                        report: LimitReport | None = None) -> dict[str, np.ndarray]:
     """Write the feed-forward of ``trajectory`` (:func:`feedforward`) to exactly ``path``
-    (.csv or .npz); returns the arrays written."""
+    (.csv or .npz); returns the arrays written. The file appears only when complete
+    (:func:`planner.io.outputs.atomic_file`); a path that is the trajectory's file or the
+    robot's YAML or description is refused (InputError)."""
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix not in (".csv", ".npz"):
         raise InputError(f"export file '{path}' must end in .csv or .npz")
+    outputs.check_output(path, "export file")
+    outputs.refuse_inputs(path, outputs.file_inputs(robot, trajectory), "export file")
     data = feedforward(robot, trajectory, rate, tail, report=report)
     joints = list(robot.joint_names)
-    try:
-        if suffix == ".npz":
-            with path.open("wb") as f:  # a file object: np.savez adds no '.npz' to the name
-                np.savez(f, **data, joint_names=np.array(joints))
-        else:
-            header = ["t"] + [f"{name}_{j}" for name in FEEDFORWARD for j in joints]
-            table = np.column_stack([data["t"]] + [data[name] for name in FEEDFORWARD])
-            with path.open("w", newline="", encoding="utf-8") as f:
-                np.savetxt(f, table, delimiter=",", header=",".join(header), comments="", fmt="%.17g")
-    except OSError as err:
-        raise OSError(f"cannot write export file '{path}': {err.strerror or err}") from None
+    if suffix == ".npz":  # a file object: np.savez adds no '.npz' to the name
+        with outputs.atomic_file(path, "wb", what="export file") as f:
+            np.savez(f, **data, joint_names=np.array(joints))
+    else:
+        header = ["t"] + [f"{name}_{j}" for name in FEEDFORWARD for j in joints]
+        table = np.column_stack([data["t"]] + [data[name] for name in FEEDFORWARD])
+        with outputs.atomic_file(path, "w", what="export file", encoding="utf-8", newline="") as f:
+            np.savetxt(f, table, delimiter=",", header=",".join(header), comments="", fmt="%.17g")
     return data

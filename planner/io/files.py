@@ -172,6 +172,7 @@ def _read_csv(path: Path, robot_name: str, joints: list[str]):
 
 
 def _npz_arrays(path: Path) -> dict[str, np.ndarray]:
+    _validate.require_array_budget(path)  # the headers' declared sizes, before loading
     try:
         archive = np.load(path, allow_pickle=False)
     except (ValueError, OSError, EOFError, zipfile.BadZipFile) as err:
@@ -261,10 +262,7 @@ def _read_npz(path: Path, robot_name: str, joints: list[str]):
 
 
 def _require_file(path: Path, kind: str) -> None:
-    if path.is_dir():
-        raise IsADirectoryError(f"{kind} file '{path}' is a directory")
-    if not path.is_file():
-        raise FileNotFoundError(f"{kind} file '{path}' not found")
+    _validate.require_input_file(path, kind)  # a regular file within the input budget
 
 
 def _listing(names: list[str], shown: int = 8) -> str:
@@ -302,6 +300,7 @@ def read_joint_vectors(path: str | Path, joints: int | Sequence[str]) -> np.ndar
     names = None if isinstance(joints, (int, np.integer)) else list(joints)
     n = len(names) if names is not None else int(joints)
     if path.suffix.lower() == ".npy":
+        _validate.require_array_budget(path)
         try:
             w = np.load(path, allow_pickle=False)
         except (ValueError, OSError, EOFError) as err:

@@ -35,6 +35,7 @@ from scipy.interpolate import make_interp_spline
 
 from dynamics import taylor
 
+from .. import _validate
 from .._validate import InputError
 from .base import Trajectory
 from .pieces import PolynomialPieces
@@ -317,3 +318,5 @@ def _validate_samples(t: np.ndarray, qd: np.ndarray, joints: list[str], labels) 
     if np.any(step <= 0):
         k = int(np.flatnonzero(step <= 0)[0])
         raise InputError(f"t must increase strictly: t[{k}] = {t[k]:g} s, t[{k + 1}] = {t[k + 1]:g} s")
+    _validate.sample_times(t)  # magnitude, rounding and units of t; magnitudes of the values
+    _validate.sample_values(t, qd, labels)
