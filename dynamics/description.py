@@ -132,7 +132,9 @@ def load_description(description: Path, gravity: np.ndarray, *, damping: dict[st
     """Parse the description into a new plant (not finalized): transmissions read and
     neutralised, joints checked, ``damping`` {joint: d} set on the joints it names, a root link
     left floating welded to the world, ``payloads`` welded to their frames, gravity set."""
-    if not description.is_file():
+    if not description.is_file():  # a FIFO or a device could block or never end: not read
+        if description.exists():
+            raise InputError(f"robot description '{description}' is not a regular file")
         raise FileNotFoundError(f"robot description '{description}' not found")
     if description.suffix.lower() not in (".urdf", ".sdf"):
         raise InputError(f"robot description '{description}' must be a .urdf or .sdf file")

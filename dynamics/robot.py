@@ -56,7 +56,9 @@ def _vector3(where: str, key: str, value) -> np.ndarray:
 
 
 def _read_yaml(path: Path) -> dict:
-    if not path.is_file():
+    if not path.is_file():  # a FIFO or a device could block or never end: not read
+        if path.exists():
+            raise InputError(f"robot file '{path}' is not a regular file; give a file on disk")
         raise FileNotFoundError(f"robot file '{path}' not found")
     try:
         data = yaml.safe_load(path.read_text())

@@ -308,7 +308,10 @@ def _plan(args: argparse.Namespace, robot: ElasticRobot, lib: SimpleNamespace) -
                           progress=not args.quiet)
     result.report.notes.append(
         f"plan: {result.method}, shortest feasible duration {result.duration:.4f} s "
-        f"(to {100 * args.tolerance:g} %), {result.evaluations} inverse-dynamics evaluations")
+        f"(to {100 * args.tolerance:g} %), {result.evaluations} inverse-dynamics evaluations"
+        if result.duration > 0 else
+        f"plan: the goal is the start: the robot holds still there (duration 0); checked at rest "
+        f"over the {result.report.tail:g} s tail (gravity), which --export writes")
     return result.trajectory, result.report, {"trajectory": None, "plan": result.to_dict()}
 
 

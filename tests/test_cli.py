@@ -155,8 +155,9 @@ def test_internal_errors_exit_3_not_bad_input(run, files, monkeypatch):
 
 def test_requests_the_library_refuses_are_bad_input(run):
     """The planner's own validation (planner.InputError) is exit 2, not an internal error."""
-    assert_bad_input(run("plan", "--robot", "planar2", "--goal", "0,0"), ["the goal equals the start"])
-    assert_bad_input(run("plan", "--robot", "planar2", "--goal", "1,1", "--start", "1,1"), ["goal equals"])
+    assert_bad_input(run("plan", "--robot", "planar2", "--goal", "1,1", "--order", "201"),
+                     ["order must be at most 200"])
+    assert_bad_input(run("plan", "--robot", "planar2", "--goal", "2e5,1"), ["goal[0] = 200000 rad is beyond"])
 
 
 @pytest.mark.slow

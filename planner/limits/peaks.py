@@ -53,7 +53,7 @@ def window_values(local: dict[str, np.ndarray], ranges: list[AdmissibleRange], w
         if not rho.size:
             rho, value = np.empty((w, x.shape[1])), np.empty((w, x.shape[1]))
         value[mine] = x
-        rho[mine] = np.abs(x - r.centre[joint, None]) / r.half[joint, None]
+        rho[mine] = r.utilization(x, joint)
     return rho, value
 
 

@@ -9,6 +9,11 @@ the distance from the centre c of the admissible range in units of its half widt
 [rad/s], |u| <= u_max [Nm], |q - theta/N| <= delta_max [rad]; c, h from
 [joint_lower, joint_upper] [rad] for q). A quantity passes when max_t rho <= 1 - margin (joint
 ranges are hard geometric limits and take no margin).
+
+Joint positions within POSITION_ROUNDING of the range's width (at least 1e-12 rad) beyond a bound
+count as at the bound (rho = 1): a motion to a goal exactly at a joint limit overshoots it by
+rounding only (smoothing a Ruckig profile: measured at most 3.3e-13 rad for moves across the
+whole range of the bundled robots), which is no violation; 1e-9 rad beyond still is.
 """
 
 from __future__ import annotations
@@ -23,7 +28,11 @@ from .._validate import margin_fraction
 if TYPE_CHECKING:
     from dynamics.robot import ElasticRobot
 
-__all__ = ["LIMIT_ATTRIBUTE", "QUANTITIES", "AdmissibleRange", "admissible_ranges"]
+__all__ = ["LIMIT_ATTRIBUTE", "POSITION_ROUNDING", "QUANTITIES", "AdmissibleRange",
+           "admissible_ranges"]
+
+#: joint positions this fraction of the range's width (at least 1 rad) beyond a bound are rounding
+POSITION_ROUNDING = 1e-12
 
 #: quantity -> (unit, label); the order is the order of the report
 QUANTITIES: dict[str, tuple[str, str]] = {
@@ -45,16 +54,24 @@ LIMIT_ATTRIBUTE = {
 @dataclass(frozen=True)
 class AdmissibleRange:
     """Admissible range of one quantity for all joints: centre c, half width h (N,) in the
-    quantity's unit, and the allowed utilisation 1 - margin (1 for positions)."""
+    quantity's unit, the allowed utilisation 1 - margin (1 for positions), and the rounding
+    (N,) beyond h that still counts as at the bound (0 but for positions)."""
 
     quantity: str
     centre: np.ndarray
     half: np.ndarray
     allowed: float
+    rounding: np.ndarray | float = 0.0
 
-    def utilization(self, x: np.ndarray) -> np.ndarray:
-        """rho = |x - c| / h for values x (..., N)."""
-        return np.abs(x - self.centre) / self.half
+    def utilization(self, x: np.ndarray, joints: np.ndarray | None = None) -> np.ndarray:
+        """rho = |x - c| / h for values x (..., N), or x (M, P) of the joints (M,); 1 where
+        |x - c| exceeds h by no more than the rounding."""
+        centre, half, rounding = self.centre, self.half, np.broadcast_to(self.rounding, self.half.shape)
+        if joints is not None:
+            centre, half, rounding = centre[joints, None], half[joints, None], rounding[joints, None]
+        distance = np.abs(x - centre)
+        rho = distance / half
+        return np.where((distance > half) & (distance <= half + rounding), 1.0, rho)
 
     def limit(self, joint: int, value: float) -> float:
         """The nominal limit of ``joint`` on the side of ``value`` (a magnitude, or for
@@ -79,5 +96,6 @@ def admissible_ranges(robot: ElasticRobot, margin: float = 0.0) -> list[Admissib
     bounded = np.isfinite(lower) & np.isfinite(upper) & (upper > lower)
     centre = np.where(bounded, 0.5 * (lower + upper), 0.0)
     half = np.where(bounded, 0.5 * (upper - lower), np.inf)
-    ranges.append(AdmissibleRange("position", centre, half, 1.0))
+    rounding = np.where(bounded, POSITION_ROUNDING * np.maximum(upper - lower, 1.0), 0.0)
+    ranges.append(AdmissibleRange("position", centre, half, 1.0, rounding))
     return ranges

@@ -13,9 +13,11 @@ from dynamics.errors import InfeasibleError
 
 from .. import _validate
 from .._validate import InputError
-from ..limits.check import check_at_rest
+from ..limits.check import check_at_rest, check_limits
+from ..limits.ranges import QUANTITIES, admissible_ranges
+from ..trajectories.base import Hold
 from .families import (filtered_step_family, link_side_limits, ruckig_family, toppra_family)
-from .search import Plan, explain, search, search_options
+from .search import Candidate, Plan, explain, search, search_options
 
 if TYPE_CHECKING:
     from dynamics.robot import ElasticRobot
@@ -42,6 +44,11 @@ def plan(robot: ElasticRobot, goal: Any = None, start: Any = None, method: str =
     ``rate`` [Hz] is the check grid (never below 1 kHz, see ``check_limits``).
     Raises :class:`InfeasibleError` when no duration is feasible, :class:`InputError` on bad
     input and :class:`SearchError` if the search cannot reach the tolerance.
+
+    A goal equal to the start (within 1e-12 rad, no waypoint between) is the zero-length
+    plan, for every method: ``plan.trajectory`` is a :class:`Hold` of duration 0, its report
+    the static torques at rest over HOLD_TAIL (0.1 s), ``plan.parameters`` {"duration": 0.0},
+    one evaluation; InfeasibleError if holding the robot there exceeds a limit.
     """
     _validate.require_robot(robot)
     if not isinstance(method, str) or method not in METHODS:
@@ -67,6 +74,8 @@ def plan(robot: ElasticRobot, goal: Any = None, start: Any = None, method: str =
     path = _path(robot.num_joints, goal, start, waypoints, method)
     for label, q in (("start", path[0]), ("goal", path[-1])):
         _require_in_range(robot, label, q)
+    if len(path) == 1:  # the goal is the start
+        return _hold(robot, method, path[0], margin, rate)
     for m, q in enumerate(path[1:-1]):
         _require_in_range(robot, f"waypoint {m + 1}", q)
     base = link_side_limits(robot, path)
@@ -84,9 +93,11 @@ def plan(robot: ElasticRobot, goal: Any = None, start: Any = None, method: str =
 
 
 def _require_in_range(robot: ElasticRobot, label: str, q: np.ndarray) -> None:
-    """A point of the path must lie in the joint ranges: else no duration helps."""
+    """A point of the path must lie in the joint ranges (the check's admissible range, which
+    tolerates rounding at a bound): else no duration helps."""
     lower, upper = np.asarray(robot.joint_lower), np.asarray(robot.joint_upper)
-    for j in np.flatnonzero((q < lower) | (q > upper)):
+    positions = next(r for r in admissible_ranges(robot) if r.quantity == "position")
+    for j in np.flatnonzero(positions.utilization(q) > positions.allowed):
         raise InfeasibleError(
             f"{label}: joint {robot.joint_names[j]} = {q[j]:.6g} rad is outside its range "
             f"[{lower[j]:.6g}, {upper[j]:.6g}] rad")
@@ -94,17 +105,32 @@ def _require_in_range(robot: ElasticRobot, label: str, q: np.ndarray) -> None:
 
 def _path(n: int, goal: Any, start: Any, waypoints: Any, method: str) -> np.ndarray:
     """Start, waypoints and goal as one (M, N) array [rad], validated, repeats removed."""
-    start = np.zeros(n) if start is None else _validate.joint_vector("start", start, n)
+    start = np.zeros(n) if start is None else _validate.joint_positions("start", start, n)
     rows = [start]
     if waypoints is not None:
         if method != "toppra":
             raise InputError(f"waypoints need method 'toppra', not {method!r}")
         rows += list(_validate.waypoints(waypoints, n, minimum=1))
     if goal is not None:
-        rows.append(_validate.joint_vector("goal", goal, n))
+        rows.append(_validate.joint_positions("goal", goal, n))
     elif waypoints is None:
         raise InputError("a goal is required (or waypoints, whose last row is the goal)")
     path = [rows[0]] + [r for prev, r in zip(rows, rows[1:]) if not np.allclose(r, prev, atol=1e-12)]
-    if len(path) < 2:
-        raise InputError("the goal equals the start: there is nothing to plan")
-    return np.array(path)
+    return np.array(path)  # one row: the goal is the start (within 1e-12 rad)
+
+
+def _hold(robot: ElasticRobot, method: str, q: np.ndarray, margin: float, rate: float) -> Plan:
+    """The zero-length plan: hold q (duration 0), checked at rest over HOLD_TAIL (gravity);
+    InfeasibleError if holding it exceeds a limit."""
+    hold = Hold(q)
+    report = check_limits(robot, hold, margin=margin, rate=rate)
+    if not report.feasible:
+        check = report.worst
+        raise InfeasibleError(
+            f"no motion is feasible: the goal is the start, and holding the robot there needs "
+            f"{QUANTITIES[check.quantity][1]} {abs(check.peak):.6g} {check.unit} at joint "
+            f"{check.joint} (gravity), limit {check.limit:.6g} {check.unit}"
+            + (f", {check.allowed_percent:.3g} % of it allowed" if report.margin else ""), report)
+    worst = max((c for c in report.checks if c.quantity != "position"), key=lambda c: c.utilization)
+    cand = Candidate(0.0, 0.0, worst.utilization, f"{worst.joint} {QUANTITIES[worst.quantity][1]}")
+    return Plan(method, hold, report, {"duration": 0.0}, 1, report.samples, [cand])

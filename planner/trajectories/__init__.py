@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING
 from .._lazy import lazy_namespace
 
 if TYPE_CHECKING:
-    from .base import Trajectory, default_tail, rate_grid, uniform_grid
+    from .base import Hold, Trajectory, default_tail, rate_grid, uniform_grid
     from .filtered_step import FilteredStep
     from .pieces import PiecewiseTrajectory, PolynomialPieces, merge_breakpoints
     from .ruckig_profile import RuckigTrajectory, ruckig_trajectory
@@ -19,7 +19,8 @@ if TYPE_CHECKING:
     from .waypoint_path import WaypointPath
 
 _EXPORTS = {
-    "Trajectory": "base", "default_tail": "base", "rate_grid": "base", "uniform_grid": "base",
+    "Hold": "base", "Trajectory": "base", "default_tail": "base", "rate_grid": "base",
+    "uniform_grid": "base",
     "FilteredStep": "filtered_step",
     "PiecewiseTrajectory": "pieces", "PolynomialPieces": "pieces", "merge_breakpoints": "pieces",
     "RuckigTrajectory": "ruckig_profile", "ruckig_trajectory": "ruckig_profile",

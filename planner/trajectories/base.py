@@ -28,11 +28,14 @@ from .._validate import InputError
 if TYPE_CHECKING:
     from dynamics.robot import ElasticRobot
 
-__all__ = ["DEFAULT_TAIL", "Trajectory", "default_tail", "link_velocity_limit", "rate_grid",
-           "uniform_grid"]
+__all__ = ["DEFAULT_TAIL", "HOLD_TAIL", "Hold", "Trajectory", "default_tail", "link_velocity_limit",
+           "rate_grid", "uniform_grid"]
 
 #: Time evaluated after a trajectory's end by default, as a fraction of its duration.
 DEFAULT_TAIL = 0.2
+#: The default tail [s] of a trajectory of duration 0 (a :class:`Hold`): 0.1 s at rest, so that
+#: its check sees the static torques on a grid (101 samples at 1 kHz) and its export holds them.
+HOLD_TAIL = 0.1
 
 
 class Trajectory(ABC):
@@ -50,8 +53,8 @@ class Trajectory(ABC):
     smoothness: int
 
     def __init__(self, q_start: Any, q_goal: Any, duration: float, smoothness: int) -> None:
-        self.q_start = _validate.joint_vector("q_start", q_start)
-        self.q_goal = _validate.joint_vector("q_goal", q_goal, self.q_start.size)
+        self.q_start = _validate.joint_positions("q_start", q_start)
+        self.q_goal = _validate.joint_positions("q_goal", q_goal, self.q_start.size)
         self.duration = float(duration)
         self.smoothness = int(smoothness)
 
@@ -66,8 +69,9 @@ class Trajectory(ABC):
 
     @property
     def default_tail(self) -> float:
-        """Time [s] a limit check evaluates after ``duration`` by default."""
-        return DEFAULT_TAIL * self.duration
+        """Time [s] a limit check evaluates after ``duration`` by default (HOLD_TAIL for
+        duration 0)."""
+        return DEFAULT_TAIL * self.duration if self.duration > 0 else HOLD_TAIL
 
     def derivatives(self, t: Any, order: int, *, side: str = "right") -> np.ndarray:
         """Exact derivatives q^(k)(t), k = 0..order [rad/s^k].
@@ -120,7 +124,24 @@ def default_tail(trajectory: Any) -> float:
     """The tail [s] a check evaluates after ``trajectory.duration``: its ``default_tail``, or
     DEFAULT_TAIL of the duration for objects that do not declare one."""
     tail = getattr(trajectory, "default_tail", None)
-    return DEFAULT_TAIL * float(trajectory.duration) if tail is None else float(tail)
+    if tail is None:
+        duration = float(trajectory.duration)
+        return DEFAULT_TAIL * duration if duration > 0 else HOLD_TAIL
+    return float(tail)
+
+
+class Hold(Trajectory):
+    """Holding the joints still at ``q`` (N,) [rad]: the motion of duration 0 (``q_start`` =
+    ``q_goal`` = q, every derivative 0, any order). What ``plan`` returns when the goal is
+    the start; its check covers HOLD_TAIL at rest (the static torques of gravity)."""
+
+    def __init__(self, q: Any) -> None:
+        super().__init__(q, q, 0.0, np.iinfo(np.int32).max)
+
+    def _evaluate(self, t: np.ndarray, order: int, side: str) -> np.ndarray:
+        out = np.zeros((t.size, order + 1, self.num_joints))
+        out[:, 0] = self.q_start  # only t = 0 from the left: the rest masks cover the others
+        return out
 
 
 def _grid_rate(span: float, rate: float, name: str) -> float:

@@ -16,7 +16,17 @@ L_k^(-p)(x) = (-x)^p (k-p)!/k! L_{k-p}^(p)(x), so that
 Both forms are evaluated by the three-term recurrence in the degree with a
 nonnegative parameter (stable; the alternating sum would cancel
 catastrophically for m, n ~ 25). y^(m)(0) = 0 for m < n, y^(n)(0+) = w^n:
-the smoothness is n.
+the smoothness is n. The factor w^m is taken into the exponent where it
+alone would overflow, so y^(m)(0) stays exactly 0 for m < n at any order.
+
+Orders up to MAX_ORDER (200) are supported: measured against exact rational
+Leibniz sums at x = w t from 0 to 1.3 times the settling point, every
+derivative m <= n is within 4e-13 of its peak for n <= 200 (3e-12 up to n =
+500; the limit is the cost, one recurrence step per degree, not the
+accuracy). Since |y^(m)| <= w^m (the dimensionless derivatives peak at 1,
+m = n, t = 0), a step whose n-th derivative w^n |q_goal - q_start| would
+exceed MAX_VALUE (1e300) is refused: a shorter duration or a higher order
+than double precision can represent.
 """
 
 from __future__ import annotations
@@ -30,7 +40,12 @@ from .. import _validate
 from .._validate import InputError
 from .base import Trajectory
 
-__all__ = ["FilteredStep", "filtered_step", "laguerre", "step_response"]
+__all__ = ["MAX_ORDER", "MAX_VALUE", "FilteredStep", "filtered_step", "laguerre", "step_response"]
+
+#: the highest filter order (the closed forms are verified to it against exact rationals)
+MAX_ORDER = 200
+#: the largest derivative value a filtered step may reach [rad/s^n] (double precision: 1.8e308)
+MAX_VALUE = 1e300
 
 
 def laguerre(degree: Any, alpha: Any, x: Any) -> np.ndarray:
@@ -67,8 +82,11 @@ def step_response(t: Any, order: int, max_derivative: int, bandwidth: float) -> 
         log_scale = np.where(low, log_x + gammaln(m) - gammaln(n), 0.0) - x
         sign = np.where(low, 1.0, (-1.0) ** (m - n))
         poly = np.where(low, laguerre(m - 1, n - m, x), laguerre(n - 1, m - n, x))
-        values = sign * poly * np.exp(log_scale)
-    out[:, 1:] = np.where(np.isfinite(values), values, 0.0) * bandwidth ** m
+        power = np.power(float(bandwidth), m)  # w^m, or in the exponent where it overflows
+        scale = np.where(np.isfinite(power), np.exp(log_scale) * power,
+                         np.exp(log_scale + m * np.log(bandwidth)))
+        values = sign * poly * scale
+    out[:, 1:] = np.where(np.isfinite(values), values, 0.0)  # far past settling: 0 * overflow
     return out
 
 
@@ -110,9 +128,14 @@ def filtered_step(q_start: Any, q_goal: Any, order: int = 16, duration: float | 
 
     Give exactly one of ``duration`` [s] (settling time to ``tolerance`` of
     the step: w = gammainccinv(order, tolerance) / duration) or
-    ``bandwidth`` w [rad/s]. The smoothness is ``order``.
+    ``bandwidth`` w [rad/s]. The smoothness is ``order`` (1..MAX_ORDER = 200);
+    a step whose derivatives would overflow double precision is refused.
     """
     order = _validate.integer("order", order, 1)
+    if order > MAX_ORDER:
+        raise InputError(f"order must be at most {MAX_ORDER} (the closed forms are verified to "
+                         f"that order; elastic models need at most 2N + 3 = 27 for 12 joints), "
+                         f"got {order}")
     tolerance = _validate.positive_number("tolerance", tolerance)
     if tolerance >= 1:
         raise InputError(f"tolerance must be below 1 (a fraction of the step), got {tolerance}")
@@ -126,4 +149,13 @@ def filtered_step(q_start: Any, q_goal: Any, order: int = 16, duration: float | 
     else:
         bandwidth = _validate.positive_number("bandwidth", bandwidth)
         duration = settle / bandwidth
-    return FilteredStep(q_start, q_goal, order, bandwidth, tolerance, duration)
+    step = FilteredStep(q_start, q_goal, order, bandwidth, tolerance, duration)
+    size = max(float(np.max(np.abs(step.q_goal - step.q_start))), 1e-300)
+    log_peak = order * np.log(bandwidth) + np.log(size)  # log of w^n |step|, the largest derivative
+    if log_peak > np.log(MAX_VALUE):
+        shortest = settle / np.exp((np.log(MAX_VALUE) - np.log(size)) / order)
+        raise InputError(f"a filtered step of order {order} over {duration:.3g} s (bandwidth "
+                         f"{bandwidth:.3g} rad/s) reaches a derivative {order} of "
+                         f"1e{log_peak / np.log(10):.0f} rad/s^{order}, beyond double precision: "
+                         f"use a duration of at least {shortest:.3g} s or a lower order")
+    return step

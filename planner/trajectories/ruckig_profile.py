@@ -9,6 +9,7 @@ acceleration or jerk, and keeps the exact start and goal at rest.
 
 from __future__ import annotations
 
+import re
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -18,7 +19,7 @@ from .. import _validate
 from .._validate import InputError
 from .base import link_velocity_limit
 from .pieces import PiecewiseTrajectory, PolynomialPieces, merge_breakpoints
-from .smoothing import smooth_rest_to_rest
+from .smoothing import require_smoothness, smooth_rest_to_rest
 
 if TYPE_CHECKING:
     from dynamics.robot import ElasticRobot
@@ -114,6 +115,41 @@ def default_box_width(trajectory: ruckig.Trajectory) -> float:
     return float(min(candidates)) / BOXES_PER_PHASE
 
 
+#: Ruckig's numerical limit on a profile's duration [s] (its ErrorTrajectoryDuration, -101; not
+#: checked by Ruckig for a single joint, so checked here for every profile)
+MAX_PROFILE_DURATION = 7.6e3
+#: what each ruckig.Result error code means (ruckig/result.hpp); the Python binding cannot name
+#: -101 and -104 and raises ValueError "... is not a valid Result" for them
+RESULT_ERRORS = {
+    -1: "an unclassified error",
+    -100: "invalid input (ErrorInvalidInput)",
+    -101: "the profile would exceed its numerical duration limit (ErrorTrajectoryDuration)",
+    -102: "the positional limits are exceeded (ErrorPositionalLimits)",
+    -104: "a zero limit conflicts with the motion (ErrorZeroLimits)",
+    -110: "the time-optimal profile of a joint cannot be computed (ErrorExecutionTimeCalculation)",
+    -111: "the joints cannot be synchronized (ErrorSynchronizationCalculation)",
+}
+
+
+def _failure(code: int, q_start: np.ndarray, q_goal: np.ndarray, v: np.ndarray, a: np.ndarray,
+             j: np.ndarray) -> InputError:
+    """What a Ruckig error code means for this request, and what to change."""
+    move = np.abs(q_goal - q_start)
+    k = int(np.argmax(move / v))
+    joint = f"joint {k} moves by {move[k]:.3g} rad"
+    if code == -101:
+        return InputError(
+            f"Ruckig: {RESULT_ERRORS[code]}: {joint} at max_velocity {v[k]:.3g} rad/s, which takes "
+            f"at least {move[k] / v[k]:.3g} s, beyond Ruckig's {MAX_PROFILE_DURATION:g} s; is the "
+            f"goal in degrees or encoder counts, or is a limit too small?")
+    what = RESULT_ERRORS.get(code, f"error code {code}")
+    limits = (f"max_velocity {np.min(v):.3g}..{np.max(v):.3g} rad/s, max_acceleration "
+              f"{np.min(a):.3g}..{np.max(a):.3g} rad/s^2, max_jerk {np.min(j):.3g}..{np.max(j):.3g} rad/s^3")
+    return InputError(f"Ruckig cannot plan this motion ({what}, code {code}): {joint}; {limits}. "
+                      f"The limits must fit the size of the move in double precision: give "
+                      f"limits of a sensible size (in rad/s, rad/s^2, rad/s^3)")
+
+
 def _solve(q_start: np.ndarray, q_goal: np.ndarray, v: np.ndarray, a: np.ndarray,
            j: np.ndarray) -> ruckig.Trajectory:
     dofs = q_start.size
@@ -128,9 +164,19 @@ def _solve(q_start: np.ndarray, q_goal: np.ndarray, v: np.ndarray, a: np.ndarray
     request.max_acceleration = a.tolist()
     request.max_jerk = j.tolist()
     trajectory = ruckig.Trajectory(dofs)
-    result = ruckig.Ruckig(dofs).calculate(request, trajectory)
-    if result not in (ruckig.Result.Working, ruckig.Result.Finished):
-        raise RuntimeError(f"Ruckig failed: {result}")
+    try:
+        code = int(ruckig.Ruckig(dofs).calculate(request, trajectory))
+    except ValueError as err:  # a code the binding's enum lacks
+        match = re.search(r"(-?[0-9]+) is not a valid Result", str(err))
+        if match is None:
+            raise
+        code = int(match.group(1))
+    except ruckig.RuckigError as err:  # thrown with the input for the codes -110 and -111
+        code = -111 if "step 2" in str(err) else -110
+    if code not in (int(ruckig.Result.Working), int(ruckig.Result.Finished)):
+        raise _failure(code, q_start, q_goal, v, a, j)
+    if trajectory.duration > MAX_PROFILE_DURATION:
+        raise _failure(-101, q_start, q_goal, v, a, j)
     return trajectory
 
 
@@ -142,19 +188,21 @@ def ruckig_trajectory(q_start: Any, q_goal: Any, max_velocity: Any = None,
 
     q_start, q_goal: (N,) [rad]. Limits: scalar or (N,) [rad/s, rad/s^2,
     rad/s^3]; if ``robot`` is given and ``max_velocity`` is None the velocity
-    limit is robot.max_motor_velocity / robot.reduction. ``smoothness`` r:
-    the result is C^(r-1) with bounded r-th derivative (r <= 3 returns the
-    Ruckig profile itself, smoothness 3). ``smoothing_time`` [s]: total width
+    limit is robot.max_motor_velocity / robot.reduction. ``smoothness`` r
+    (at most ``MAX_SMOOTHNESS``, 40): the result is C^(r-1) with bounded r-th
+    derivative (r <= 3 returns the Ruckig profile itself, smoothness 3). A
+    Ruckig error becomes an InputError that says what its code means and what
+    to change (``RESULT_ERRORS``). ``smoothing_time`` [s]: total width
     of the r-3 equal boxes (the added duration); None -> r-3 boxes of
     default_box_width each, 0 -> no smoothing (smoothness 3).
     """
-    q_start = _validate.joint_vector("q_start", q_start)
-    q_goal = _validate.joint_vector("q_goal", q_goal, q_start.size)
+    q_start = _validate.joint_positions("q_start", q_start)
+    q_goal = _validate.joint_positions("q_goal", q_goal, q_start.size)
     n = q_start.size
     v = _validate.positive_limit("max_velocity", link_velocity_limit(max_velocity, robot), n)
     a = _validate.positive_limit("max_acceleration", max_acceleration, n)
     j = _validate.positive_limit("max_jerk", max_jerk, n)
-    smoothness = _validate.integer("smoothness", smoothness, 1)
+    smoothness = require_smoothness(smoothness)
     if smoothing_time is not None and smoothing_time != 0:
         smoothing_time = _validate.positive_number("smoothing_time", smoothing_time)
 

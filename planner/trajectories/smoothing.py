@@ -19,7 +19,27 @@ from typing import Sequence
 import numpy as np
 
 from dynamics import taylor
+
+from .. import _validate
+from .._validate import InputError
 from .pieces import PolynomialPieces, merge_breakpoints
+
+#: The smoothest Ruckig / TOPP-RA motion made: each box raises the degree by one and adds
+#: breakpoints, so the cost grows about with r^3 (measured, 7 joints: Ruckig 0.02 s at r = 10,
+#: 0.6 s at r = 40, 2.5 s at r = 60; TOPP-RA through 4 waypoints 0.9 s at r = 20, 12 s at
+#: r = 40, 22 s at r = 50; r = 200 did not finish in 120 s). Elastic models need at most
+#: r = 2N + 3 = 27 (N = 12 joints).
+MAX_SMOOTHNESS = 40
+
+
+def require_smoothness(value: object) -> int:
+    """The ``smoothness`` argument of the smoothed generators: an integer in [1, MAX_SMOOTHNESS]."""
+    smoothness = _validate.integer("smoothness", value, 1)
+    if smoothness > MAX_SMOOTHNESS:
+        raise InputError(f"smoothness must be at most {MAX_SMOOTHNESS} (the cost of the exact "
+                         f"smoothing grows with its cube; elastic models need at most 2N + 3 = 27 "
+                         f"for 12 joints), got {smoothness}")
+    return smoothness
 
 
 def _local_integral(f: PolynomialPieces, piece: np.ndarray, valid: np.ndarray,

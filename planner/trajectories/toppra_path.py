@@ -30,7 +30,7 @@ from .. import _validate
 from .._validate import InputError
 from .base import Trajectory, link_velocity_limit
 from .pieces import PolynomialPieces
-from .smoothing import smooth_rest_to_rest
+from .smoothing import require_smoothness, smooth_rest_to_rest
 from .waypoint_path import WaypointPath
 
 if TYPE_CHECKING:
@@ -135,8 +135,40 @@ def _parametrize(path: WaypointPath, v: np.ndarray, a: np.ndarray, torque: np.nd
                                        solver_wrapper="seidel")
     _, sd, _ = instance.compute_parameterization(0.0, 0.0)
     if sd is None or not np.all(np.isfinite(sd)):
-        raise RuntimeError(f"TOPP-RA failed: {instance.problem_data.return_code}")
+        raise _failure(instance.problem_data.return_code, path, v, a, torque)
     return np.asarray(instance.problem_data.gridpoints, float), np.asarray(sd, float)
+
+
+#: what TOPP-RA's return codes (toppra.algorithm.ParameterizationReturnCode) mean here
+_CAUSES = {
+    "ErrShortPath": "the path is too short for it",
+    "FailUncontrollable": "no admissible path acceleration keeps the motion going at some point "
+                          "of the path (a torque limit below what gravity needs there, or limits "
+                          "out of scale with the path)",
+    "ErrForwardPassFail": "numerical errors in its forward pass (limits or waypoints of extreme "
+                          "size)",
+}
+
+
+def _failure(code: Any, path: WaypointPath, v: np.ndarray, a: np.ndarray,
+             torque: np.ndarray | None) -> InputError:
+    """A TOPP-RA failure as a message that says what to change."""
+    name = getattr(code, "name", str(code))
+    span = float(np.max(np.ptp(path.points, axis=0)))
+    limits = (f"max_velocity {np.min(v):.3g}..{np.max(v):.3g} rad/s, max_acceleration "
+              f"{np.min(a):.3g}..{np.max(a):.3g} rad/s^2"
+              + (f", max_joint_torque {np.min(torque):.3g}..{np.max(torque):.3g} Nm" if torque is not None else ""))
+    return InputError(f"TOPP-RA found no time parametrization ({name}: "
+                      f"{_CAUSES.get(name, 'an unknown failure')}); the waypoints span {span:.3g} rad, "
+                      f"{limits}: check the waypoints (and their unit) and give limits that fit them")
+
+
+def _require_duration(duration: float, v: np.ndarray, a: np.ndarray) -> None:
+    """TOPP-RA's duration [s] must be finite and at most MAX_TIME (limits too small)."""
+    if not (np.isfinite(duration) and duration <= _validate.MAX_TIME):
+        raise InputError(f"the TOPP-RA motion would take {duration:.3g} s (more than "
+                         f"{_validate.MAX_TIME:.0e} s) with max_velocity {np.min(v):.3g} rad/s and "
+                         f"max_acceleration {np.min(a):.3g} rad/s^2: give larger limits")
 
 
 def _box_widths(duration: float, boxes: int, smoothing_time: float | None) -> np.ndarray:
@@ -170,8 +202,9 @@ def toppra_trajectory(waypoints: Any, max_velocity: Any = None, max_acceleration
     ``max_velocity`` is None: robot.max_motor_velocity / robot.reduction.
     ``max_joint_torque`` (N,) [Nm] adds rigid-model torque limits
     (robot.rigid_joint_torque). ``smoothness`` r: C^(r-1), bounded r-th
-    derivative (path: C^r local blend of parabolas inside the waypoints' box,
-    :mod:`planner.trajectories.waypoint_path`). ``smoothing_time`` [s]:
+    derivative, r at most ``MAX_SMOOTHNESS`` = 40 (path: C^r local blend of
+    parabolas inside the waypoints' box, :mod:`planner.trajectories.waypoint_path`);
+    a TOPP-RA failure raises an InputError saying what to change. ``smoothing_time`` [s]:
     total width of the r-2 equal boxes (the added duration); default: boxes
     of 1.25 % of the TOPP-RA duration each (10 % in all for r = 10). There is
     no phase structure to size them by; the width per box, not the total, is
@@ -191,7 +224,7 @@ def toppra_trajectory(waypoints: Any, max_velocity: Any = None, max_acceleration
         if robot is None:
             raise InputError("max_joint_torque needs a robot (robot.rigid_joint_torque)")
         torque = _validate.positive_limit("max_joint_torque", max_joint_torque, n)
-    smoothness = _validate.integer("smoothness", smoothness, 1)
+    smoothness = require_smoothness(smoothness)
     max_iterations = _validate.integer("max_iterations", max_iterations, 1)
     limit_tolerance = _validate.positive_number("limit_tolerance", limit_tolerance)
     if smoothing_time is not None and smoothing_time != 0:
@@ -209,6 +242,7 @@ def toppra_trajectory(waypoints: Any, max_velocity: Any = None, max_acceleration
                                 None if torque is None else torque * scale["torque"], robot,
                                 gridpoints)
         sdd = path_parameter_profile(grid, sd)
+        _require_duration(sdd.breakpoints[-1], v * scale["velocity"], a * scale["acceleration"])
         widths = _box_widths(sdd.breakpoints[-1], boxes, smoothing_time)
         s = smooth_rest_to_rest(sdd, widths, [np.zeros(1), np.zeros(1)])
         motion = PathMotion(path, s, PROFILE_SMOOTHNESS + boxes)

@@ -151,7 +151,6 @@ ONES = [1.0, 1.0, 1.0]
      r"waypoints must be an \(M, 3\) array.*got shape \(3,\)"),
     ({"goal": ONES, "method": "toppra", "waypoints": [[0.5, np.nan, 0.1]]},
      r"waypoints\[0\]\[1\] = nan is not finite"),
-    ({"goal": [0.0, 0.0, 0.0]}, "nothing to plan"),
     ({"goal": ONES, "margin": 1.0}, r"margin must be a fraction in \[0, 1\)"),
     ({"goal": ONES, "margin": float("nan")}, "margin must be a fraction"),
     ({"goal": ONES, "margin": "0.1"}, "margin must be a number, got '0.1'"),
