@@ -349,11 +349,12 @@ def sample_times(t: np.ndarray) -> None:
     step = np.diff(t)
     rounding = float(np.spacing(np.max(np.abs(t))))
     if rounding > TIME_PRECISION * step.min():
+        k = int(np.argmin(step))
         raise InputError(
             f"time stamps up to {np.max(np.abs(t)):.9g} s are stored to {rounding:.2g} s, "
-            f"{rounding / step.min():.2g} of the smallest step {step.min():.3g} s (at most "
-            f"{TIME_PRECISION:g} allowed): the rounding enters every derivative; give t relative "
-            f"to the first sample")
+            f"{rounding / step.min():.2g} of the smallest step {step.min():.3g} s (t[{k}] to "
+            f"t[{k + 1}]; at most {TIME_PRECISION:g} allowed): the rounding enters every "
+            f"derivative; give t relative to the first sample, or drop samples that close together")
     median = float(np.median(step))
     if median >= MAX_SAMPLE_STEP:
         raise InputError(

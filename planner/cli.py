@@ -50,6 +50,11 @@ path given: NPZ arrays t (T,), q, q_dot, q_ddot, theta, theta_dot, tau, u (T, N)
 joint_names; CSV columns t, q_<joint>..., q_dot_<joint>..., q_ddot_<joint>...,
 theta_<joint>..., theta_dot_<joint>..., tau_<joint>..., u_<joint>...  (rad, rad/s,
 rad/s^2, motor rad, rad/s, Nm, Nm).
+--export, --plot and --html appear all or none: each is written beside its target and
+renamed into place when all are complete; an output that is one of the inputs (the
+trajectory file, --waypoints, the robot YAML or its URDF, also through links) or another
+output is refused before any work (exit 2). A goal equal to the start plans holding
+still: duration 0, checked (and exported) over a 0.1 s tail at rest.
 """
 
 CHECK_HELP = """\

@@ -167,14 +167,19 @@ def atomic_file(path: str | os.PathLike, mode: str = "wb", *, what: str = "outpu
     except OSError as err:
         raise _write_error(err, what, path) from None
     try:
-        with os.fdopen(descriptor, mode, encoding=encoding if mode == "w" else None,
-                       newline=newline if mode == "w" else None) as stream:
-            try:
-                yield stream
-                stream.flush()
-                os.fsync(stream.fileno())
-            except OSError as err:
-                raise _write_error(err, what, path) from None
+        stream = os.fdopen(descriptor, mode, encoding=encoding if mode == "w" else None,
+                           newline=newline if mode == "w" else None)
+        try:
+            yield stream
+            stream.flush()
+            os.fsync(stream.fileno())
+            stream.close()
+        except OSError as err:
+            raise _write_error(err, what, path) from None
+        finally:
+            if not stream.closed:  # after a failure: closing flushes again, and fails again
+                with contextlib.suppress(OSError):
+                    stream.close()
         with contextlib.suppress(OSError):  # replacing a file keeps its permissions
             os.chmod(partial, stat.S_IMODE(os.stat(target).st_mode))
         try:

@@ -86,7 +86,7 @@ def step_response(t: Any, order: int, max_derivative: int, bandwidth: float) -> 
         scale = np.where(np.isfinite(power), np.exp(log_scale) * power,
                          np.exp(log_scale + m * np.log(bandwidth)))
         values = sign * poly * scale
-    out[:, 1:] = np.where(np.isfinite(values), values, 0.0)  # far past settling: 0 * overflow
+    out[:, 1:] = np.where(np.isnan(values), 0.0, values)  # far past settling: 0 * overflow
     return out
 
 

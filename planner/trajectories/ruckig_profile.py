@@ -121,13 +121,13 @@ MAX_PROFILE_DURATION = 7.6e3
 #: what each ruckig.Result error code means (ruckig/result.hpp); the Python binding cannot name
 #: -101 and -104 and raises ValueError "... is not a valid Result" for them
 RESULT_ERRORS = {
-    -1: "an unclassified error",
-    -100: "invalid input (ErrorInvalidInput)",
-    -101: "the profile would exceed its numerical duration limit (ErrorTrajectoryDuration)",
-    -102: "the positional limits are exceeded (ErrorPositionalLimits)",
-    -104: "a zero limit conflicts with the motion (ErrorZeroLimits)",
-    -110: "the time-optimal profile of a joint cannot be computed (ErrorExecutionTimeCalculation)",
-    -111: "the joints cannot be synchronized (ErrorSynchronizationCalculation)",
+    -1: ("Error", "an unclassified error"),
+    -100: ("ErrorInvalidInput", "the input is invalid"),
+    -101: ("ErrorTrajectoryDuration", "the profile would exceed its numerical duration limit"),
+    -102: ("ErrorPositionalLimits", "the positional limits are exceeded"),
+    -104: ("ErrorZeroLimits", "a zero limit conflicts with the motion"),
+    -110: ("ErrorExecutionTimeCalculation", "the time-optimal profile of a joint cannot be computed"),
+    -111: ("ErrorSynchronizationCalculation", "the joints cannot be synchronized"),
 }
 
 
@@ -137,17 +137,17 @@ def _failure(code: int, q_start: np.ndarray, q_goal: np.ndarray, v: np.ndarray, 
     move = np.abs(q_goal - q_start)
     k = int(np.argmax(move / v))
     joint = f"joint {k} moves by {move[k]:.3g} rad"
+    name, meaning = RESULT_ERRORS.get(code, ("an unknown code", "an unknown failure"))
+    what = f"Ruckig cannot plan this motion: {meaning} ({name}, code {code})"
     if code == -101:
         return InputError(
-            f"Ruckig: {RESULT_ERRORS[code]}: {joint} at max_velocity {v[k]:.3g} rad/s, which takes "
-            f"at least {move[k] / v[k]:.3g} s, beyond Ruckig's {MAX_PROFILE_DURATION:g} s; is the "
-            f"goal in degrees or encoder counts, or is a limit too small?")
-    what = RESULT_ERRORS.get(code, f"error code {code}")
+            f"{what}: {joint} at max_velocity {v[k]:.3g} rad/s, which takes at least "
+            f"{move[k] / v[k]:.3g} s, beyond Ruckig's {MAX_PROFILE_DURATION:g} s; is the goal in "
+            f"degrees or encoder counts, or is a limit too small?")
     limits = (f"max_velocity {np.min(v):.3g}..{np.max(v):.3g} rad/s, max_acceleration "
               f"{np.min(a):.3g}..{np.max(a):.3g} rad/s^2, max_jerk {np.min(j):.3g}..{np.max(j):.3g} rad/s^3")
-    return InputError(f"Ruckig cannot plan this motion ({what}, code {code}): {joint}; {limits}. "
-                      f"The limits must fit the size of the move in double precision: give "
-                      f"limits of a sensible size (in rad/s, rad/s^2, rad/s^3)")
+    return InputError(f"{what}: {joint}; {limits}. The limits must fit the size of the move in "
+                      f"double precision: give limits of a sensible size (in rad/s, rad/s^2, rad/s^3)")
 
 
 def _solve(q_start: np.ndarray, q_goal: np.ndarray, v: np.ndarray, a: np.ndarray,
