@@ -76,7 +76,8 @@ def refuse_inputs(path: str | os.PathLike, inputs: Mapping[str, Any], what: str)
 def check_output(path: str | os.PathLike, what: str) -> Path:
     """Validate one output path (``what`` names it in messages, e.g. "--export"): its
     directory exists and is writable (else FileNotFoundError, PermissionError), and the path
-    is not a directory (IsADirectoryError) or another non-regular file (InputError). Returns
+    is not a directory (IsADirectoryError), another non-regular file (InputError) or a
+    read-only file (PermissionError). Returns
     the path the file will be written to (symbolic links resolved)."""
     target = Path(os.path.realpath(path))
     directory = target.parent
@@ -95,6 +96,8 @@ def check_output(path: str | os.PathLike, what: str) -> Path:
     if not stat.S_ISREG(mode):
         raise InputError(f"{what} '{path}' exists and is not a regular file ({_kind(mode)}); outputs "
                          f"are written as new files and renamed into place: choose another path")
+    if not os.access(target, os.W_OK):  # a rename could replace it: keep read-only files
+        raise PermissionError(f"cannot write {what} '{path}': the file is read-only")
     return target
 
 

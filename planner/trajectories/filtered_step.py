@@ -24,9 +24,9 @@ Leibniz sums at x = w t from 0 to 1.3 times the settling point, every
 derivative m <= n is within 4e-13 of its peak for n <= 200 (3e-12 up to n =
 500; the limit is the cost, one recurrence step per degree, not the
 accuracy). Since |y^(m)| <= w^m (the dimensionless derivatives peak at 1,
-m = n, t = 0), a step whose n-th derivative w^n |q_goal - q_start| would
-exceed MAX_VALUE (1e300) is refused: a shorter duration or a higher order
-than double precision can represent.
+m = n, t = 0), asking for a derivative m whose peak w^m |q_goal - q_start|
+exceeds MAX_VALUE (1e300) is refused (a duration too short for that order
+in double precision), naming the highest derivative that works.
 """
 
 from __future__ import annotations
@@ -111,6 +111,22 @@ class FilteredStep(Trajectory):
         self.tolerance = tolerance
         super().__init__(q_start, q_goal, duration, smoothness=order)
 
+    def derivatives(self, t: Any, order: int, *, side: str = "right") -> np.ndarray:
+        """As :meth:`Trajectory.derivatives`; a derivative whose peak w^order |q_goal - q_start|
+        exceeds MAX_VALUE (beyond double precision) is refused, naming what works."""
+        order = _validate.integer("order", order, 0)
+        size = max(float(np.max(np.abs(self.q_goal - self.q_start))), 1e-300)
+        log_peak = order * np.log(self.bandwidth) + np.log(size)  # of w^order |step|
+        if order <= self.smoothness and log_peak > np.log(MAX_VALUE):
+            highest = int((np.log(MAX_VALUE) - np.log(size)) / np.log(self.bandwidth))
+            shortest = self.duration * np.exp((log_peak - np.log(MAX_VALUE)) / order)
+            raise InputError(
+                f"derivative {order} of this filtered step (order {self.order} over "
+                f"{self.duration:.3g} s, bandwidth {self.bandwidth:.3g} rad/s) reaches "
+                f"1e{log_peak / np.log(10):.0f} rad/s^{order}, beyond double precision: ask for "
+                f"derivatives up to {highest}, or use a duration of at least {shortest:.3g} s")
+        return super().derivatives(t, order, side=side)
+
     def _rest_masks(self, t: np.ndarray, side: str) -> tuple[np.ndarray, np.ndarray]:
         before = t < 0.0 if side == "right" else t <= 0.0
         return before, np.zeros_like(before)
@@ -129,7 +145,7 @@ def filtered_step(q_start: Any, q_goal: Any, order: int = 16, duration: float | 
     Give exactly one of ``duration`` [s] (settling time to ``tolerance`` of
     the step: w = gammainccinv(order, tolerance) / duration) or
     ``bandwidth`` w [rad/s]. The smoothness is ``order`` (1..MAX_ORDER = 200);
-    a step whose derivatives would overflow double precision is refused.
+    derivatives that would overflow double precision are refused when asked for.
     """
     order = _validate.integer("order", order, 1)
     if order > MAX_ORDER:
@@ -149,13 +165,4 @@ def filtered_step(q_start: Any, q_goal: Any, order: int = 16, duration: float | 
     else:
         bandwidth = _validate.positive_number("bandwidth", bandwidth)
         duration = settle / bandwidth
-    step = FilteredStep(q_start, q_goal, order, bandwidth, tolerance, duration)
-    size = max(float(np.max(np.abs(step.q_goal - step.q_start))), 1e-300)
-    log_peak = order * np.log(bandwidth) + np.log(size)  # log of w^n |step|, the largest derivative
-    if log_peak > np.log(MAX_VALUE):
-        shortest = settle / np.exp((np.log(MAX_VALUE) - np.log(size)) / order)
-        raise InputError(f"a filtered step of order {order} over {duration:.3g} s (bandwidth "
-                         f"{bandwidth:.3g} rad/s) reaches a derivative {order} of "
-                         f"1e{log_peak / np.log(10):.0f} rad/s^{order}, beyond double precision: "
-                         f"use a duration of at least {shortest:.3g} s or a lower order")
-    return step
+    return FilteredStep(q_start, q_goal, order, bandwidth, tolerance, duration)

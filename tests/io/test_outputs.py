@@ -267,3 +267,16 @@ def test_api_writers_refuse_their_inputs(folder):
     assert (folder / "in.csv").read_bytes() == original
     assert outputs.file_inputs(robot) == {"robot file": robot.source,
                                           "robot description": robot.description}
+
+
+def test_read_only_output_is_refused(tmp_path, monkeypatch):
+    """A read-only target is refused (a rename would replace it); os.access is what tells, so
+    it answers as for a user without write permission (root may write any file)."""
+    (tmp_path / "ro.csv").write_bytes(OLD)
+    os.chmod(tmp_path / "ro.csv", 0o444)
+    access = os.access
+    monkeypatch.setattr(outputs.os, "access", lambda path, mode: (
+        False if Path(path).name == "ro.csv" and mode & os.W_OK else access(path, mode)))
+    with pytest.raises(PermissionError, match="cannot write --export '.*ro.csv': the file is read-only"):
+        outputs.check_output(tmp_path / "ro.csv", "--export")
+    assert (tmp_path / "ro.csv").read_bytes() == OLD

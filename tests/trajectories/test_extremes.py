@@ -64,14 +64,21 @@ def test_order_200_matches_exact_rationals():
         assert np.max(np.abs(y[:, m] - reference)) < 1e-12 * scale, m
 
 
-def test_orders_above_the_maximum_and_overflowing_steps_are_refused():
+def test_orders_above_the_maximum_and_overflowing_derivatives_are_refused():
     refused_quickly(lambda: planner.filtered_step([0.0], [1.0], order=MAX_ORDER + 1, duration=1.0),
                     "order must be at most 200")
-    refused_quickly(lambda: planner.filtered_step([0.0], [1.0], order=200, duration=1.0),
-                    r"order 200 over 1 s .* reaches a derivative 200 of 1e488 rad/s\^200, beyond "
-                    r"double precision: use a duration of at least 8.68 s or a lower order")
-    refused_quickly(lambda: planner.filtered_step([0.0], [1.0], order=16, duration=1e-300),
-                    "beyond double precision")
+    # order 200 over 1 s (the case): w^200 = 1e488 is beyond double precision, the
+    # orders a check needs are not
+    step = planner.filtered_step([0.0], [1.0], order=200, duration=1.0)
+    refused_quickly(lambda: step.derivatives(0.0, 200),
+                    r"derivative 200 of this filtered step \(order 200 over 1 s, bandwidth 275 "
+                    r"rad/s\) reaches 1e488 rad/s\^200, beyond double precision: ask for "
+                    r"derivatives up to 123, or use a duration of at least 8.68 s")
+    refused_quickly(lambda: step.derivatives(0.0, 152), "derivatives up to 123")
+    d = step.derivatives(np.array([0.0, 0.3, 0.6]), 123)
+    assert np.all(np.isfinite(d)) and np.all(d[0, 1:] == 0.0)
+    tiny = planner.filtered_step([0.0], [1.0], order=16, duration=1e-300)
+    refused_quickly(lambda: tiny.derivatives(0.0, 1), "beyond double precision")
 
 
 # ------------------------------------------------------------ Ruckig and TOPP-RA smoothness
