@@ -11,7 +11,7 @@ import os
 import sys
 from pathlib import Path
 from types import SimpleNamespace
-from typing import TYPE_CHECKING, Any, Sequence
+from typing import TYPE_CHECKING, Any, Callable, Sequence
 
 import numpy as np
 
@@ -21,21 +21,10 @@ from dynamics.errors import InfeasibleError, InputError, SearchError
 from . import _commandline as options
 from ._commandline import add as _option
 from ._commandline import one_line
-from ._validate import MAX_SAMPLES, max_rate, parse_vector, range_violation, require_sample_budget
+from ._validate import (MAX_SAMPLES, joint_positions, max_rate, parse_vector, range_violation,
+                        require_sample_budget)
 from .batch.commands import add_batch_parser, add_size_parser
-
-
-def milliseconds_hint(t: np.ndarray) -> str:
-    """"; t looks like milliseconds ..." when the time column does (median step ~1 over a
-    span > 1e4, or integer steps of 1), else ""."""
-    t = np.asarray(t, dtype=float)
-    if len(t) < 3:
-        return ""
-    step = np.diff(t)
-    median = float(np.median(step))
-    if (0.5 <= median <= 2.0 and t[-1] - t[0] > 1e4) or np.all(step == 1.0):
-        return "; t looks like milliseconds: convert it to seconds (divide by 1000)"
-    return ""
+from .io.outputs import Outputs, check_outputs, file_inputs, refuse_inputs
 
 
 def _require_in_range(robot: ElasticRobot, option: str, q: np.ndarray) -> None:
@@ -83,6 +72,11 @@ path given: NPZ arrays t (T,), q, q_dot, q_ddot, theta, theta_dot, tau, u (T, N)
 joint_names; CSV columns t, q_<joint>..., q_dot_<joint>..., q_ddot_<joint>...,
 theta_<joint>..., theta_dot_<joint>..., tau_<joint>..., u_<joint>...  (rad, rad/s,
 rad/s^2, motor rad, rad/s, Nm, Nm).
+--export, --plot and --html appear all or none: each is written beside its target and
+renamed into place when all are complete; an output that is one of the inputs (the
+trajectory file, --waypoints, the robot YAML or its URDF, also through links) or another
+output is refused before any work (exit 2). A goal equal to the start plans holding
+still: duration 0, checked (and exported) over a 0.1 s tail at rest.
 """
 
 CHECK_HELP = """\
@@ -246,10 +240,7 @@ def _refuse_large(option: str, span: float, rate: float, why: str) -> None:
 def _check(args: argparse.Namespace, robot: ElasticRobot, lib: SimpleNamespace) -> tuple[Any, Any, dict]:
     with _input(f"trajectory file {args.trajectory}"):
         trajectory = lib.load_trajectory(args.trajectory, robot)
-    try:
-        _refuse_large("", trajectory.duration, max(args.rate, 1000.0), "the trajectory's time span")
-    except InputError as err:
-        raise InputError(f"{err}{milliseconds_hint(trajectory.times)}") from None
+    _refuse_large("", trajectory.duration, max(args.rate, 1000.0), "the trajectory's time span")
     with _input("the check request", (InputError,)):
         report = lib.check_limits(robot, trajectory, margin=args.margin, rate=args.rate)
     uncertainty = report.uncertainty
@@ -282,7 +273,7 @@ def _plan(args: argparse.Namespace, robot: ElasticRobot, lib: SimpleNamespace) -
     start = parse_vector("--start", args.start, robot) if args.start else None
     for option, q in (("--goal", goal), ("--start", start)):
         if q is not None:
-            _require_in_range(robot, option, q)
+            _require_in_range(robot, option, joint_positions(option.lstrip("-"), q))
     if goal is None and args.waypoints is None:
         raise InputError("plan needs --goal (or --waypoints)")
     if args.waypoints and args.method != "toppra":
@@ -303,7 +294,10 @@ def _plan(args: argparse.Namespace, robot: ElasticRobot, lib: SimpleNamespace) -
                           progress=not args.quiet)
     result.report.notes.append(
         f"plan: {result.method}, shortest feasible duration {result.duration:.4f} s "
-        f"(to {100 * args.tolerance:g} %), {result.evaluations} inverse-dynamics evaluations")
+        f"(to {100 * args.tolerance:g} %), {result.evaluations} inverse-dynamics evaluations"
+        if result.duration > 0 else
+        f"plan: the goal is the start: the robot holds still there (duration 0); checked at rest "
+        f"over the {result.report.tail:g} s tail (gravity), which --export writes")
     return result.trajectory, result.report, {"trajectory": None, "plan": result.to_dict()}
 
 
@@ -320,40 +314,63 @@ def _infeasible(args: argparse.Namespace, robot: ElasticRobot, err: InfeasibleEr
     return 1
 
 
+def _inputs(args: argparse.Namespace) -> dict[str, str]:
+    """The run's input files known from its arguments (the robot's files follow its loading)."""
+    found = {"trajectory file": getattr(args, "trajectory", None),
+             "waypoint file": getattr(args, "waypoints", None)}
+    if Path(args.robot).suffix.lower() in (".yaml", ".yml") or Path(args.robot).exists():
+        found["robot file"] = args.robot
+    return {label: path for label, path in found.items() if path}
+
+
+def _write(staged: Outputs, what: str, path: str, writer: Callable[[Path], Any]) -> None:
+    """``writer(staged file)`` for output ``path``; a failure names ``path`` (bad input)."""
+    with _input(f"{what} {path}"):
+        staged.write(path, what, writer)
+
+
 def run(args: argparse.Namespace) -> int:
-    """Carry out parsed arguments; returns the exit status (raises InputError on bad input)."""
+    """Carry out parsed arguments; returns the exit status (raises InputError on bad input).
+
+    The outputs are one transaction: validated before any work (check_outputs), each written
+    to a staged file beside its target, all renamed into place only once every one is
+    complete; a run that fails leaves no output and every existing file as it was."""
     if getattr(args, "handler", None) is not None:  # batch, size: planner.batch.commands
         return args.handler(args)
     outputs = (("--export", args.export, (".csv", ".npz")), ("--plot", args.plot, (".png",)),
                ("--html", args.html, (".html", ".htm")))
-    for option, name, suffixes in outputs:
-        if name and Path(name).suffix.lower() not in suffixes:
-            raise InputError(f"{option} file '{name}' must end in {' or '.join(suffixes)}")
+    with _input("the output paths"):  # all of them, before any work
+        check_outputs(outputs, _inputs(args))
     lib = _library()
     with _input(f"robot {args.robot}"):
         robot = load_robot(args.robot, lib)
         if args.payload:
             robot = robot.with_payload(args.payload[0], com=args.payload[1])
+    for option, name, _ in outputs:
+        if name:
+            refuse_inputs(name, file_inputs(robot), option)
     try:
         trajectory, report, extra = (_check if args.command == "check" else _plan)(args, robot, lib)
     except InfeasibleError as err:
         return _infeasible(args, robot, err)
     except SearchError as err:  # the tolerance cannot be reached
         raise InputError(one_line(err)) from err
-    if args.export:
-        with _input(f"--export {args.export}"):  # reuses the report's arrays where it can
-            lib.export_feedforward(args.export, robot, trajectory, rate=args.rate, tail=report.tail,
-                                   report=report)
-        report.notes.append(f"feed-forward written to {args.export} at {args.rate:g} Hz "
-                            f"(t = k / {args.rate:g} s)")
-    if args.plot:
-        with _input(f"--plot {args.plot}"):
-            lib.plot_report(report, args.plot, robot=robot)
-        report.notes.append(f"plot written to {args.plot}")
-    if args.html:
-        with _input(f"--html {args.html}"):
-            lib.write_motion_page(args.html, robot, report)
-        report.notes.append(f"motion page written to {args.html}")
+    written = []
+    with Outputs() as staged:
+        if args.export:  # reuses the report's arrays where it can
+            _write(staged, "--export", args.export, lambda path: lib.export_feedforward(
+                path, robot, trajectory, rate=args.rate, tail=report.tail, report=report))
+            written.append(f"feed-forward written to {args.export} at {args.rate:g} Hz "
+                           f"(t = k / {args.rate:g} s)")
+        if args.plot:
+            _write(staged, "--plot", args.plot, lambda path: lib.plot_report(report, path, robot=robot))
+            written.append(f"plot written to {args.plot}")
+        if args.html:
+            _write(staged, "--html", args.html, lambda path: lib.write_motion_page(path, robot, report))
+            written.append(f"motion page written to {args.html}")
+        with _input("the outputs"):
+            staged.commit()
+    report.notes.extend(written)
     status = VERDICT_STATUS[report.verdict]
     if args.json:
         print(json.dumps({**report.to_dict(), **extra, "error": None, "exit_status": status}, indent=2))

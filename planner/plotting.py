@@ -28,6 +28,7 @@ from matplotlib.patches import Patch
 from matplotlib.ticker import EngFormatter, MaxNLocator
 
 from ._validate import InputError
+from .io import outputs
 from .limits.peaks import violation_intervals
 from .limits.ranges import QUANTITIES, quantity_key
 from .limits.report import LimitCheck, LimitReport
@@ -400,6 +401,9 @@ def _require_png(path: str | Path) -> None:
 
 
 def _save(fig: Figure, path: str | Path) -> Path:
+    """Save as PNG; the file appears only when complete (``planner.io.outputs``)."""
     path = Path(path)
-    fig.savefig(path, dpi=DPI)
+    outputs.check_output(path, "plot file")
+    with outputs.atomic_file(path, "wb", what="plot file") as stream:
+        fig.savefig(stream, dpi=DPI, format="png")
     return path

@@ -155,8 +155,9 @@ def test_internal_errors_exit_3_not_bad_input(run, files, monkeypatch):
 
 def test_requests_the_library_refuses_are_bad_input(run):
     """The planner's own validation (planner.InputError) is exit 2, not an internal error."""
-    assert_bad_input(run("plan", "--robot", "planar2", "--goal", "0,0"), ["the goal equals the start"])
-    assert_bad_input(run("plan", "--robot", "planar2", "--goal", "1,1", "--start", "1,1"), ["goal equals"])
+    assert_bad_input(run("plan", "--robot", "planar2", "--goal", "1,1", "--order", "201"),
+                     ["order must be at most 200"])
+    assert_bad_input(run("plan", "--robot", "planar2", "--goal", "2e5,1"), ["goal[0] = 200000 rad is beyond"])
 
 
 @pytest.mark.slow
@@ -339,7 +340,7 @@ def test_malformed_npz(run, tmp_path):
     (["check", ".", "--robot", "planar2"], ["directory"]),
     (["check", "slow.csv", "--robot", "nothere.yaml"], ["not found"]),
     (["check", "slow.csv", "--robot", "planar2", "--export", "x.txt"], ["--export"]),
-    (["check", "slow.csv", "--robot", "planar2", "--export", "nodir/x.csv"], ["cannot write export file", "nodir"]),
+    (["check", "slow.csv", "--robot", "planar2", "--export", "nodir/x.csv"], ["--export", "nodir", "does not exist"]),
     (["plan", "--robot", "planar2", "--goal", "1,2,3"], ["--goal", "2 joints"]),
     (["plan", "--robot", "planar2", "--goal", "1,a"], ["--goal"]),
     (["plan", "--robot", "planar2", "--goal", "1,1", "--order", "3"], ["--order", ">= 7"]),

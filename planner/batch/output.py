@@ -6,14 +6,13 @@ from __future__ import annotations
 import contextlib
 import csv
 import json
-import os
 import sys
-import tempfile
 import time
 from pathlib import Path
 from typing import Any, Iterator, Sequence, TextIO
 
 from .._validate import InputError
+from ..io.outputs import atomic_file
 from .rows import FIELDS, VERDICTS, Row
 
 __all__ = ["CsvRows", "JsonRows", "Progress", "TableRows", "atomic_output"]
@@ -21,28 +20,14 @@ __all__ = ["CsvRows", "JsonRows", "Progress", "TableRows", "atomic_output"]
 
 @contextlib.contextmanager
 def atomic_output(path: str | Path, option: str) -> Iterator[TextIO]:
-    """A text file at ``path`` that appears only complete: written to a temporary file in its
-    directory, moved over ``path`` (os.replace) when the block ends, removed when it raises.
-    A path that cannot be written is bad input ("cannot write OPTION PATH: ..."), at once.
-
-    The one place this package writes files: planner.io's shared atomic writer can replace it."""
-    target = Path(path)
+    """A text file at ``path`` that appears only complete (``planner.io.outputs.atomic_file``:
+    a staged file in its directory, renamed into place when the block ends, removed when it
+    raises). A path that cannot be written is bad input ("cannot write OPTION PATH: ...")."""
     try:
-        fd, temp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
-    except OSError as err:
-        raise InputError(f"cannot write {option} {path}: {err.strerror or err}") from None
-    try:
-        with os.fdopen(fd, "w", newline="", encoding="utf-8") as file:
+        with atomic_file(path, "w", what=option, encoding="utf-8", newline="") as file:
             yield file
-            file.flush()
-            os.fsync(file.fileno())
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(temp, 0o666 & ~umask)  # mkstemp made it 0600; a plain file is not
-        os.replace(temp, target)
-    finally:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(temp)
+    except OSError as err:
+        raise InputError(f"cannot write {option} {path}: {err}") from None
 
 
 def _cell(value: Any) -> str:

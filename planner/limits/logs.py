@@ -39,6 +39,7 @@ import numpy as np
 from scipy.ndimage import maximum_filter1d
 
 from .._validate import InputError
+from ..trajectories.base import Hold
 from ..trajectories.jumps import Jump, find_jumps
 from ..trajectories.lsq_spline import SplineFit, fit_spline, rests
 from ..trajectories.pieces import PiecewiseTrajectory
@@ -235,6 +236,15 @@ def check_log(robot: ElasticRobot, sampled: SampledTrajectory, margin: float, ra
     """check_limits for a log with fewer derivatives than the robot needs: the check of the
     reconstruction, with a band per peak and a verdict (module docstring). ``check`` is the
     check of a trajectory (``planner.limits.check._check``)."""
+    q = sampled.samples[:, 0]
+    unit = np.sqrt(12.0) * noise(sampled, 1)[0]
+    if np.all(np.ptp(q, axis=0) <= 4 * unit + 1e-15 * np.abs(q).max(axis=0)):  # at rest throughout
+        notes = notes + [f"the log rests throughout (every joint within 4 rounding units): checked "
+                         f"as holding still at its mean position for its {sampled.duration:g} s"]
+        hold = Hold(q.mean(axis=0))
+        report = check(robot, hold, margin, rate, sampled.duration, refine, rigid, notes)
+        report.reconstruction = Reconstruction(0.0, 0, noise(sampled, 1), (True, True), [], hold, {}, [])
+        return report
     ranges = admissible_ranges(robot, margin)
     recon, coarse, sensitivity = reconstruct(robot, sampled, ranges)
     fit = recon.trajectory

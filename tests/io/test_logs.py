@@ -177,4 +177,4 @@ def test_json_on_every_exit_and_hints(robots, tmp_path, capsys):
     path = tmp_path / "ms.npz"
     np.savez(path, t=t, q=np.zeros((len(t), 2)))
     assert main(["check", str(path), "--robot", "planar2"]) == 2
-    assert "t looks like milliseconds" in capsys.readouterr().err
+    assert "if t is in milliseconds, divide it by 1000" in capsys.readouterr().err
