@@ -19,8 +19,10 @@ import numpy as np
 
 from .._validate import (InputError, margin_fraction, non_negative_time, number,
                          positive_number, require_robot, require_sample_budget)
+from ..trajectories.adapters import as_trajectory
 from ..trajectories.base import Trajectory, default_tail, uniform_grid
 from ..trajectories.sampled import SampledTrajectory
+from ..trajectories.smoothed import Smoothed
 from .evaluation import Evaluation, evaluate, rigid_model
 from .peaks import JUMP, refined_peaks, sampled_peak, violation_intervals
 from .ranges import QUANTITIES, AdmissibleRange, admissible_ranges
@@ -31,7 +33,7 @@ if TYPE_CHECKING:
     from dynamics.robot import ElasticRobot
 
 __all__ = ["MIN_RATE", "AtRest", "add_rigid_model", "check_at_rest", "check_limits",
-           "check_grid", "require_trajectory"]
+           "check_grid", "require_trajectory", "smoothness_message"]
 
 MIN_RATE = 1000.0  # [Hz] the check grid is never coarser than this
 _PIECE_INTERVALS = 6  # a trajectory piece narrower than this many grid steps is sampled
@@ -56,11 +58,18 @@ def require_trajectory(robot: ElasticRobot, trajectory: Any) -> float:
         raise InputError(f"trajectory.duration must be finite and non-negative [s], got {duration}")
     smoothness = getattr(trajectory, "smoothness", None)
     if smoothness is not None and smoothness < robot.required_order:
-        raise InputError(
-            f"the trajectory has derivatives up to order {smoothness} only (C^{smoothness - 1}), "
-            f"but robot {robot.name} needs derivatives up to order {robot.required_order} for its "
-            f"motor torques: use a trajectory of smoothness >= {robot.required_order + 1}")
+        raise InputError(smoothness_message(robot, trajectory, smoothness))
     return duration
+
+
+def smoothness_message(robot: ElasticRobot, trajectory: Any, smoothness: int) -> str:
+    """The one message for a motion less smooth than the robot needs (objects and files)."""
+    K = robot.required_order
+    what = getattr(trajectory, "kind", None) or type(trajectory).__name__
+    return (f"the {what} has derivatives up to order {smoothness} only (it is only "
+            f"C^{smoothness - 1}), but robot {robot.name} needs derivatives up to order {K} for its "
+            f"motor torques: use planner.smooth(trajectory, {K + 1}) to smooth it exactly (limit-check: "
+            f"--smooth), or a trajectory of smoothness >= {K + 1}")
 
 
 def check_grid(robot: ElasticRobot, trajectory: Any, end: float,
@@ -111,6 +120,7 @@ def check_limits(robot: ElasticRobot, trajectory: Trajectory, *, margin: float =
     (``report.uncertainty``; too coarse samples raise :class:`InputError`).
     """
     require_robot(robot)
+    trajectory = as_trajectory(trajectory, robot.num_joints, robot_name=f"robot {robot.name}")
     require_trajectory(robot, trajectory)
     margin = margin_fraction(margin)
     rate = positive_number("rate", rate, "Hz")
@@ -122,6 +132,12 @@ def check_limits(robot: ElasticRobot, trajectory: Trajectory, *, margin: float =
                      f"{MIN_RATE:g} Hz the check never goes under)")
         rate = MIN_RATE
     uncertainty = None
+    if isinstance(trajectory, Smoothed):
+        notes.append(trajectory.describe_smoothing())
+        if trajectory.of_samples:  # a smoothed log: exact check, bands for the samples
+            from .smoothed_logs import check_smoothed_log
+            return check_smoothed_log(robot, trajectory, margin, rate, bool(refine), bool(rigid),
+                                      notes, _check)
     if isinstance(trajectory, SampledTrajectory) and trajectory.given_order < robot.required_order:
         from .logs import check_log  # a log: reconstructed, with bands and a verdict
         return check_log(robot, trajectory, margin, rate, bool(refine), bool(rigid), notes, _check)

@@ -51,7 +51,7 @@ from .report import Band, LimitReport
 if TYPE_CHECKING:
     from dynamics.robot import ElasticRobot
 
-__all__ = ["SPACINGS", "Z", "LogFit", "check_log", "noise", "reconstruct"]
+__all__ = ["SPACINGS", "Z", "LogFit", "check_log", "noise", "peak_bands", "reconstruct"]
 
 Z = 4.0  # standard deviations in the variance part of a band
 SPACINGS = 1e-3 * 2.0 ** (np.arange(0, 24) / 2.0)  # candidate knot spacings H [s]
@@ -231,6 +231,24 @@ def _jump_message(robot: ElasticRobot, jump: Jump, time0: float) -> str:
             f"check it smoothed)")
 
 
+def peak_bands(report: LimitReport, rho: np.ndarray, e: np.ndarray, var: np.ndarray) -> list[Band]:
+    """One :class:`Band` per check of ``report``: [max (rho - e), max (rho + e)] on the report's
+    grid, widened to hold its (refined) peak +- e there; ``var`` the variance part of e."""
+    t = report.t
+    bands = []
+    for c_index, check_entry in enumerate(report.checks):
+        peak = (100.0 - check_entry.margin_percent) / 100.0
+        k = int(np.argmin(np.abs(t - check_entry.time)))
+        lo = min(float((rho[:, c_index] - e[:, c_index]).max()), peak)
+        hi = max(float((rho[:, c_index] + e[:, c_index]).max()), peak + float(e[k, c_index]))
+        reach = np.flatnonzero(rho[:, c_index] + e[:, c_index] >= lo)
+        allowed = check_entry.allowed_percent / 100.0
+        variance_share = float(var[k, c_index]) / max(float(e[k, c_index]), 1e-300)
+        bands.append(Band(check_entry.joint, check_entry.quantity, peak, lo, hi, allowed,
+                          float(t[reach[0]]), float(t[reach[-1]]), variance_share))
+    return bands
+
+
 def check_log(robot: ElasticRobot, sampled: SampledTrajectory, margin: float, rate: float,
               refine: bool, rigid: bool, notes: list[str], check) -> LimitReport:
     """check_limits for a log with fewer derivatives than the robot needs: the check of the
@@ -254,18 +272,7 @@ def check_log(robot: ElasticRobot, sampled: SampledTrajectory, margin: float, ra
     other = _utilisation(robot, evaluate(robot, coarse.derivatives, t).signals(), ranges)
     var = _variance_part(fit.fit, t, sensitivity)
     _, e = _band_width(rho, other, var, recon.spacing, float(np.median(np.diff(t))))
-    bands = []
-    limited = [c for c in report.checks]
-    for c_index, check_entry in enumerate(limited):
-        peak = (100.0 - check_entry.margin_percent) / 100.0
-        k = int(np.argmin(np.abs(t - check_entry.time)))
-        lo = min(float((rho[:, c_index] - e[:, c_index]).max()), peak)
-        hi = max(float((rho[:, c_index] + e[:, c_index]).max()), peak + float(e[k, c_index]))
-        reach = np.flatnonzero(rho[:, c_index] + e[:, c_index] >= lo)
-        allowed = check_entry.allowed_percent / 100.0
-        variance_share = float(var[k, c_index]) / max(float(e[k, c_index]), 1e-300)
-        bands.append(Band(check_entry.joint, check_entry.quantity, peak, lo, hi, allowed,
-                          float(t[reach[0]]), float(t[reach[-1]]), variance_share))
+    bands = peak_bands(report, rho, e, var)
     report.bands = bands
     report.jumps = [_jump_message(robot, j, 0.0) for j in recon.jumps]
     report.reconstruction = recon

@@ -125,6 +125,20 @@ class Trajectory(ABC):
     def _evaluate(self, t: np.ndarray, order: int, side: str) -> np.ndarray:
         """Derivatives (len(t), order+1, N) for samples that are moving."""
 
+    def exact_pieces(self) -> Any:
+        """q(t) on [0, duration] as exact :class:`~planner.trajectories.pieces.PolynomialPieces`
+        where this trajectory is piecewise polynomial, else None."""
+        return None
+
+    def as_pydrake(self) -> Any:
+        """This trajectory as a pydrake ``Trajectory`` (N rows, 1 column, t in [0, duration]):
+        a ``PiecewisePolynomial`` of the exact pieces where it is piecewise polynomial, else a
+        Python subclass of ``pydrake.trajectories.Trajectory`` that evaluates these exact
+        derivatives (:mod:`planner.trajectories.drake_out`)."""
+        from .drake_out import as_pydrake
+
+        return as_pydrake(self)
+
     def sample(self, rate_hz: float = 1000.0, order: int = 0) -> tuple[np.ndarray, np.ndarray]:
         """The :func:`uniform_grid` from 0 to ``duration`` (both included, step <= 1/rate_hz
         [s]) and the derivatives there: (t, derivatives(t, order))."""

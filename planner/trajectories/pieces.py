@@ -128,5 +128,8 @@ class PiecewiseTrajectory(Trajectory):
     def _describe(self) -> list[str]:
         return [f"{self.position.num_pieces} pieces"]
 
+    def exact_pieces(self) -> PolynomialPieces:
+        return self.position
+
     def _evaluate(self, t: np.ndarray, order: int, side: str) -> np.ndarray:
         return self.position.derivatives(t, order, side)

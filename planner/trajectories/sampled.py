@@ -237,6 +237,10 @@ class SampledTrajectory(Trajectory):
             self._alternative = spline_pieces(self.times, self.samples, self._degree + 2)
         return self._alternative
 
+    def exact_pieces(self) -> PolynomialPieces:
+        """The interpolant (see the module docstring)."""
+        return self.position
+
     def require_consistent(self) -> None:
         """Derivative columns must be the derivatives of q (see :meth:`_require_consistent`)."""
         self._require_consistent(self.samples, self._first)

@@ -23,6 +23,7 @@ import numpy as np
 
 from .. import _validate
 from .base import Trajectory
+from .pieces import PolynomialPieces
 
 __all__ = ["TimeScaled"]
 
@@ -54,6 +55,16 @@ class TimeScaled(Trajectory):
     @property
     def default_tail(self) -> float:
         return self.factor * self.unit.default_tail
+
+    def exact_pieces(self) -> PolynomialPieces | None:
+        """The unit's pieces stretched: breakpoints x b, coefficients c_k x^-k (exact up to the
+        rounding of the products), or None."""
+        unit = self.unit.exact_pieces() if hasattr(self.unit, "exact_pieces") else None
+        if unit is None:
+            return None
+        x = self.factor
+        return PolynomialPieces(x * unit.breakpoints,
+                                unit.coeffs * x ** -np.arange(unit.degree + 1.0)[None, :, None])
 
     def _rest_masks(self, t: np.ndarray, side: str) -> tuple[np.ndarray, np.ndarray]:
         none = np.zeros(t.shape, dtype=bool)
