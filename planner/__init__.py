@@ -22,8 +22,11 @@ if TYPE_CHECKING:
     from .limits.check import check_limits
     from .limits.report import LimitCheck, LimitReport
     from .planning.request import plan
+    from .planning.retime import retime
     from .planning.search import Plan
+    from .trajectories.adapters import as_trajectory
     from .trajectories.base import Trajectory
+    from .trajectories.smoothed import smooth
     from .trajectories.filtered_step import filtered_step
     from .trajectories.ruckig_profile import ruckig_trajectory
     from .trajectories.toppra_path import toppra_trajectory
@@ -45,6 +48,9 @@ _EXPORTS = {
     "check_limits": "limits.check",
     "Plan": "planning.search",
     "plan": "planning.request",
+    "retime": "planning.retime",
+    "smooth": "trajectories.smoothed",
+    "as_trajectory": "trajectories.adapters",
     "RobotSpec": "batch.spec",
     "check_many": "batch.executors",
     "iter_check_many": "batch.executors",

@@ -156,6 +156,17 @@ def _common(parser: argparse.ArgumentParser) -> None:
             metavar="MASS[,CX,CY,CZ]")
 
 
+def _smoothing_options(parser: argparse.ArgumentParser) -> None:
+    _option(parser, "--smooth-width", "width of each moving average of --smooth [s] (default 0.01, "
+            "at most a quarter of the duration in all)", "--smooth-width 0.02", type=_duration,
+            metavar="S")
+
+
+def _topic(parser: argparse.ArgumentParser) -> None:
+    _option(parser, "--topic", "the sensor_msgs/JointState topic of a ROS 2 bag (default "
+            "/joint_states)", "--topic /robot/joint_states", default=None, metavar="TOPIC")
+
+
 def build_parser() -> argparse.ArgumentParser:
     formatter = argparse.RawDescriptionHelpFormatter
     parser = _Parser(
@@ -168,8 +179,15 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, metavar="{check,plan,batch,size}")
     check = sub.add_parser("check", help="check a trajectory file (CSV or NPZ)",
                            formatter_class=formatter, description=CHECK_HELP, epilog=EPILOG)
-    check.add_argument("trajectory", metavar="TRAJ", help="trajectory file, .csv or .npz")
+    check.add_argument("trajectory", metavar="TRAJ",
+                       help="trajectory file: .csv, .npz, or a ROS 2 bag (folder, .db3 or .mcap)")
     _common(check)
+    check.add_argument("--smooth", action="store_true",
+                       help="check the motion smoothed exactly to the robot's required order + 1 "
+                            "(moving averages; the report says how much time they add), e.g. "
+                            "check log.csv --robot lbr2 --smooth")
+    _smoothing_options(check)
+    _topic(check)
     plan = sub.add_parser("plan", help="plan the fastest feasible motion and check it",
                           formatter_class=formatter, description=PLAN_HELP, epilog=EPILOG)
     _common(plan)
@@ -178,16 +196,26 @@ def build_parser() -> argparse.ArgumentParser:
     _option(plan, "--start", "start joint positions [rad] (default zeros)", "--start=-0.5,0",
             metavar="Q1,Q2,...")
     _option(plan, "--method", "trajectory family (default filtered_step)", "--method ruckig",
-            choices=("filtered_step", "ruckig", "toppra"), default="filtered_step")
+            choices=("filtered_step", "ruckig", "toppra"), default=None)
+    _option(plan, "--from", "retime this motion (a trajectory file or ROS 2 bag): its fastest "
+            "feasible uniform time scaling, smoothed to the robot's order where needed; not with "
+            "--goal, --start, --method, --waypoints, --order", "--from log.csv", dest="source",
+            metavar="FILE")
+    plan.add_argument("--smooth", action=argparse.BooleanOptionalAction, default=None,
+                      help="with --from: smooth the motion to the robot's required order + 1 where "
+                           "it is less smooth (default; --no-smooth retimes it as it is), e.g. "
+                           "--from log.csv --no-smooth")
+    _smoothing_options(plan)
+    _topic(plan)
     _option(plan, "--waypoints", "CSV (one joint vector per row; a header row naming the joints "
             "maps the columns by name, without one by position) or NPY (M, N) of intermediate "
             "positions [rad]; needs --method toppra", "--waypoints path.csv", metavar="FILE")
     _option(plan, "--order", "filter order of filtered_step, above the robot's required derivative "
-            "order (default 16)", "--order 20", type=options.integer, default=16)
+            "order (default 16)", "--order 20", type=options.integer, default=None)
     _option(plan, "--tolerance", "relative accuracy of the shortest duration, in (0, 1) (default "
             "0.01)", "--tolerance 0.005", type=_tolerance, default=0.01, metavar="FRACTION")
     _option(plan, "--max-duration", "give up beyond this duration [s], positive (default 120)",
-            "--max-duration 10", type=_duration, default=120.0, metavar="S")
+            "--max-duration 10", type=_duration, default=None, metavar="S")
     plan.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     add_batch_parser(sub)  # many checks on a Dask cluster, drive sizing: planner.batch.commands
     add_size_parser(sub)
@@ -203,13 +231,15 @@ def _library() -> SimpleNamespace:
 
     from .io import export_feedforward, load_trajectory, read_joint_vectors
     from .limits import check_limits
-    from .planning import plan
+    from .planning import plan, retime
     from .motion_page import write_motion_page
     from .plotting import plot_report
+    from .trajectories import smooth
 
     return SimpleNamespace(models=models, ElasticRobot=ElasticRobot, load_trajectory=load_trajectory,
                            read_joint_vectors=read_joint_vectors, check_limits=check_limits,
-                           plan=plan, export_feedforward=export_feedforward, plot_report=plot_report,
+                           plan=plan, retime=retime, smooth=smooth,
+                           export_feedforward=export_feedforward, plot_report=plot_report,
                            write_motion_page=write_motion_page)
 
 
@@ -237,12 +267,31 @@ def _refuse_large(option: str, span: float, rate: float, why: str) -> None:
                           f"use --rate <= {max_rate(span):.4g}{option}")
 
 
+def _load(args: argparse.Namespace, path: str, robot: ElasticRobot, lib: SimpleNamespace) -> Any:
+    with _input(f"trajectory file {path}"):
+        return lib.load_trajectory(path, robot, topic=args.topic)
+
+
 def _check(args: argparse.Namespace, robot: ElasticRobot, lib: SimpleNamespace) -> tuple[Any, Any, dict]:
-    with _input(f"trajectory file {args.trajectory}"):
-        trajectory = lib.load_trajectory(args.trajectory, robot)
-    _refuse_large("", trajectory.duration, max(args.rate, 1000.0), "the trajectory's time span")
+    trajectory = _load(args, args.trajectory, robot, lib)
+    if args.smooth_width is not None and not args.smooth:
+        raise InputError("--smooth-width needs --smooth")
+    if args.smooth:
+        with _input("the smoothing", (InputError,)):
+            smoothed = lib.smooth(trajectory, robot.required_order + 1, width=args.smooth_width)
+        with _input("the check request", (InputError,)):
+            report = lib.check_limits(robot, smoothed, margin=args.margin, rate=args.rate)
+        report.notes.extend(trajectory.notes)
+        extra = {"trajectory": {"file": str(args.trajectory), "samples": len(trajectory.times),
+                                "interpolation": report.notes[0],
+                                "smoothing_time": getattr(smoothed, "smoothing_time", 0.0)},
+                 "plan": None}
+        return smoothed, report, extra
+    if not getattr(trajectory, "long_log", False):
+        _refuse_large("", trajectory.duration, max(args.rate, 1000.0), "the trajectory's time span")
     with _input("the check request", (InputError,)):
-        report = lib.check_limits(robot, trajectory, margin=args.margin, rate=args.rate)
+        report = lib.check_limits(robot, trajectory, margin=args.margin, rate=args.rate,
+                                  **({"progress": True} if getattr(trajectory, "long_log", False) else {}))
     uncertainty = report.uncertainty
     if uncertainty is None:  # a log, reconstructed: the bands are the uncertainty
         method = next((n for n in report.notes if n.startswith("reconstructed")), "reconstructed")
@@ -268,7 +317,39 @@ def _check(args: argparse.Namespace, robot: ElasticRobot, lib: SimpleNamespace) 
     return trajectory, report, extra
 
 
+def _retime(args: argparse.Namespace, robot: ElasticRobot, lib: SimpleNamespace) -> tuple[Any, Any, dict]:
+    given = [option for option, value in (("--goal", args.goal), ("--start", args.start),
+             ("--method", args.method), ("--waypoints", args.waypoints), ("--order", args.order))
+             if value is not None]
+    if given:
+        raise InputError(f"--from retimes the motion of a file: {', '.join(given)} cannot be given with it")
+    smooth = True if args.smooth is None else args.smooth
+    if args.smooth_width is not None and not smooth:
+        raise InputError("--smooth-width needs smoothing (not --no-smooth)")
+    motion = _load(args, args.source, robot, lib)
+    with _input("the plan request", (InputError,)):
+        result = lib.retime(robot, motion, margin=args.margin, rate=args.rate,
+                            tolerance=args.tolerance, max_duration=args.max_duration,
+                            smooth=smooth, width=args.smooth_width, progress=not args.quiet)
+    x = result.parameters["time_stretch"]
+    result.report.notes.append(
+        f"plan: retime of {args.source}, shortest feasible duration {result.duration:.4f} s (to "
+        f"{100 * args.tolerance:g} %): the motion played {x:.4g} times "
+        f"{'slower' if x >= 1 else 'as long'} ({1 / x:.4g} x its speed), "
+        f"{result.evaluations} inverse-dynamics evaluations")
+    return result.trajectory, result.report, {
+        "trajectory": {"file": str(args.source), "samples": len(getattr(motion, "times", ())),
+                       "interpolation": getattr(motion, "method", "")}, "plan": result.to_dict()}
+
+
 def _plan(args: argparse.Namespace, robot: ElasticRobot, lib: SimpleNamespace) -> tuple[Any, Any, dict]:
+    if args.source is not None:
+        return _retime(args, robot, lib)
+    if args.smooth is not None or args.smooth_width is not None or args.topic is not None:
+        raise InputError("--smooth, --no-smooth, --smooth-width and --topic apply to plan --from FILE only")
+    args.method = args.method or "filtered_step"
+    args.order = 16 if args.order is None else args.order
+    args.max_duration = 120.0 if args.max_duration is None else args.max_duration
     goal = parse_vector("--goal", args.goal, robot) if args.goal else None
     start = parse_vector("--start", args.start, robot) if args.start else None
     for option, q in (("--goal", goal), ("--start", start)):
@@ -316,7 +397,7 @@ def _infeasible(args: argparse.Namespace, robot: ElasticRobot, err: InfeasibleEr
 
 def _inputs(args: argparse.Namespace) -> dict[str, str]:
     """The run's input files known from its arguments (the robot's files follow its loading)."""
-    found = {"trajectory file": getattr(args, "trajectory", None),
+    found = {"trajectory file": getattr(args, "trajectory", None) or getattr(args, "source", None),
              "waypoint file": getattr(args, "waypoints", None)}
     if Path(args.robot).suffix.lower() in (".yaml", ".yml") or Path(args.robot).exists():
         found["robot file"] = args.robot

@@ -99,8 +99,11 @@ def add_batch_parser(subparsers: Any) -> argparse.ArgumentParser:
     parser = subparsers.add_parser("batch", help="check many trajectory files (on a Dask cluster)",
                                    description=BATCH_HELP,
                                    formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("files", nargs="+", metavar="FILE", help="trajectory files (.csv, .npz) or directories")
+    parser.add_argument("files", nargs="+", metavar="FILE",
+                        help="trajectory files (.csv, .npz, ROS 2 bags) or directories")
     add_engine_options(parser)
+    options.add(parser, "--topic", "the sensor_msgs/JointState topic of ROS 2 bags (default "
+                "/joint_states)", "--topic /robot/joint_states", default=None, metavar="TOPIC")
     options.add(parser, "--csv", "write the rows as CSV to OUT ('-': stdout)", "--csv rows.csv", metavar="OUT")
     options.add(parser, "--json", "write the rows as a JSON array to OUT ('-': stdout)", "--json rows.json",
                 metavar="OUT")
@@ -147,7 +150,7 @@ def _expand(files: Sequence[str]) -> list[str]:
     out = []
     for f in files:
         p = Path(f)
-        if p.is_dir():
+        if p.is_dir() and not (p / "metadata.yaml").is_file():  # a bag folder is one file
             found = sorted(str(c) for c in p.iterdir() if c.suffix.lower() in (".csv", ".npz") and c.is_file())
             if not found:
                 raise InputError(f"directory {f} has no .csv or .npz files")
@@ -204,7 +207,7 @@ def batch_command(args: argparse.Namespace) -> int:
         with executor_from_args(args, engine) as executor:
             progress.restart()
             arrived = ((i, o.row) for i, o in engine.run_tasks(
-                executor, engine.tasks(spec, files, executor, args.margin, args.rate)))
+                executor, engine.tasks(spec, files, executor, args.margin, args.rate, topic=args.topic)))
             for _, row in engine.in_order(_counted(arrived, progress)):
                 progress.clear()
                 for sink in sinks:

@@ -112,37 +112,40 @@ def options(margin: float, rate: float) -> tuple[float, float]:
 
 
 def tasks(robot: Any, motions: Iterable[Any], executor: Any, margin: float, rate: float,
-          detail: bool = False) -> list[tuple]:
+          detail: bool = False, topic: str | None = None) -> list[tuple]:
     """The ``check_task`` arguments of every motion (margin and rate :func:`options`): serial
-    checks use the robot object itself, the others its :class:`RobotSpec`."""
+    checks use the robot object itself, the others its :class:`RobotSpec`; ``topic`` the
+    JointState topic of ROS 2 bags among the files."""
     margin, rate = options(margin, rate)
     serial = executor is None
     spec = robot if serial and hasattr(robot, "joint_names") else RobotSpec.of(robot)
-    return [(spec, payload, label, margin, rate, detail)
+    return [(spec, payload, label, margin, rate, detail, topic)
             for payload, label in motion_payloads(motions, not serial)]
 
 
 def iter_check_many(robot: Any, motions: Iterable[Any], executor: Any = None, *,
-                    margin: float = 0.0, rate: float = 1000.0) -> Iterator[tuple[int, Row]]:
+                    margin: float = 0.0, rate: float = 1000.0,
+                    topic: str | None = None) -> Iterator[tuple[int, Row]]:
     """Check every motion; yield ``(index, Row)`` as results arrive (completion order; in
     input order when serial). Arguments as :func:`check_many`."""
-    for i, outcome in run_tasks(executor, tasks(robot, motions, executor, margin, rate)):
+    for i, outcome in run_tasks(executor, tasks(robot, motions, executor, margin, rate, topic=topic)):
         yield i, outcome.row
 
 
 def check_many(robot: Any, motions: Iterable[Any], executor: Any = None, *,
-               margin: float = 0.0, rate: float = 1000.0) -> list[Row]:
+               margin: float = 0.0, rate: float = 1000.0, topic: str | None = None) -> list[Row]:
     """Check every motion against the robot's limits; one :class:`Row` per motion, in input
     order, with the verdict ``check_limits`` (and ``limit-check check``) gives it.
 
     ``robot``: an ElasticRobot (workers reload it from its ``source`` YAML), a bundled name,
-    a YAML path or a :class:`RobotSpec`. ``motions``: trajectory file paths (CSV, NPZ)
-    and/or trajectory objects. ``executor``: None runs the checks one after the other in
+    a YAML path or a :class:`RobotSpec`. ``motions``: trajectory file paths (CSV, NPZ, ROS 2
+    bags: ``topic`` their JointState topic) and/or trajectory objects (also pydrake, Ruckig and
+    TOPP-RA objects, converted here by ``as_trajectory``). ``executor``: None runs the checks one after the other in
     this process (with the robot object itself); a ``concurrent.futures.Executor`` (e.g. a
     ProcessPoolExecutor) or a ``distributed.Client`` (:func:`local_cluster`,
     :func:`connect`) runs them there. ``margin``, ``rate`` as for ``check_limits``.
     A motion that cannot be read or checked gives an error row; the others go on."""
-    work = tasks(robot, motions, executor, margin, rate)
+    work = tasks(robot, motions, executor, margin, rate, topic=topic)
     rows: list[Row | None] = [None] * len(work)
     for i, outcome in run_tasks(executor, work):
         rows[i] = outcome.row

@@ -64,7 +64,7 @@ def lost_row(label: str, err: BaseException) -> Outcome:
 
 
 def check_task(robot: Any, motion: Any, label: str, margin: float, rate: float,
-               detail: bool = False) -> Outcome:
+               detail: bool = False, topic: str | None = None) -> Outcome:
     """Check one motion; never raises (every failure is an error row).
 
     ``robot``: a RobotSpec (loaded through the process's cache) or, in this process, the
@@ -78,7 +78,7 @@ def check_task(robot: Any, motion: Any, label: str, margin: float, rate: float,
             return _error(label, input_message(err, "robot"))
         if isinstance(motion, str):
             try:
-                trajectory = load_trajectory(motion, robot)
+                trajectory = load_trajectory(motion, robot, topic=topic)
             except (ValueError, OSError, KeyError) as err:
                 message = input_message(err, f"trajectory file {label}")
                 return _error(label, message.replace(motion, str(Path(label))))

@@ -32,6 +32,7 @@ from dynamics.payload import make_payload
 
 from .._commandline import input_message
 from .._validate import InputError
+from ..trajectories.adapters import DrakeTrajectory, as_trajectory
 
 __all__ = ["RobotSpec", "load_checked", "load_robot", "motion_payloads"]
 
@@ -203,9 +204,14 @@ def motion_payloads(motions: Iterable[Any], ship: bool) -> list[tuple[Any, str]]
     for i, m in enumerate(motions):
         if isinstance(m, (str, os.PathLike)):
             out.append((str(Path(m).absolute()), os.fspath(m)))
-        elif hasattr(m, "derivatives") and hasattr(m, "duration"):
-            out.append((_portable(m) if ship else m, f"motion[{i}]"))
         else:
-            raise InputError(f"motion {i} must be a trajectory file path or a trajectory object, "
-                             f"got {type(m).__name__}")
+            try:
+                m = as_trajectory(m)  # pydrake, Ruckig, TOPP-RA objects: read here
+            except InputError as err:
+                raise InputError(f"motion {i} must be a trajectory file path or a trajectory "
+                                 f"object: {err}") from None
+            if ship and isinstance(m, DrakeTrajectory):
+                raise InputError(f"motion {i}: a {m.kind} is evaluated through pydrake, which does "
+                                 f"not travel to workers: check it in this process (executor=None)")
+            out.append((_portable(m) if ship else m, f"motion[{i}]"))
     return out

@@ -21,6 +21,10 @@ interpolation; see there), with the print precision of each CSV column
 floats (full precision). Whether they are dense enough for the robot's dynamics is measured
 by the limit check (the interpolation uncertainty, :mod:`planner.limits.uncertainty`).
 
+    bag   a ROS 2 bag (a rosbag2 folder, .db3 or .mcap): the sensor_msgs/JointState messages
+          of one topic, joints mapped by name, t from the header stamps
+          (:mod:`planner.io.bags`).
+
 Waypoints (:func:`read_joint_vectors`): CSV rows (a header row naming the joints maps the
 columns by name) or an NPY (M, N) array [rad].
 """
@@ -39,6 +43,7 @@ import numpy as np
 from .. import _validate
 from .._validate import InputError, is_number
 from ..trajectories.sampled import SampledTrajectory, derivative_name
+from .bags import is_bag, read_bag
 from .export import OUTPUT_ONLY
 from .precision import column_precision
 
@@ -288,19 +293,30 @@ def _listing(names: list[str], shown: int = 8) -> str:
     return ", ".join(names[:shown]) + (f", ... ({len(names)} columns)" if len(names) > shown else "")
 
 
-def load_trajectory(path: str | Path, robot: ElasticRobot) -> SampledTrajectory:
-    """Read a CSV or NPZ trajectory for ``robot`` (formats: the module docstring); bad files
-    raise :class:`InputError` naming the file and the column, array or joint."""
+def load_trajectory(path: str | Path, robot: ElasticRobot, *, topic: str | None = None) -> SampledTrajectory:
+    """Read a CSV, NPZ or ROS 2 bag trajectory for ``robot`` (formats: the module docstring;
+    bags: :mod:`planner.io.bags`, ``topic`` their JointState topic); bad files raise
+    :class:`InputError` naming the file and the column, array, topic or joint."""
     path = Path(path)
-    _require_file(path, "trajectory")
-    suffix = path.suffix.lower()
     joints = list(robot.joint_names)
+    suffix = path.suffix.lower()
+    if is_bag(path):
+        t, qd, labels, notes, precision = read_bag(path, robot.name, joints, topic)
+        return _sampled(path, robot, t, qd, labels, notes, precision)
+    if topic is not None:
+        raise InputError(f"{path}: --topic (topic=) applies to ROS 2 bags only, not to {suffix or 'this'} files")
+    _require_file(path, "trajectory")
     if suffix == ".csv":
         t, qd, labels, notes, precision = _read_csv(path, robot.name, joints)
     elif suffix == ".npz":
         t, qd, labels, notes, precision = _read_npz(path, robot.name, joints)
     else:
-        raise InputError(f"{path}: unknown trajectory format '{suffix}'; use .csv or .npz")
+        raise InputError(f"{path}: unknown trajectory format '{suffix}'; use .csv, .npz or a ROS 2 "
+                         f"bag (a folder with metadata.yaml, .db3, .mcap)")
+    return _sampled(path, robot, t, qd, labels, notes, precision)
+
+
+def _sampled(path: Path, robot: ElasticRobot, t, qd, labels, notes, precision) -> SampledTrajectory:
     try:
         return SampledTrajectory(t, qd, robot, labels=labels, notes=notes, source=str(path),
                                  **precision)

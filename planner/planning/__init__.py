@@ -11,14 +11,15 @@ from .._lazy import lazy_namespace
 if TYPE_CHECKING:
     from .families import PLAN_SMOOTHING, Family, link_side_limits
     from .request import METHODS, plan
+    from .retime import retime
     from .search import MAX_EVALUATIONS, Candidate, InfeasibleError, Plan, SearchError
 
 _EXPORTS = {
     "PLAN_SMOOTHING": "families", "Family": "families", "link_side_limits": "families",
-    "METHODS": "request", "plan": "request",
+    "METHODS": "request", "plan": "request", "retime": "retime",
     "MAX_EVALUATIONS": "search", "Candidate": "search", "InfeasibleError": "search", "Plan": "search",
     "SearchError": "search",
 }
-_MODULES = ("families", "request", "search")
+_MODULES = ("families", "request", "retime", "search")
 __all__ = sorted(_EXPORTS)
 __getattr__, __dir__ = lazy_namespace(__name__, globals(), _EXPORTS, _MODULES)

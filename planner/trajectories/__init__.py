@@ -1,6 +1,6 @@
 """Trajectories with exact derivatives: the protocol, piecewise polynomials, generators
-(filtered step, Ruckig, waypoint path + TOPP-RA), exact smoothing, time stretches and sampled
-motions (files). Names load on first use."""
+(filtered step, Ruckig, waypoint path + TOPP-RA), exact smoothing, time stretches, sampled
+motions (files), other libraries' objects in and pydrake out. Names load on first use."""
 
 from __future__ import annotations
 
@@ -9,16 +9,19 @@ from typing import TYPE_CHECKING
 from .._lazy import lazy_namespace
 
 if TYPE_CHECKING:
+    from .adapters import ExternalPieces, as_trajectory
     from .base import Hold, Trajectory, default_tail, rate_grid, uniform_grid
     from .filtered_step import FilteredStep
     from .pieces import PiecewiseTrajectory, PolynomialPieces, merge_breakpoints
     from .ruckig_profile import RuckigTrajectory, ruckig_trajectory
     from .sampled import SampledTrajectory
     from .scaling import TimeScaled
+    from .smoothed import Smoothed, smooth
     from .toppra_path import PathMotion, PathTrajectory, toppra_trajectory
     from .waypoint_path import WaypointPath
 
 _EXPORTS = {
+    "ExternalPieces": "adapters", "as_trajectory": "adapters",
     "Hold": "base", "Trajectory": "base", "default_tail": "base", "rate_grid": "base",
     "uniform_grid": "base",
     "FilteredStep": "filtered_step",
@@ -26,6 +29,7 @@ _EXPORTS = {
     "RuckigTrajectory": "ruckig_profile", "ruckig_trajectory": "ruckig_profile",
     "SampledTrajectory": "sampled",
     "TimeScaled": "scaling",
+    "Smoothed": "smoothed", "smooth": "smoothed",
     "PathMotion": "toppra_path", "PathTrajectory": "toppra_path", "toppra_trajectory": "toppra_path",
     "WaypointPath": "waypoint_path",
 }
