@@ -29,7 +29,7 @@ from dynamics.errors import InputError, UnknownNameError, unknown_name
 if TYPE_CHECKING:
     from dynamics.robot import ElasticRobot
 
-__all__ = ["InputError", "MAX_DERIVATIVE", "MAX_INPUT_BYTES", "MAX_POSITION", "MAX_SAMPLES",
+__all__ = ["InputError", "MAX_DERIVATIVE", "MAX_INPUT_BYTES", "MAX_LOG_SAMPLES", "MAX_POSITION", "MAX_SAMPLES",
            "MAX_SAMPLE_STEP", "MAX_TIME", "POSITION_ROUNDING", "TIME_PRECISION",
            "UnknownNameError", "integer", "is_number", "joint_positions", "joint_vector",
            "margin_fraction", "max_rate", "non_negative_time", "number", "parse_number",
@@ -38,6 +38,9 @@ __all__ = ["InputError", "MAX_DERIVATIVE", "MAX_INPUT_BYTES", "MAX_POSITION", "M
            "require_sample_budget", "sample_times", "sample_values", "unknown_name", "waypoints"]
 
 MAX_SAMPLES = 2_000_000  # a check or export grid larger than this is refused (memory, time)
+#: a log (samples with fewer derivatives than the robot needs) may have twice as many: its check
+#: streams them (the grid is the log's own samples) instead of holding every result
+MAX_LOG_SAMPLES = 2 * MAX_SAMPLES
 #: the largest input file read [bytes] (a CSV's size; an NPZ's or NPY's size and the sum of
 #: the array sizes its headers declare): 2 GiB, 268 M float64 values, e.g. 3.6 M samples of
 #: 12 joints with q and 5 derivatives. The CSV reader needs about 6 times the file's size.

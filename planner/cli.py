@@ -231,14 +231,16 @@ def _library() -> SimpleNamespace:
 
     from .io import export_feedforward, load_trajectory, read_joint_vectors
     from .limits import check_limits
-    from .planning import plan, retime
+    from .limits.logs import is_long
+    from .planning import plan
+    from .planning.retime import retime
     from .motion_page import write_motion_page
     from .plotting import plot_report
     from .trajectories import smooth
 
     return SimpleNamespace(models=models, ElasticRobot=ElasticRobot, load_trajectory=load_trajectory,
                            read_joint_vectors=read_joint_vectors, check_limits=check_limits,
-                           plan=plan, retime=retime, smooth=smooth,
+                           plan=plan, retime=retime, smooth=smooth, is_long=is_long,
                            export_feedforward=export_feedforward, plot_report=plot_report,
                            write_motion_page=write_motion_page)
 
@@ -287,11 +289,12 @@ def _check(args: argparse.Namespace, robot: ElasticRobot, lib: SimpleNamespace) 
                                 "smoothing_time": getattr(smoothed, "smoothing_time", 0.0)},
                  "plan": None}
         return smoothed, report, extra
-    if not getattr(trajectory, "long_log", False):
+    log = trajectory.given_order < robot.required_order
+    if not (log and lib.is_long(trajectory, robot.required_order + 1)):  # a long log's grid: its samples
         _refuse_large("", trajectory.duration, max(args.rate, 1000.0), "the trajectory's time span")
     with _input("the check request", (InputError,)):
         report = lib.check_limits(robot, trajectory, margin=args.margin, rate=args.rate,
-                                  **({"progress": True} if getattr(trajectory, "long_log", False) else {}))
+                                  progress=log)
     uncertainty = report.uncertainty
     if uncertainty is None:  # a log, reconstructed: the bands are the uncertainty
         method = next((n for n in report.notes if n.startswith("reconstructed")), "reconstructed")

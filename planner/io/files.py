@@ -44,6 +44,7 @@ from .. import _validate
 from .._validate import InputError, is_number
 from ..trajectories.sampled import SampledTrajectory, derivative_name
 from .bags import is_bag, read_bag
+from .csv_table import read_table
 from .export import OUTPUT_ONLY
 from .precision import column_precision
 
@@ -121,16 +122,11 @@ def _unknown_column(path: Path, name: str, robot_name: str, joints: list[str]) -
         f"q_d3_<joint>, ...) or an exported column (theta_, theta_dot_, tau_, u_<joint>)")
 
 
-def _read_csv(path: Path, robot_name: str, joints: list[str]):
-    rows = _read_text_rows(path)
-    if not rows:
-        raise InputError(f"{path}: empty file")
-    header, body = rows[0][1], rows[1:]
+def _csv_header(path: Path, joints: list[str], header: list[str]) -> dict[str, int]:
+    """Column name -> index; a header that names no columns, repeats one or lacks t is refused."""
     if all(is_number(c) for c in header):
         raise InputError(f"{path}: no header row; the first row must name the columns: t, then "
                          f"<joint> or q_<joint> for the joints {', '.join(joints)}")
-    if not body:
-        raise InputError(f"{path}: no data rows below the header")
     seen: dict[str, int] = {}
     for c, name in enumerate(header):
         if name in seen:
@@ -140,7 +136,14 @@ def _read_csv(path: Path, robot_name: str, joints: list[str]):
     if "t" not in seen:
         raise InputError(f"{path}: no 't' column (time [s]){_separator_hint(header)}; the header "
                          f"is {_listing(header)}")
-    data = _numbers(path, body, header)
+    return seen
+
+
+def _read_csv(path: Path, robot_name: str, joints: list[str]):
+    header, data, text = read_table(path, lambda h: _csv_header(path, joints, h))
+    seen = _csv_header(path, joints, header)
+    if not len(data):
+        raise InputError(f"{path}: no data rows below the header")
     columns: dict[tuple[int, int], list[int]] = {}  # (order, joint) -> header indices
     for c, name in enumerate(header):
         if name == "t":
@@ -176,23 +179,23 @@ def _read_csv(path: Path, robot_name: str, joints: list[str]):
     qd = np.stack([data[:, [columns[(k, j)][0] for j in range(len(joints))]] for k in orders], axis=1)
     labels = [[f"{derivative_name(k)} of joint {joints[j]} (column {header[columns[(k, j)][0]]})"
                for j in range(len(joints))] for k in orders]
-    precision = _precision(body, data, [[columns[(k, j)][0] for j in range(len(joints))] for k in orders],
+    precision = _precision(text, data, [[columns[(k, j)][0] for j in range(len(joints))] for k in orders],
                            seen["t"])
     return data[:, seen["t"]], qd, labels, [], precision
 
 
-def _precision(body, data, columns: list[list[int]], t_column: int) -> dict:
-    """The print precision of the columns (:mod:`planner.io.precision`): rounding units
-    (orders, N), the digits of the q columns, the unit of t."""
+def _precision(text: list[list[str]], data, columns: list[list[int]], t_column: int) -> dict:
+    """The print precision of the columns (:mod:`planner.io.precision`) from the text cells
+    ``text`` (rows): rounding units (orders, N), the digits of the q columns, the unit of t."""
     units = np.zeros((len(columns), len(columns[0])))
     digits = []
     for k, row in enumerate(columns):
         for j, c in enumerate(row):
-            d, units[k, j] = column_precision([r[c] for _, r in body], data[:, c])
+            d, units[k, j] = column_precision([r[c] for r in text], data[:, c])
             if k == 0:
                 digits.append(d)
     return {"units": units, "digits": digits,
-            "time_unit": column_precision([r[t_column] for _, r in body], data[:, t_column])[1]}
+            "time_unit": column_precision([r[t_column] for r in text], data[:, t_column])[1]}
 
 
 def _npz_arrays(path: Path) -> dict[str, np.ndarray]:
@@ -303,6 +306,8 @@ def load_trajectory(path: str | Path, robot: ElasticRobot, *, topic: str | None 
     if is_bag(path):
         t, qd, labels, notes, precision = read_bag(path, robot.name, joints, topic)
         return _sampled(path, robot, t, qd, labels, notes, precision)
+    if path.is_dir():
+        raise InputError(f"{path}: a directory, but not a ROS 2 bag (it has no metadata.yaml)")
     if topic is not None:
         raise InputError(f"{path}: --topic (topic=) applies to ROS 2 bags only, not to {suffix or 'this'} files")
     _require_file(path, "trajectory")

@@ -105,7 +105,7 @@ def check_grid(robot: ElasticRobot, trajectory: Any, end: float,
 
 def check_limits(robot: ElasticRobot, trajectory: Trajectory, *, margin: float = 0.0,
                  rate: float = 1000.0, tail: float | None = None, refine: bool = True,
-                 rigid: bool = True) -> LimitReport:
+                 rigid: bool = True, progress: bool = False) -> LimitReport:
     """Check the motor, spring and joint limits of ``robot`` along ``trajectory``.
 
     The elastic inverse dynamics is evaluated on the check grid (:func:`check_grid`) over
@@ -117,7 +117,8 @@ def check_limits(robot: ElasticRobot, trajectory: Trajectory, *, margin: float =
     90 % of each motor/spring limit. ``rigid``: also evaluate the rigid model (from the same
     derivatives) for ``report.rigid`` and each check's ``rigid_peak``. For a sampled
     trajectory (a file) the interpolation uncertainty is measured first
-    (``report.uncertainty``; too coarse samples raise :class:`InputError`).
+    (``report.uncertainty``; too coarse samples raise :class:`InputError`). ``progress``:
+    a long log's check (:mod:`planner.limits.long_logs`) prints progress lines on stderr.
     """
     require_robot(robot)
     trajectory = as_trajectory(trajectory, robot.num_joints, robot_name=f"robot {robot.name}")
@@ -140,7 +141,9 @@ def check_limits(robot: ElasticRobot, trajectory: Trajectory, *, margin: float =
                                       notes, _check)
     if isinstance(trajectory, SampledTrajectory) and trajectory.given_order < robot.required_order:
         from .logs import check_log  # a log: reconstructed, with bands and a verdict
-        return check_log(robot, trajectory, margin, rate, bool(refine), bool(rigid), notes, _check)
+        from .long_logs import check_long_log  # logs longer than one fit: one streamed pass
+        return check_log(robot, trajectory, margin, rate, bool(refine), bool(rigid), notes, _check,
+                         bool(progress), check_long_log)
     if isinstance(trajectory, SampledTrajectory):
         uncertainty = interpolation_uncertainty(robot, trajectory)
     return _check(robot, trajectory, margin, rate, tail, bool(refine), bool(rigid), notes, uncertainty)

@@ -17,7 +17,10 @@ unit of the last digit, std unit / sqrt(12)) or noisy. The check therefore
      value); e_var(t) = Z sum_{k,l} |d rho / d q_l^(k)| std(q_l^(k)(t)) (a triangle bound);
    * bias: the change of the signals between the fits of spacing H and 2H, e_bias(t) =
      max over +-H of |rho_H - rho_2H| (for an error ~ H^m this is (2^m - 1) times the error
-     of the H fit: conservative);
+     of the H fit: conservative), scaled up to the largest such change of any finer candidate
+     spacing (an error grows with H: a coarse pair of fits that both miss a feature shorter
+     than H agree with each other, and would understate it -- measured on a Ruckig motion
+     smoothed by 4 ms boxes, whose bands missed the exact motor torque peaks by up to 8 %);
    and the band of a peak is [max_t (rho_H - e), max_t (rho_H + e)], e = e_bias + e_var;
 3. **chooses H** from SPACINGS (1 ms x 2^(j/2), at least 4 ms and three sample steps) as the one whose
    widest band (on a selection grid) is narrowest: the bias-variance balance of the signals
@@ -38,7 +41,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from scipy.ndimage import maximum_filter1d
 
-from .._validate import InputError
+from .._validate import MAX_LOG_SAMPLES, InputError
 from ..trajectories.base import Hold
 from ..trajectories.jumps import Jump, find_jumps
 from ..trajectories.lsq_spline import SplineFit, fit_spline, rests
@@ -104,6 +107,7 @@ class Reconstruction:
     trajectory: LogFit
     widths: dict[float, float]
     notes: list[str]
+    inflation: float = 1.0
 
     def to_dict(self) -> dict[str, Any]:
         return {"knot_spacing": self.spacing, "degree": self.degree,
@@ -127,6 +131,15 @@ def noise(sampled: SampledTrajectory, orders: int) -> np.ndarray:
         speed = np.abs(np.diff(y[:, 0], axis=0) / np.diff(sampled.times)[:, None]).max(axis=0)
         sigma[0] = np.hypot(sigma[0], speed * t_unit / np.sqrt(12.0))
     return sigma
+
+
+def is_long(sampled: Any, degree: int) -> bool:
+    """Whether one fit at the smallest candidate spacing would need MAX_COEFFICIENTS or more (the
+    log is then checked in one streamed pass, :mod:`planner.limits.long_logs`)."""
+    t = sampled.times
+    step = float(np.median(np.diff(t)))
+    smallest = min((h for h in SPACINGS if h >= max(3 * step, MIN_SPACING)), default=SPACINGS[-1])
+    return (t[-1] - t[0]) / smallest + degree >= MAX_COEFFICIENTS
 
 
 def _spacings(t: np.ndarray, order: int) -> list[float]:
@@ -176,18 +189,23 @@ def _band_width(rho, other, var, spacing, step):
     return float(np.max((rho + e).max(axis=0) - (rho - e).max(axis=0))), e
 
 
-def reconstruct(robot: ElasticRobot, sampled: SampledTrajectory, ranges=None):
-    """The reconstruction of ``sampled`` for ``robot`` (see the module docstring): returns
-    (Reconstruction, the fit at 2H, sensitivities (C, K+1, N))."""
-    ranges = ranges or admissible_ranges(robot)
+def log_data(robot: ElasticRobot, sampled: Any) -> tuple:
+    """(K, degree K + 1, t, the columns fitted y (T, G+1, N), their noise sigma (G+1, N), the
+    rest ends) of a log."""
     K = robot.required_order
-    degree = K + 1
     t = sampled.times
     G = min(sampled.given_order, K - 1)
     y = sampled.samples[:, :G + 1]
     sigma = noise(sampled, G + 1)
     unit = np.sqrt(12.0) * sigma[0]
-    rest = (rests(t, y[:, 0], unit, "start"), rests(t, y[:, 0], unit, "end"))
+    return K, K + 1, t, y, sigma, (rests(t, y[:, 0], unit, "start"), rests(t, y[:, 0], unit, "end"))
+
+
+def reconstruct(robot: ElasticRobot, sampled: SampledTrajectory, ranges=None):
+    """The reconstruction of ``sampled`` for ``robot`` (see the module docstring): returns
+    (Reconstruction, the fit at 2H, sensitivities (C, K+1, N))."""
+    ranges = ranges or admissible_ranges(robot)
+    K, degree, t, y, sigma, rest = log_data(robot, sampled)
     spacings = _spacings(t, degree)
     fits = [fit_spline(t, y, sigma, h, degree, rest) for h in spacings]
     # noise above the print precision (sensor noise, jitter) shows in every fit's residual
@@ -207,17 +225,23 @@ def reconstruct(robot: ElasticRobot, sampled: SampledTrajectory, ranges=None):
     step = grid[1] - grid[0]
     rho = [_utilisation(robot, evaluate(robot, tr.derivatives, grid).signals(), ranges)
            for tr in trajectories]
-    widths = {}
-    for i in range(len(fits) - 2):
-        widths[spacings[i]] = _band_width(rho[i], rho[i + 2],
-                                          _variance_part(fits[i], grid, sensitivity),
+    widths, inflation, largest = {}, {}, 0.0
+    for i in range(len(fits) - 2):  # finest first: the bias estimates' running maximum
+        size = max(int(2 * spacings[i] / step) | 1, 1)
+        bias = float(maximum_filter1d(np.abs(rho[i] - rho[i + 2]), size=size, axis=0).max())
+        largest = max(largest, bias)
+        inflation[spacings[i]] = largest / bias if bias > 0 else 1.0
+        other = rho[i] + inflation[spacings[i]] * (rho[i + 2] - rho[i])
+        widths[spacings[i]] = _band_width(rho[i], other, _variance_part(fits[i], grid, sensitivity),
                                           spacings[i], step)[0]
     best = min(widths, key=lambda h: (widths[h], -h))
     i = spacings.index(best)
     jumps = find_jumps(t, y[:, 0], fits[i].derivatives(t, 0)[:, 0], sigma[0], best, degree,
                        min(K - 1, MAX_JUMP_ORDER))
-    return (Reconstruction(best, degree, sigma, rest, jumps, trajectories[i], widths, notes),
-            trajectories[i + 2], sensitivity)
+    recon = Reconstruction(best, degree, sigma, rest, jumps, trajectories[i], widths, notes,
+                           inflation[best])
+    recon.inflations = inflation  # per candidate (the long-log check chooses over several probes)
+    return recon, trajectories[i + 2], sensitivity
 
 
 def _jump_message(robot: ElasticRobot, jump: Jump, time0: float) -> str:
@@ -250,19 +274,27 @@ def peak_bands(report: LimitReport, rho: np.ndarray, e: np.ndarray, var: np.ndar
 
 
 def check_log(robot: ElasticRobot, sampled: SampledTrajectory, margin: float, rate: float,
-              refine: bool, rigid: bool, notes: list[str], check) -> LimitReport:
+              refine: bool, rigid: bool, notes: list[str], check, progress: bool = False,
+              long_check=None) -> LimitReport:
     """check_limits for a log with fewer derivatives than the robot needs: the check of the
     reconstruction, with a band per peak and a verdict (module docstring). ``check`` is the
-    check of a trajectory (``planner.limits.check._check``)."""
+    check of a trajectory (``planner.limits.check._check``). A log longer than one fit holds is
+    checked by ``long_check`` in one streamed pass (:mod:`planner.limits.long_logs`; ``progress``
+    on stderr)."""
+    if len(sampled.times) > MAX_LOG_SAMPLES:
+        raise InputError(f"{sampled.source or 'the log'}: {len(sampled.times):,} samples, more than "
+                         f"the {MAX_LOG_SAMPLES:,} a log may have (MAX_LOG_SAMPLES); check it in parts")
     q = sampled.samples[:, 0]
     unit = np.sqrt(12.0) * noise(sampled, 1)[0]
     if np.all(np.ptp(q, axis=0) <= 4 * unit + 1e-15 * np.abs(q).max(axis=0)):  # at rest throughout
         notes = notes + [f"the log rests throughout (every joint within 4 rounding units): checked "
                          f"as holding still at its mean position for its {sampled.duration:g} s"]
-        hold = Hold(q.mean(axis=0))
-        report = check(robot, hold, margin, rate, sampled.duration, refine, rigid, notes)
+        hold = Hold(q.mean(axis=0))  # constant signals: a long log's first 10 s say it all
+        report = check(robot, hold, margin, rate, min(sampled.duration, 10.0), refine, rigid, notes)
         report.reconstruction = Reconstruction(0.0, 0, noise(sampled, 1), (True, True), [], hold, {}, [])
         return report
+    if long_check is not None and is_long(sampled, robot.required_order + 1):
+        return long_check(robot, sampled, margin, refine, rigid, notes, progress)
     ranges = admissible_ranges(robot, margin)
     recon, coarse, sensitivity = reconstruct(robot, sampled, ranges)
     fit = recon.trajectory
@@ -270,6 +302,7 @@ def check_log(robot: ElasticRobot, sampled: SampledTrajectory, margin: float, ra
     t = report.t
     rho = _utilisation(robot, report.signals("elastic"), ranges)
     other = _utilisation(robot, evaluate(robot, coarse.derivatives, t).signals(), ranges)
+    other = rho + recon.inflation * (other - rho)
     var = _variance_part(fit.fit, t, sensitivity)
     _, e = _band_width(rho, other, var, recon.spacing, float(np.median(np.diff(t))))
     bands = peak_bands(report, rho, e, var)

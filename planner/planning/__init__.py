@@ -20,6 +20,6 @@ _EXPORTS = {
     "MAX_EVALUATIONS": "search", "Candidate": "search", "InfeasibleError": "search", "Plan": "search",
     "SearchError": "search",
 }
-_MODULES = ("families", "request", "retime", "search")
+_MODULES = ("families", "request", "search")
 __all__ = sorted(_EXPORTS)
 __getattr__, __dir__ = lazy_namespace(__name__, globals(), _EXPORTS, _MODULES)

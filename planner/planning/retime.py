@@ -88,13 +88,13 @@ def retime(robot: ElasticRobot, motion: Any, *, margin: float = 0.0, rate: float
     no scaling is feasible (a joint range left by the path, or holding still on it exceeds a
     limit), :class:`InputError` on bad input."""
     _validate.require_robot(robot)
-    if max_duration is None:
-        duration = float(getattr(motion, "duration", 0.0) or 0.0)
-        max_duration = max(MIN_MAX_DURATION, 10.0 * duration)
-    margin, rate, tolerance, max_duration = search_options(margin, rate, tolerance, max_duration)
+    margin, rate, tolerance, _ = search_options(margin, rate, tolerance,
+                                                MIN_MAX_DURATION if max_duration is None else max_duration)
     smoothed = _prepared(robot, motion, bool(smooth), width)
     if not float(smoothed.duration) > 0:
         raise InputError("the motion has duration 0: there is nothing to retime")
+    if max_duration is None:
+        max_duration = max(MIN_MAX_DURATION, 10.0 * float(smoothed.duration))
     rest = check_at_rest(robot, smoothed, margin=margin)
     if not rest.feasible:
         raise InfeasibleError(f"no time scaling is feasible: {explain(rest, rest.worst)}", rest)

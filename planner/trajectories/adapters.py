@@ -40,7 +40,7 @@ import numpy as np
 from scipy.interpolate import BSpline
 
 from .._validate import InputError
-from .base import Trajectory
+from .base import OwnSpan, Trajectory
 from .pieces import PiecewiseTrajectory, PolynomialPieces
 from .smoothing import MAX_SMOOTHNESS
 
@@ -132,7 +132,7 @@ class ExternalPieces(PiecewiseTrajectory):
 
 def _drake_pp(pp: Any) -> PolynomialPieces:
     times = np.asarray(pp.get_segment_times(), float)
-    rows, cols = pp.rows(), pp.cols()
+    rows = pp.rows()
     degree = max(pp.getSegmentPolynomialDegree(i, r, 0) for i in range(len(times) - 1) for r in range(rows))
     coeffs = np.zeros((len(times) - 1, degree + 1, rows))
     for i in range(len(times) - 1):
@@ -162,7 +162,7 @@ def bspline_pieces(knots: np.ndarray, coefficients: np.ndarray, degree: int, sta
     return PolynomialPieces(edges, coeffs)
 
 
-class DrakeTrajectory(Trajectory):
+class DrakeTrajectory(OwnSpan):
     """A pydrake ``Trajectory`` (N rows, 1 column) evaluated by ``EvalDerivative(t, k)`` per
     sample (module docstring); ``source`` the object, ``start_time`` [s] its own start. Not
     extrapolated: its check covers its own time span (``default_tail`` 0)."""
@@ -176,18 +176,6 @@ class DrakeTrajectory(Trajectory):
 
     def _describe(self) -> list[str]:
         return [self.kind]
-
-    @property
-    def breakpoints(self) -> np.ndarray:
-        return np.array([])
-
-    @property
-    def default_tail(self) -> float:
-        return 0.0
-
-    def _rest_masks(self, t: np.ndarray, side: str) -> tuple[np.ndarray, np.ndarray]:
-        none = np.zeros(t.shape, dtype=bool)
-        return none, none
 
     def _evaluate(self, t: np.ndarray, order: int, side: str) -> np.ndarray:
         times = np.clip(t, 0.0, self.duration) + self.start_time

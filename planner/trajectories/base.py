@@ -28,7 +28,7 @@ from .._validate import InputError
 if TYPE_CHECKING:
     from dynamics.robot import ElasticRobot
 
-__all__ = ["DEFAULT_TAIL", "HOLD_TAIL", "Hold", "Trajectory", "default_tail", "link_velocity_limit",
+__all__ = ["DEFAULT_TAIL", "HOLD_TAIL", "Hold", "OwnSpan", "Trajectory", "default_tail", "link_velocity_limit",
            "rate_grid", "uniform_grid"]
 
 #: Time evaluated after a trajectory's end by default, as a fraction of its duration.
@@ -144,6 +144,24 @@ class Trajectory(ABC):
         [s]) and the derivatives there: (t, derivatives(t, order))."""
         t = uniform_grid(self.duration, rate_hz, name="rate_hz")
         return t, self.derivatives(t, order)
+
+
+class OwnSpan(Trajectory):
+    """A trajectory known on its own time span only (a log's reconstruction, another library's
+    object): no breakpoints declared, no rest assumed outside it, ``default_tail`` 0 (a
+    subclass clips the times it evaluates to [0, duration])."""
+
+    @property
+    def breakpoints(self) -> np.ndarray:
+        return np.array([])
+
+    @property
+    def default_tail(self) -> float:
+        return 0.0
+
+    def _rest_masks(self, t: np.ndarray, side: str) -> tuple[np.ndarray, np.ndarray]:
+        none = np.zeros(t.shape, dtype=bool)
+        return none, none
 
 
 def _values(q: np.ndarray) -> str:

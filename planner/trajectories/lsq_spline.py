@@ -35,7 +35,8 @@ from scipy.linalg import cho_solve_banded, cholesky_banded
 from .._validate import InputError
 from .pieces import PolynomialPieces
 
-__all__ = ["SplineFit", "design", "fit_spline", "knot_vector", "rests"]
+__all__ = ["WINDOW_COEFFICIENTS", "WINDOW_MARGIN", "SplineFit", "WindowedFit", "design",
+           "fit_spline", "fit_windowed", "knot_vector", "rests"]
 
 
 def knot_vector(t0: float, t1: float, spacing: float, degree: int,
@@ -200,13 +201,14 @@ class SplineFit:
 
 def fit_spline(t: np.ndarray, y: np.ndarray, sigma: np.ndarray, spacing: float, degree: int,
                rest: tuple[bool, bool] = (False, False),
-               breaks: tuple[tuple[float, int], ...] = ()) -> SplineFit:
+               breaks: tuple[tuple[float, int], ...] = (), knots: np.ndarray | None = None) -> SplineFit:
     """Least-squares spline of ``degree`` with knot ``spacing`` [s] (and ``breaks``, see
-    :func:`knot_vector`) through samples t (T,), y (T, G+1, N) (orders 0..G given), each
-    column weighted by 1/``sigma`` (G+1, N)."""
+    :func:`knot_vector`; or the given clamped ``knots``) through samples t (T,), y (T, G+1, N)
+    (orders 0..G given), each column weighted by 1/``sigma`` (G+1, N)."""
     t = np.asarray(t, dtype=float)
     G, n_joints = y.shape[1] - 1, y.shape[2]
-    knots = knot_vector(t[0], t[-1], spacing, degree, breaks)
+    if knots is None:
+        knots = knot_vector(t[0], t[-1], spacing, degree, breaks)
     n = len(knots) - degree - 1
     tie = _tie(n, degree, rest)
     mats = [(design(t, knots, degree, g) @ tie).tocsc() for g in range(G + 1)]
@@ -242,3 +244,80 @@ def fit_spline(t: np.ndarray, y: np.ndarray, sigma: np.ndarray, spacing: float, 
             residual[g, joints] = np.sqrt(np.mean(r ** 2, axis=0))
     return SplineFit(knots, degree, coeffs, float(spacing), sigma, tie, cov, group,
                      sigma[0].copy(), residual, rest)
+
+
+#: coefficients kept from one window of a windowed fit, and the knot intervals fitted beyond
+#: them on each side (the least-squares coefficients of a B-spline depend on data k knot
+#: intervals away by a factor decaying geometrically in k: at this margin the kept coefficients
+#: equal a single fit's to a small fraction of their standard deviation, tested)
+WINDOW_COEFFICIENTS = 2000
+WINDOW_MARGIN = 120
+
+
+@dataclass
+class WindowedFit:
+    """A least-squares spline of a long log fitted in overlapping windows (:func:`fit_windowed`):
+    one global clamped ``knots`` vector, ``coeffs`` (n, N) stitched from the central part of
+    each window (one spline: C^(degree-1) everywhere), ``windows`` [(first, stop, SplineFit)]
+    the global coefficient range each window gave and its fit (for the covariance)."""
+
+    knots: np.ndarray
+    degree: int
+    coeffs: np.ndarray
+    spacing: float
+    sigma: np.ndarray
+    windows: list
+
+    @property
+    def span(self) -> tuple[float, float]:
+        return float(self.knots[0]), float(self.knots[-1])
+
+    def derivatives(self, t: Any, order: int) -> np.ndarray:
+        return SplineFit.derivatives(self, t, order)  # type: ignore[arg-type]
+
+    def _window_of(self, t: np.ndarray) -> np.ndarray:
+        inner = self.knots[self.degree:len(self.knots) - self.degree]
+        interval = np.clip(np.searchsorted(inner, t, side="right") - 1, 0, len(inner) - 2)
+        starts = np.array([w[0] for w in self.windows])
+        return np.clip(np.searchsorted(starts, interval + self.degree // 2, side="right") - 1,
+                       0, len(self.windows) - 1)
+
+    def std(self, t: Any, order: int) -> np.ndarray:
+        """Standard deviation of s^(k)(t), k = 0..order, from the window holding t."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        out = np.empty((len(t), order + 1, self.coeffs.shape[1]))
+        which = self._window_of(t)
+        for w in np.unique(which):
+            mine = which == w
+            out[mine] = self.windows[w][2].std(t[mine], order)
+        return out
+
+    def scale_noise(self, excess: np.ndarray) -> None:
+        """Noise above the print precision: every window's covariance scaled by ``excess`` (N,)."""
+        for _, _, fit in self.windows:
+            fit.scale = fit.scale * excess
+
+
+def fit_windowed(t: np.ndarray, y: np.ndarray, sigma: np.ndarray, spacing: float, degree: int,
+                 rest: tuple[bool, bool] = (False, False), window: int = WINDOW_COEFFICIENTS,
+                 margin: int = WINDOW_MARGIN) -> WindowedFit:
+    """The least-squares spline of :func:`fit_spline` for a log of any length: the global knots
+    are cut into windows of ``window`` coefficients; each is fitted (banded, as one fit) on
+    the samples of its knot intervals plus ``margin`` more on each side, and its central
+    ``window`` coefficients are kept."""
+    t = np.asarray(t, dtype=float)
+    knots = knot_vector(t[0], t[-1], spacing, degree)
+    inner = knots[degree:len(knots) - degree]
+    intervals, n = len(inner) - 1, len(knots) - degree - 1
+    coeffs = np.empty((n, y.shape[2]))
+    windows = []
+    for first in range(0, n, window):
+        stop = min(first + window, n)
+        a, b = max(first - degree - margin, 0), min(stop + margin, intervals)
+        lo, hi = np.searchsorted(t, inner[a], side="left"), np.searchsorted(t, inner[b], side="right")
+        local = np.r_[np.full(degree, inner[a]), inner[a:b + 1], np.full(degree, inner[b])]
+        fit = fit_spline(t[lo:hi], y[lo:hi], sigma, spacing, degree,
+                         (rest[0] and a == 0, rest[1] and b == intervals), knots=local)
+        coeffs[first:stop] = fit.coeffs[first - a:stop - a]
+        windows.append((first, stop, fit))
+    return WindowedFit(knots, degree, coeffs, float(spacing), np.asarray(sigma, float), windows)

@@ -1,0 +1,106 @@
+"""A CSV table of numbers read in bounded memory: the header, the values, a sample of the text.
+
+The file is read in blocks of BLOCK_LINES lines; each block is parsed by numpy's C reader into
+its part of the float array (the whole table is held once, as float64: 8 bytes a cell, about
+the size of the text), and only a block that numpy refuses -- quoted cells, a bad cell, a
+short row -- goes through the ``csv`` module, which names the line and column of what is
+wrong. Blank lines and lines starting with '#' are skipped, a UTF-8 byte-order mark is fine.
+
+The print precision (:mod:`planner.io.precision`) is read from the text of the first
+BLOCK_LINES rows and of every SAMPLE_EVERY-th row after them (the most digits any cell shows:
+with 100,000 rows the chance that every one of them ends in a dropped trailing zero is nil).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from .._validate import InputError, is_number
+
+__all__ = ["BLOCK_LINES", "SAMPLE_EVERY", "read_table"]
+
+BLOCK_LINES = 100_000
+SAMPLE_EVERY = 50
+
+
+def _cells(line: str) -> list[str]:
+    return [c.strip() for c in next(csv.reader([line]))]
+
+
+def _slow_block(path: Path, lines: list[str], first_line: int, header: list[str]) -> np.ndarray:
+    """The block through the csv module: blank and comment lines dropped, a bad row or cell
+    named by its line (``first_line`` is the file line of lines[0]) and column."""
+    rows = []
+    for offset, line in enumerate(lines):
+        cells = _cells(line) if line.strip() else []
+        if not any(cells) or cells[0].startswith("#"):
+            continue
+        n = first_line + offset
+        if len(cells) != len(header):
+            raise InputError(f"{path}: line {n} has {len(cells)} fields, the header {len(header)}")
+        for c, cell in enumerate(cells):
+            if not is_number(cell):
+                raise InputError(f"{path}: line {n}, column '{header[c]}': {cell!r} is not a number")
+        rows.append([float(c) for c in cells])
+    return np.array(rows, dtype=float).reshape(len(rows), len(header))
+
+
+def _block(path: Path, lines: list[str], first_line: int, header: list[str]) -> np.ndarray:
+    text = "".join(lines)
+    if "\x00" in text:
+        raise InputError(f"{path}: not a text CSV file (it contains NUL bytes)")
+    if '"' not in text and "'" not in text:
+        try:
+            values = np.loadtxt(io.StringIO(text), delimiter=",", comments="#", ndmin=2, dtype=float)
+            if values.size == 0:
+                return np.empty((0, len(header)))
+            if values.shape[1] == len(header):
+                return values
+        except ValueError:
+            pass
+    return _slow_block(path, lines, first_line, header)
+
+
+def read_table(path: Path, check_header: Callable[[list[str]], None] | None = None
+               ) -> tuple[list[str], np.ndarray, list[list[str]]]:
+    """(header cells, values (T, C), the text cells of the rows the precision is read from);
+    ``check_header(header)`` runs before the rows are parsed (it raises on a bad header)."""
+    try:
+        handle = path.open(newline="", encoding="utf-8-sig")
+        with handle:
+            header, line_number = None, 0
+            for line in handle:
+                line_number += 1
+                if "\x00" in line:
+                    raise InputError(f"{path}: not a text CSV file (it contains NUL bytes)")
+                cells = _cells(line) if line.strip() else []
+                if any(cells) and not cells[0].startswith("#"):
+                    header = cells
+                    break
+            if header is None:
+                raise InputError(f"{path}: empty file")
+            if check_header is not None:
+                check_header(header)
+            blocks, samples, lines, first = [], [], [], line_number + 1
+            for line in handle:
+                line_number += 1
+                lines.append(line)
+                if len(lines) == BLOCK_LINES:
+                    blocks.append(_block(path, lines, first, header))
+                    samples.append(lines if not samples else lines[::SAMPLE_EVERY])
+                    lines, first = [], line_number + 1
+            if lines:
+                blocks.append(_block(path, lines, first, header))
+                samples.append(lines if not samples else lines[::SAMPLE_EVERY])
+    except UnicodeDecodeError:
+        raise InputError(f"{path}: not a text CSV file (binary, or not UTF-8)") from None
+    values = np.concatenate(blocks) if blocks else np.empty((0, len(header)))
+    del blocks
+    text = [_cells(x) for part in samples for x in part if x.strip()]
+    text = [c for c in text if any(c) and not c[0].startswith("#") and len(c) == len(header)]
+    return header, values, text
