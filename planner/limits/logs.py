@@ -18,9 +18,10 @@ unit of the last digit, std unit / sqrt(12)) or noisy. The check therefore
    * bias: the change of the signals between the fits of spacing H and 2H, e_bias(t) =
      max over +-H of |rho_H - rho_2H| (for an error ~ H^m this is (2^m - 1) times the error
      of the H fit: conservative), scaled up to the largest such change of any finer candidate
-     spacing (an error grows with H: a coarse pair of fits that both miss a feature shorter
-     than H agree with each other, and would understate it -- measured on a Ruckig motion
-     smoothed by 4 ms boxes, whose bands missed the exact motor torque peaks by up to 8 %);
+     spacing beyond both fits' variance parts (an error grows with H: a coarse pair of fits
+     that both miss a feature shorter than H agree with each other, and would understate it --
+     measured on a Ruckig motion smoothed by 4 ms boxes, whose bands missed the exact motor
+     torque peaks by up to 8 %; changes within the noise of the finer fits do not count);
    and the band of a peak is [max_t (rho_H - e), max_t (rho_H + e)], e = e_bias + e_var;
 3. **chooses H** from SPACINGS (1 ms x 2^(j/2), at least 4 ms and three sample steps) as the one whose
    widest band (on a selection grid) is narrowest: the bias-variance balance of the signals
@@ -226,14 +227,15 @@ def reconstruct(robot: ElasticRobot, sampled: SampledTrajectory, ranges=None):
     rho = [_utilisation(robot, evaluate(robot, tr.derivatives, grid).signals(), ranges)
            for tr in trajectories]
     widths, inflation, largest = {}, {}, 0.0
-    for i in range(len(fits) - 2):  # finest first: the bias estimates' running maximum
+    variance = [_variance_part(f, grid, sensitivity) for f in fits]
+    for i in range(len(fits) - 2):  # finest first: the running maximum of the bias estimates
         size = max(int(2 * spacings[i] / step) | 1, 1)
-        bias = float(maximum_filter1d(np.abs(rho[i] - rho[i + 2]), size=size, axis=0).max())
-        largest = max(largest, bias)
-        inflation[spacings[i]] = largest / bias if bias > 0 else 1.0
+        change = maximum_filter1d(np.abs(rho[i] - rho[i + 2]), size=size, axis=0)
+        bias = float(change.max())
+        largest = max(largest, float(np.max(change - variance[i] - variance[i + 2])))  # beyond noise
+        inflation[spacings[i]] = max(largest / bias, 1.0) if bias > 0 else 1.0
         other = rho[i] + inflation[spacings[i]] * (rho[i + 2] - rho[i])
-        widths[spacings[i]] = _band_width(rho[i], other, _variance_part(fits[i], grid, sensitivity),
-                                          spacings[i], step)[0]
+        widths[spacings[i]] = _band_width(rho[i], other, variance[i], spacings[i], step)[0]
     best = min(widths, key=lambda h: (widths[h], -h))
     i = spacings.index(best)
     jumps = find_jumps(t, y[:, 0], fits[i].derivatives(t, 0)[:, 0], sigma[0], best, degree,
