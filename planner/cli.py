@@ -96,9 +96,17 @@ noise is the print precision; every peak gets an uncertainty band, and the verdi
 feasible (0), violated (1; also when the samples show a jump in a derivative the robot
 needs continuous) or undecided (4: a band straddles a limit). Refused: too few samples,
 non-increasing t, derivative columns that are not the derivatives of q.
+  bag  a ROS 2 bag (rosbag2 folder, .db3 or .mcap): the sensor_msgs/JointState messages of
+       --topic (default /joint_states), joints mapped by name, t from the header stamps.
+--smooth checks the motion smoothed exactly (moving averages of --smooth-width, 10 ms by
+default) to the order the robot needs, and says how much time the smoothing adds. Logs
+longer than one fit (about 10 s) are checked in one pass over their samples, with progress
+lines on stderr (up to 4,000,000 samples).
 
-example:
+examples:
   limit-check check motion.csv --robot lbr2 --margin 0.1 --plot motion.png
+  limit-check check log.csv --robot lbr2 --smooth
+  limit-check check recording/ --robot lbr2 --topic /robot/joint_states
 """
 
 PLAN_HELP = """\
@@ -109,12 +117,15 @@ family's time scale until the feasible duration is within --tolerance of the sho
   ruckig         Ruckig (jerk-limited, smoothed); link-side velocity/acceleration/jerk
                  bounds from the drivetrain, all stretched by one time factor
   toppra         TOPP-RA through --waypoints; velocity/acceleration bounds as above
+--from FILE retimes a given motion (a log, an export, a bag) instead: the fastest feasible
+uniform time scaling of it, smoothed to the robot's order where needed (--no-smooth: as it is).
 
 examples:
   limit-check plan --robot lbr2 --goal 2,2,2,2,2,2,2
   limit-check plan --robot lbr2 --goal 1,1,0,1,0,0,0 --method ruckig --margin 0.1 --json
   limit-check plan --robot arm3 --method toppra --waypoints path.csv --export ff.npz
   limit-check plan --robot planar2 --goal 1,1 --tolerance 0.005 --max-duration 10 --rate 2000
+  limit-check plan --robot lbr2 --from log.csv --export faster.csv
 """
 
 

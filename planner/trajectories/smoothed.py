@@ -10,9 +10,9 @@ integrated from the start position: y is again exact pieces.
 * **What is smoothed.** A piecewise-polynomial trajectory (the toolkit's own, pydrake,
   Ruckig and TOPP-RA objects through :func:`planner.trajectories.adapters.as_trajectory`,
   time stretches of these) exactly as it is. A **log** (samples with fewer derivatives than
-  the robot needs) by its samples' linear interpolant (smoothness 1, so m = order - 1 boxes):
-  the data themselves, not a reconstruction, so that a jump in the samples is averaged, not
-  fitted. Its deviation from the same smoothing of the unknown continuous motion is the
+  the robot needs) by its samples' linear interpolant (smoothness 1, so m = order - 1 boxes;
+  velocity columns are not used): the data themselves, not a reconstruction, so that a jump in
+  the samples is averaged, not fitted. Its deviation from the same smoothing of the unknown continuous motion is the
   interpolant's, about h^2/12 y'' (h the sample step: 1e-7 of y'' at 1 kHz), plus the
   rounding of the samples, amplified by the k-th derivative of B: at most 2^k sigma / w^k in
   y^(k). The check reports that (:mod:`planner.limits.smoothed_logs`).

@@ -181,8 +181,7 @@ def test_long_log_one_pass_against_the_exact_check(robots, tmp_path, capsys):
     assert report.verdict == truth.verdict and not report.jumps
     assert_bands_hold(report, exact)
     assert "samples (100 %)" in capsys.readouterr().err
-    tight = planner.check_limits(robot, log, margin=0.3)  # 85 % of the motor velocity: above 70 %
-    truth_tight, _ = exact_peaks(robot, motion, span=motion.duration)
+    tight = planner.check_limits(robot, log, margin=0.3)  # the motor velocity above 70 % of its limit
     assert not planner.check_limits(robot, motion, margin=0.3, tail=0.0).feasible
     assert tight.verdict == "violated"
     assert_bands_hold(tight, exact)

@@ -87,14 +87,11 @@ def test_retime_without_smoothing(planar2, tmp_path):
     log = io.load_trajectory(write_log(tmp_path / "slow.csv", slow), planar2)
     plan = planner.retime(planar2, log, smooth=False)
     assert plan.feasible and type(plan.trajectory.unit).__name__ == "LogFit"
-    t = np.linspace(0.0, 1.0, 1001)
-    s = np.clip(t - 0.0, 0.0, 1.0)[:, None]
     kinked = io.load_trajectory(write_log(tmp_path / "kink.csv", planner.trajectories.PiecewiseTrajectory(
         np.zeros(2), np.array(GOAL), planner.trajectories.PolynomialPieces(
             [0.0, 1.0], np.array([[[0.0, 0.0], GOAL]])), 1)), planar2)
     with pytest.raises(planner.InputError, match=r"jumps by .*retime it with smooth=True"):
         planner.retime(planar2, kinked, smooth=False)
-    del s
 
 
 def test_retime_of_objects_and_refusals(planar2):
