@@ -21,6 +21,10 @@ interpolation; see there), with the print precision of each CSV column
 floats (full precision). Whether they are dense enough for the robot's dynamics is measured
 by the limit check (the interpolation uncertainty, :mod:`planner.limits.uncertainty`).
 
+    bag   a ROS 2 bag (a rosbag2 folder, .db3 or .mcap): the sensor_msgs/JointState messages
+          of one topic, joints mapped by name, t from the header stamps
+          (:mod:`planner.io.bags`).
+
 Waypoints (:func:`read_joint_vectors`): CSV rows (a header row naming the joints maps the
 columns by name) or an NPY (M, N) array [rad].
 """
@@ -39,6 +43,8 @@ import numpy as np
 from .. import _validate
 from .._validate import InputError, is_number
 from ..trajectories.sampled import SampledTrajectory, derivative_name
+from .bags import is_bag, read_bag
+from .csv_table import read_table
 from .export import OUTPUT_ONLY
 from .precision import column_precision
 
@@ -116,16 +122,11 @@ def _unknown_column(path: Path, name: str, robot_name: str, joints: list[str]) -
         f"q_d3_<joint>, ...) or an exported column (theta_, theta_dot_, tau_, u_<joint>)")
 
 
-def _read_csv(path: Path, robot_name: str, joints: list[str]):
-    rows = _read_text_rows(path)
-    if not rows:
-        raise InputError(f"{path}: empty file")
-    header, body = rows[0][1], rows[1:]
+def _csv_header(path: Path, joints: list[str], header: list[str]) -> dict[str, int]:
+    """Column name -> index; a header that names no columns, repeats one or lacks t is refused."""
     if all(is_number(c) for c in header):
         raise InputError(f"{path}: no header row; the first row must name the columns: t, then "
                          f"<joint> or q_<joint> for the joints {', '.join(joints)}")
-    if not body:
-        raise InputError(f"{path}: no data rows below the header")
     seen: dict[str, int] = {}
     for c, name in enumerate(header):
         if name in seen:
@@ -135,7 +136,14 @@ def _read_csv(path: Path, robot_name: str, joints: list[str]):
     if "t" not in seen:
         raise InputError(f"{path}: no 't' column (time [s]){_separator_hint(header)}; the header "
                          f"is {_listing(header)}")
-    data = _numbers(path, body, header)
+    return seen
+
+
+def _read_csv(path: Path, robot_name: str, joints: list[str]):
+    header, data, text = read_table(path, lambda h: _csv_header(path, joints, h))
+    seen = _csv_header(path, joints, header)
+    if not len(data):
+        raise InputError(f"{path}: no data rows below the header")
     columns: dict[tuple[int, int], list[int]] = {}  # (order, joint) -> header indices
     for c, name in enumerate(header):
         if name == "t":
@@ -171,23 +179,23 @@ def _read_csv(path: Path, robot_name: str, joints: list[str]):
     qd = np.stack([data[:, [columns[(k, j)][0] for j in range(len(joints))]] for k in orders], axis=1)
     labels = [[f"{derivative_name(k)} of joint {joints[j]} (column {header[columns[(k, j)][0]]})"
                for j in range(len(joints))] for k in orders]
-    precision = _precision(body, data, [[columns[(k, j)][0] for j in range(len(joints))] for k in orders],
+    precision = _precision(text, data, [[columns[(k, j)][0] for j in range(len(joints))] for k in orders],
                            seen["t"])
     return data[:, seen["t"]], qd, labels, [], precision
 
 
-def _precision(body, data, columns: list[list[int]], t_column: int) -> dict:
-    """The print precision of the columns (:mod:`planner.io.precision`): rounding units
-    (orders, N), the digits of the q columns, the unit of t."""
+def _precision(text: list[list[str]], data, columns: list[list[int]], t_column: int) -> dict:
+    """The print precision of the columns (:mod:`planner.io.precision`) from the text cells
+    ``text`` (rows): rounding units (orders, N), the digits of the q columns, the unit of t."""
     units = np.zeros((len(columns), len(columns[0])))
     digits = []
     for k, row in enumerate(columns):
         for j, c in enumerate(row):
-            d, units[k, j] = column_precision([r[c] for _, r in body], data[:, c])
+            d, units[k, j] = column_precision([r[c] for r in text], data[:, c])
             if k == 0:
                 digits.append(d)
     return {"units": units, "digits": digits,
-            "time_unit": column_precision([r[t_column] for _, r in body], data[:, t_column])[1]}
+            "time_unit": column_precision([r[t_column] for r in text], data[:, t_column])[1]}
 
 
 def _npz_arrays(path: Path) -> dict[str, np.ndarray]:
@@ -288,19 +296,32 @@ def _listing(names: list[str], shown: int = 8) -> str:
     return ", ".join(names[:shown]) + (f", ... ({len(names)} columns)" if len(names) > shown else "")
 
 
-def load_trajectory(path: str | Path, robot: ElasticRobot) -> SampledTrajectory:
-    """Read a CSV or NPZ trajectory for ``robot`` (formats: the module docstring); bad files
-    raise :class:`InputError` naming the file and the column, array or joint."""
+def load_trajectory(path: str | Path, robot: ElasticRobot, *, topic: str | None = None) -> SampledTrajectory:
+    """Read a CSV, NPZ or ROS 2 bag trajectory for ``robot`` (formats: the module docstring;
+    bags: :mod:`planner.io.bags`, ``topic`` their JointState topic); bad files raise
+    :class:`InputError` naming the file and the column, array, topic or joint."""
     path = Path(path)
-    _require_file(path, "trajectory")
-    suffix = path.suffix.lower()
     joints = list(robot.joint_names)
+    suffix = path.suffix.lower()
+    if is_bag(path):
+        t, qd, labels, notes, precision = read_bag(path, robot.name, joints, topic)
+        return _sampled(path, robot, t, qd, labels, notes, precision)
+    if path.is_dir():
+        raise InputError(f"{path}: a directory, but not a ROS 2 bag (it has no metadata.yaml)")
+    if topic is not None:
+        raise InputError(f"{path}: --topic (topic=) applies to ROS 2 bags only, not to {suffix or 'this'} files")
+    _require_file(path, "trajectory")
     if suffix == ".csv":
         t, qd, labels, notes, precision = _read_csv(path, robot.name, joints)
     elif suffix == ".npz":
         t, qd, labels, notes, precision = _read_npz(path, robot.name, joints)
     else:
-        raise InputError(f"{path}: unknown trajectory format '{suffix}'; use .csv or .npz")
+        raise InputError(f"{path}: unknown trajectory format '{suffix}'; use .csv, .npz or a ROS 2 "
+                         f"bag (a folder with metadata.yaml, .db3, .mcap)")
+    return _sampled(path, robot, t, qd, labels, notes, precision)
+
+
+def _sampled(path: Path, robot: ElasticRobot, t, qd, labels, notes, precision) -> SampledTrajectory:
     try:
         return SampledTrajectory(t, qd, robot, labels=labels, notes=notes, source=str(path),
                                  **precision)

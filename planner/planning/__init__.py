@@ -11,11 +11,12 @@ from .._lazy import lazy_namespace
 if TYPE_CHECKING:
     from .families import PLAN_SMOOTHING, Family, link_side_limits
     from .request import METHODS, plan
+    from .retime import retime
     from .search import MAX_EVALUATIONS, Candidate, InfeasibleError, Plan, SearchError
 
 _EXPORTS = {
     "PLAN_SMOOTHING": "families", "Family": "families", "link_side_limits": "families",
-    "METHODS": "request", "plan": "request",
+    "METHODS": "request", "plan": "request", "retime": "retime",
     "MAX_EVALUATIONS": "search", "Candidate": "search", "InfeasibleError": "search", "Plan": "search",
     "SearchError": "search",
 }

@@ -28,7 +28,7 @@ from .._validate import InputError
 if TYPE_CHECKING:
     from dynamics.robot import ElasticRobot
 
-__all__ = ["DEFAULT_TAIL", "HOLD_TAIL", "Hold", "Trajectory", "default_tail", "link_velocity_limit",
+__all__ = ["DEFAULT_TAIL", "HOLD_TAIL", "Hold", "OwnSpan", "Trajectory", "default_tail", "link_velocity_limit",
            "rate_grid", "uniform_grid"]
 
 #: Time evaluated after a trajectory's end by default, as a fraction of its duration.
@@ -125,11 +125,43 @@ class Trajectory(ABC):
     def _evaluate(self, t: np.ndarray, order: int, side: str) -> np.ndarray:
         """Derivatives (len(t), order+1, N) for samples that are moving."""
 
+    def exact_pieces(self) -> Any:
+        """q(t) on [0, duration] as exact :class:`~planner.trajectories.pieces.PolynomialPieces`
+        where this trajectory is piecewise polynomial, else None."""
+        return None
+
+    def as_pydrake(self) -> Any:
+        """This trajectory as a pydrake ``Trajectory`` (N rows, 1 column, t in [0, duration]):
+        a ``PiecewisePolynomial`` of the exact pieces where it is piecewise polynomial, else a
+        Python subclass of ``pydrake.trajectories.Trajectory`` that evaluates these exact
+        derivatives (:mod:`planner.trajectories.drake_out`)."""
+        from .drake_out import as_pydrake
+
+        return as_pydrake(self)
+
     def sample(self, rate_hz: float = 1000.0, order: int = 0) -> tuple[np.ndarray, np.ndarray]:
         """The :func:`uniform_grid` from 0 to ``duration`` (both included, step <= 1/rate_hz
         [s]) and the derivatives there: (t, derivatives(t, order))."""
         t = uniform_grid(self.duration, rate_hz, name="rate_hz")
         return t, self.derivatives(t, order)
+
+
+class OwnSpan(Trajectory):
+    """A trajectory known on its own time span only (a log's reconstruction, another library's
+    object): no breakpoints declared, no rest assumed outside it, ``default_tail`` 0 (a
+    subclass clips the times it evaluates to [0, duration])."""
+
+    @property
+    def breakpoints(self) -> np.ndarray:
+        return np.array([])
+
+    @property
+    def default_tail(self) -> float:
+        return 0.0
+
+    def _rest_masks(self, t: np.ndarray, side: str) -> tuple[np.ndarray, np.ndarray]:
+        none = np.zeros(t.shape, dtype=bool)
+        return none, none
 
 
 def _values(q: np.ndarray) -> str:
