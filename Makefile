@@ -41,6 +41,7 @@ $(BENCH): $(STAMP)
 
 benchmark: $(STAMP) $(BENCH)
 	$(PY) examples/benchmark_dynamics.py
+	$(PY) examples/benchmark_plans.py
 	$(PY) examples/benchmark_batch.py
 
 clean:

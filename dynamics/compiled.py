@@ -19,7 +19,7 @@ import os
 import threading
 import weakref
 from concurrent.futures import ThreadPoolExecutor
-from typing import NamedTuple
+from typing import Callable, NamedTuple
 
 import numpy as np
 
@@ -28,7 +28,7 @@ from .kernel import BLOCK, _serial, _singles, _work
 from .model import ChainModel
 from .result import InverseDynamicsResult, check_orders
 
-__all__ = ["FeedForward", "compiled_model", "run"]
+__all__ = ["FeedForward", "compiled_model", "run", "split_over_threads"]
 
 PARALLEL_MIN_BLOCKS = 2  # blocks per thread, at least, to run on several threads
 CHUNK_BLOCKS = 2  # blocks a thread takes at a time
@@ -138,6 +138,28 @@ def _pool() -> ThreadPoolExecutor:
     if not _POOL:
         _POOL.append(ThreadPoolExecutor(max_workers=max(1, _threads() - 1), thread_name_prefix="elastic-kernel"))
     return _POOL[0]
+
+
+def split_over_threads(work: Callable[[int, int], None], count: int, minimum: int = 1024) -> None:
+    """Run ``work(start, stop)`` over ``range(count)`` in chunks, on one thread per core (the
+    kernel's pool and the calling thread) when ``count`` >= ``minimum``, else in one call.
+    ``work`` must release the GIL (a ``nogil`` kernel) and treat its samples independently:
+    the result then does not depend on how the range was split."""
+    threads = min(_threads(), max(count // max(minimum // 2, 1), 1))
+    if count < minimum or threads < 2:
+        work(0, count)
+        return
+    step = -(-count // (2 * threads))  # two chunks per thread: a busy core takes fewer
+    chunks, counter = -(-count // step), itertools.count()
+
+    def worker() -> None:
+        while (c := next(counter)) < chunks:  # itertools.count is atomic under the GIL
+            work(c * step, min(c * step + step, count))
+
+    helpers = [_pool().submit(worker) for _ in range(threads - 1)]
+    worker()
+    for helper in helpers:
+        helper.result()
 
 
 def _thread_work(n: int, order: int, Lmax: int, TLmax: int, B: int) -> tuple:

@@ -57,6 +57,15 @@ def window_values(local: dict[str, np.ndarray], ranges: list[AdmissibleRange], w
     return rho, value
 
 
+def _at_unique(evaluate: Callable[[np.ndarray], dict[str, np.ndarray]],
+               times: np.ndarray) -> dict[str, np.ndarray]:
+    """``evaluate`` at ``times``, each distinct time once: windows of different quantities and
+    joints around the same grid point ask for the same times, and one evaluation gives every
+    quantity of every joint (a sample's values do not depend on the others evaluated with it)."""
+    unique, inverse = np.unique(times, return_inverse=True)
+    return {quantity: values[inverse] for quantity, values in evaluate(unique).items()}
+
+
 def refined_peaks(evaluate: Callable[[np.ndarray], dict[str, np.ndarray]], t: np.ndarray,
                    grid: dict[str, np.ndarray], ranges: list[AdmissibleRange]
                   ) -> tuple[dict[tuple[str, int], tuple[float, float, float]], int]:
@@ -81,8 +90,8 @@ def refined_peaks(evaluate: Callable[[np.ndarray], dict[str, np.ndarray]], t: np
     lo = np.where(t[w_index] - lo <= 2 * JUMP, t[w_index], lo)
     hi = np.where(hi - t[w_index] <= 2 * JUMP, t[w_index], hi)
     local_t = lo[:, None] + (hi - lo)[:, None] * np.linspace(0.0, 1.0, _REFINE_POINTS)
-    rho, value = window_values(evaluate(local_t.ravel()), ranges, w_range, w_joint)
-    samples = local_t.size
+    rho, value = window_values(_at_unique(evaluate, local_t.ravel()), ranges, w_range, w_joint)
+    samples = np.unique(local_t).size
     rows = np.arange(len(windows))
     k = rho.argmax(axis=1)
     best_rho, best_t, best_value = rho[rows, k], local_t[rows, k], value[rows, k]
@@ -98,8 +107,9 @@ def refined_peaks(evaluate: Callable[[np.ndarray], dict[str, np.ndarray]], t: np
         if not zoom.size:
             break
         zt = np.clip(best_t[zoom, None] + h[zoom, None] * _ZOOM_OFFSETS, lo[zoom, None], hi[zoom, None])
-        z_rho, z_value = window_values(evaluate(zt.ravel()), ranges, w_range[zoom], w_joint[zoom])
-        samples += zt.size
+        z_rho, z_value = window_values(_at_unique(evaluate, zt.ravel()), ranges, w_range[zoom],
+                                        w_joint[zoom])
+        samples += np.unique(zt).size
         m = z_rho.argmax(axis=1)
         z_rows = np.arange(len(zoom))
         spread = best_rho[zoom] - z_rho.min(axis=1)  # before the update: old best vs the new

@@ -90,8 +90,10 @@ class AdmissibleRange:
         centre, half, rounding = self.centre, self.half, np.broadcast_to(self.rounding, self.half.shape)
         if joints is not None:
             centre, half, rounding = centre[joints, None], half[joints, None], rounding[joints, None]
-        distance = np.abs(x - centre)
+        distance = np.abs(x - centre) if np.any(centre) else np.abs(x)
         rho = distance / half
+        if not np.any(rounding):  # limits of magnitudes: nothing rounds onto the bound
+            return rho
         return np.where((distance > half) & (distance <= half + rounding), 1.0, rho)
 
     def limit(self, joint: int, value: float) -> float:

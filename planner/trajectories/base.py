@@ -80,6 +80,16 @@ class Trajectory(ABC):
         return np.array([0.0, self.duration])
 
     @property
+    def feature_width(self) -> float:
+        """The shortest time [s] over which this trajectory's derivatives can form a local
+        feature (a peak of a signal that depends on them) between its breakpoints; 0: unknown,
+        every piece may be one. A box-smoothed motion declares its narrowest box: between
+        breakpoints its highest derivative is then linear in t and the lower ones vary over
+        a box or more. The limit check samples pieces narrower than a few grid steps only
+        where this is narrower too (``planner.limits.check.check_grid``)."""
+        return 0.0
+
+    @property
     def default_tail(self) -> float:
         """Time [s] a limit check evaluates after ``duration`` by default (HOLD_TAIL for
         duration 0)."""

@@ -38,9 +38,11 @@ from scipy.special import gammainc, gammainccinv, gammaln
 
 from .. import _validate
 from .._validate import InputError
+from . import kernels
 from .base import Trajectory
 
-__all__ = ["MAX_ORDER", "MAX_VALUE", "FilteredStep", "filtered_step", "laguerre", "step_response"]
+__all__ = ["MAX_ORDER", "MAX_VALUE", "FilteredStep", "filtered_step", "laguerre", "step_response",
+           "step_response_reference"]
 
 #: the highest filter order (the closed forms are verified to it against exact rationals)
 MAX_ORDER = 200
@@ -69,8 +71,19 @@ def laguerre(degree: Any, alpha: Any, x: Any) -> np.ndarray:
 def step_response(t: Any, order: int, max_derivative: int, bandwidth: float) -> np.ndarray:
     """y^(m)(t) for m = 0..max_derivative of (w/(s+w))^order; (len(t), max_derivative+1).
 
-    t [s] (>= 0), bandwidth w [rad/s]; y^(m) in [1/s^m].
+    t [s] (>= 0), bandwidth w [rad/s]; y^(m) in [1/s^m]. The compiled loop of
+    :func:`planner.trajectories.kernels.step_response` (the same forms, tested equal to
+    :func:`step_response_reference`).
     """
+    x = bandwidth * np.asarray(t, dtype=float)
+    out = np.empty((x.shape[0], max_derivative + 1))
+    out[:, 0] = gammainc(order, x)
+    kernels.step_response(x, order, max_derivative, bandwidth, out)
+    return out
+
+
+def step_response_reference(t: Any, order: int, max_derivative: int, bandwidth: float) -> np.ndarray:
+    """:func:`step_response` in numpy, the readable reference (whole-array Laguerre recurrences)."""
     n = order
     x = bandwidth * np.asarray(t, dtype=float)[:, None]
     out = np.empty((x.shape[0], max_derivative + 1))

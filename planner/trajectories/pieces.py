@@ -15,6 +15,7 @@ import numpy as np
 from dynamics import taylor
 
 from .._validate import InputError
+from . import kernels
 from .base import Trajectory
 
 __all__ = ["PiecewiseTrajectory", "PolynomialPieces", "merge_breakpoints"]
@@ -81,7 +82,15 @@ class PolynomialPieces:
         return np.clip(index, 0, self.num_pieces - 1)
 
     def taylor(self, t: Any, order: int, side: str = "right") -> np.ndarray:
-        """Taylor coefficients f^(k)(t)/k!, shape (len(t), order+1, N)."""
+        """Taylor coefficients f^(k)(t)/k!, shape (len(t), order+1, N) (compiled:
+        :func:`planner.trajectories.kernels.taylor_shift`, tested equal to
+        :meth:`taylor_reference`)."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        index = self.piece_index(t, side)
+        return kernels.taylor_shift(self.coeffs, index, t - self.breakpoints[index], order)
+
+    def taylor_reference(self, t: Any, order: int, side: str = "right") -> np.ndarray:
+        """:meth:`taylor` in numpy (``dynamics.taylor.shift``), the readable reference."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
         index = self.piece_index(t, side)
         local = np.moveaxis(self.coeffs[index], 1, 0)  # (D+1, T, N)

@@ -68,6 +68,11 @@ class RuckigTrajectory(PiecewiseTrajectory):
         self.ruckig = solution
         self.max_velocity, self.max_acceleration, self.max_jerk = max_velocity, max_acceleration, max_jerk
 
+    @property
+    def feature_width(self) -> float:
+        """The narrowest smoothing box [s] (0 without boxes): see ``Trajectory.feature_width``."""
+        return float(np.min(self.box_widths)) if len(self.box_widths) else 0.0
+
     def _describe(self) -> list[str]:
         return [f"Ruckig {self.profile_duration:.4g} s + {self.smoothing_time:.3g} s smoothing "
                 f"({len(self.box_widths)} boxes)"]

@@ -56,6 +56,10 @@ class TimeScaled(Trajectory):
     def default_tail(self) -> float:
         return self.factor * self.unit.default_tail
 
+    @property
+    def feature_width(self) -> float:
+        return self.factor * float(getattr(self.unit, "feature_width", 0.0))
+
     def exact_pieces(self) -> PolynomialPieces | None:
         """The unit's pieces stretched: breakpoints x b, coefficients c_k x^-k (exact up to the
         rounding of the products), or None."""

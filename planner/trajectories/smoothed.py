@@ -86,6 +86,11 @@ class Smoothed(PiecewiseTrajectory):
     def default_tail(self) -> float:
         return self._tail
 
+    @property
+    def feature_width(self) -> float:
+        """The narrowest smoothing box [s] (0 without boxes): see ``Trajectory.feature_width``."""
+        return float(np.min(self.box_widths)) if len(self.box_widths) else 0.0
+
     def describe_smoothing(self) -> str:
         """One sentence for reports: what was smoothed, the boxes, the time added."""
         m, w = len(self.box_widths), (self.box_widths[0] if len(self.box_widths) else 0.0)

@@ -72,8 +72,16 @@ class PathMotion(Trajectory):
 
     def _evaluate(self, t: np.ndarray, order: int, side: str) -> np.ndarray:
         inner = self.path_parameter.taylor(t, order, side)[:, :, 0]      # s^(k)/k!
-        outer = self.path.taylor(inner[:, 0], order)                      # q^(k)(s)/k!
-        q = taylor.compose(np.moveaxis(outer, 1, 0), inner.T)  # Taylor array of q(s(t))
+        q = self.path.series(inner)                    # q(s(t)): Faa di Bruno, compiled
+        return q * taylor.factorials(order + 1)[None, :, None]
+
+    def derivatives_reference(self, t: Any, order: int) -> np.ndarray:
+        """q^(k)(t), k = 0..order, in numpy (``dynamics.taylor.compose`` of the reference
+        Taylor coefficients): the readable version of the compiled evaluation, for tests."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        inner = self.path_parameter.taylor_reference(t, order)[:, :, 0]
+        outer = self.path.taylor_reference(inner[:, 0], order)
+        q = taylor.compose(np.moveaxis(outer, 1, 0), inner.T)
         return taylor.to_derivatives(q)
 
 
@@ -113,6 +121,11 @@ class PathTrajectory(PathMotion):
         self.limit_scale, self.iterations, self.peak_ratio = limit_scale, iterations, peak_ratio
         self.max_velocity, self.max_acceleration = max_velocity, max_acceleration
         self.max_joint_torque = max_joint_torque
+
+    @property
+    def feature_width(self) -> float:
+        """The narrowest smoothing box [s] (0 without boxes): see ``Trajectory.feature_width``."""
+        return float(np.min(self.box_widths)) if len(self.box_widths) else 0.0
 
     def _describe(self) -> list[str]:
         return [*super()._describe(), f"TOPP-RA {self.toppra_duration:.4g} s + {self.smoothing_time:.3g} s "

@@ -62,6 +62,7 @@ from toppra.interpolator import AbstractGeometricPath
 
 from .. import _validate
 from .._validate import InputError
+from . import kernels
 
 __all__ = ["WaypointPath", "minmod", "smoothstep_taylor"]
 
@@ -167,21 +168,52 @@ class WaypointPath(AbstractGeometricPath):
         """Taylor coefficients q^(k)(s)/k!, k = 0..order; (len(s), order+1, N).
 
         s is clipped to [0, 1]; at a waypoint, ``side`` picks the piece
-        (the coefficients agree to order m).
+        (the coefficients agree to order m). Compiled
+        (:func:`planner.trajectories.kernels.path_series`, tested equal to
+        :meth:`taylor_reference`).
         """
+        s = np.atleast_1d(np.asarray(s, dtype=float))
+        identity = np.zeros((s.size, order + 1))  # the series of s itself: s + h
+        identity[:, 0] = s
+        if order:
+            identity[:, 1] = 1.0
+        return self.series(identity, side)
+
+    def series(self, inner: np.ndarray, side: str = "right") -> np.ndarray:
+        """Taylor coefficients (T, K+1, N) of q(s(t)), from those of s(t) ``inner`` (T, K+1)
+        (s clipped to [0, 1]; ``side`` as in :meth:`taylor`): the path composed with a path
+        parameter in one compiled pass."""
+        i = self.segment(inner[:, 0], side)
+        return kernels.path_series(inner, i, self.parameters, self.local, self._difference,
+                                   self.smoothness)
+
+    def segment(self, s: np.ndarray, side: str = "right") -> np.ndarray:
+        """Index i of the segment [s_i, s_{i+1}] holding each s (clipped to [0, 1])."""
+        b = self.parameters
+        s = np.clip(s, 0.0, 1.0)
+        return np.clip(np.searchsorted(b, s, side=side) - 1, 0, b.size - 2)
+
+    def taylor_reference(self, s: Any, order: int, side: str = "right") -> np.ndarray:
+        """:meth:`taylor` in numpy, the readable reference."""
+        smooth, base, change = self._parts(s, order, side)
+        q = np.zeros((order + 1, smooth.shape[1], self.dof))
+        for j in range(min(order, 2) + 1):  # q = L_i + S (L_{i+1} - L_i), D quadratic
+            q[j] += base[j]
+            q[j:] += smooth[:order + 1 - j, :, None] * change[j]
+        return np.moveaxis(q, 0, 1)
+
+    def _parts(self, s: Any, order: int, side: str) -> tuple:
+        """At each s: the smoothstep's Taylor coefficients per unit s (order+1, T) and those
+        of L_i and of L_{i+1} - L_i (three arrays (T, N) each)."""
         s = np.clip(np.atleast_1d(np.asarray(s, dtype=float)), 0.0, 1.0)
         b = self.parameters
-        i = np.clip(np.searchsorted(b, s, side=side) - 1, 0, b.size - 2)
+        i = self.segment(s, side)
         x, h = s - b[i], b[i + 1] - b[i]
-        blend = smoothstep_taylor(np.clip(x / h, 0.0, 1.0), self.smoothness, order)
-        blend /= h ** np.arange(order + 1)[:, None]
-        q = np.zeros((order + 1, s.size, self.dof))
-        x = x[:, None]                    # q = L_i + S (L_{i+1} - L_i), D quadratic
+        smooth = smoothstep_taylor(np.clip(x / h, 0.0, 1.0), self.smoothness, order)
+        smooth /= h ** np.arange(order + 1)[:, None]
+        x = x[:, None]
         base, change = _series(self.local[:, i], x), _series(self._difference[:, i], x)
-        for j in range(min(order, 2) + 1):
-            q[j] += base[j]
-            q[j:] += blend[:order + 1 - j, :, None] * change[j]
-        return np.moveaxis(q, 0, 1)
+        return smooth, base, change
 
 
 def _series(coefficients: np.ndarray, x: np.ndarray) -> tuple:
