@@ -6,7 +6,10 @@
    the 16th-order filtered step, Ruckig, TOPP-RA through the waypoints 0.5 and 1.5 rad), each
    planned once to warm up (compiled code loaded, the robot's model converted) and then
    ``--repeat`` times in interleaved rounds: median and range of the wall time, the duration
-   found, the inverse-dynamics evaluations and the samples of the plan's own check.
+   found, the inverse-dynamics evaluations and the samples of the plan's own check. Each round
+   also times the yardstick of ``benchmark_dynamics.py``: a Python loop over Drake's rigid
+   ``CalcInverseDynamics`` on 2000 lbr2 states, so that the plan times can be read against the
+   machine's speed of the moment (a shared machine's speed varies by 2x within an hour).
 2. ``limit-check --help`` as a new process (median of 5): what a user waits for before any plan.
 
 A script, not a test: the figures depend on the machine and its load.
@@ -24,9 +27,6 @@ import numpy as np
 
 import models
 import planner
-
-HERE = Path(__file__).resolve().parent
-
 
 def cases(robot) -> dict:
     goal = [2.0] * 7
@@ -46,6 +46,8 @@ def main() -> None:
     robot = models.load("lbr2")
     plans = cases(robot)
     results = {label: fn() for label, fn in plans.items()}  # warm-up
+    qd = results["filtered step (order 16)"].trajectory.derivatives(np.linspace(0.0, 2.0, 2000), 2)
+    plans["Drake loop, 2000 states"] = lambda: robot.rigid_joint_torque(qd[:, 0], qd[:, 1], qd[:, 2])
     times: dict[str, list[float]] = {label: [] for label in plans}
     for _ in range(args.repeat):
         for label, fn in plans.items():
@@ -54,10 +56,13 @@ def main() -> None:
             times[label].append(time.perf_counter() - start)
     print("| lbr2, 2 rad on every joint | plan time (median; range) | duration | evaluations | samples of its check |")
     print("|---|---|---|---|---|")
+    yardstick = np.array(times.pop("Drake loop, 2000 states"))
     for label, plan in results.items():
         t = np.array(times[label])
         print(f"| {label} | {np.median(t):.3f} s ({t.min():.3f}-{t.max():.3f}) | {plan.duration:.3f} s | "
               f"{plan.evaluations} | {plan.report.samples} |")
+    print(f"\nyardstick, a Python loop over Drake's rigid inverse dynamics on 2000 lbr2 states: median "
+          f"{1e3 * np.median(yardstick):.1f} ms ({1e3 * yardstick.min():.1f}-{1e3 * yardstick.max():.1f})")
 
     cli = Path(sys.executable).with_name("limit-check")
     help_times = []

@@ -18,10 +18,9 @@ from typing import Sequence
 
 import numpy as np
 
-from dynamics import taylor
-
 from .. import _validate
 from .._validate import InputError
+from . import kernels
 from .pieces import PolynomialPieces, merge_breakpoints
 
 #: The smoothest Ruckig / TOPP-RA motion made: each box raises the degree by one and adds
@@ -47,8 +46,8 @@ def _local_integral(f: PolynomialPieces, piece: np.ndarray, valid: np.ndarray,
     """Coefficients in h of integral_{b_p}^{origin + h} f_p for piece p (0 where not valid)."""
     series = np.zeros((origins.size, order + 1, f.coeffs.shape[2]))
     p = piece[valid]
-    local = np.moveaxis(f.local_antiderivatives()[p], 1, 0)  # (D+1, T, N)
-    series[valid] = np.moveaxis(taylor.shift(local, origins[valid] - f.breakpoints[p], order), 0, 1)
+    series[valid] = kernels.taylor_shift(f.local_antiderivatives(), p, origins[valid] - f.breakpoints[p],
+                                         order)
     return series
 
 
