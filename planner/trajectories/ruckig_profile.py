@@ -19,7 +19,7 @@ from .. import _validate
 from .._validate import InputError
 from .base import link_velocity_limit
 from .pieces import PiecewiseTrajectory, PolynomialPieces, merge_breakpoints
-from .smoothing import require_smoothness, smooth_rest_to_rest
+from .smoothing import BoxSmoothed, require_smoothness, smooth_rest_to_rest
 
 if TYPE_CHECKING:
     from dynamics.robot import ElasticRobot
@@ -36,7 +36,7 @@ MAX_PHASE = 0.1
 BOXES_PER_PHASE = 7
 
 
-class RuckigTrajectory(PiecewiseTrajectory):
+class RuckigTrajectory(BoxSmoothed, PiecewiseTrajectory):
     """Smoothed Ruckig motion.
 
     Attributes (besides those of :class:`Trajectory`):
@@ -67,11 +67,6 @@ class RuckigTrajectory(PiecewiseTrajectory):
         self.box_widths = box_widths
         self.ruckig = solution
         self.max_velocity, self.max_acceleration, self.max_jerk = max_velocity, max_acceleration, max_jerk
-
-    @property
-    def feature_width(self) -> float:
-        """The narrowest smoothing box [s] (0 without boxes): see ``Trajectory.feature_width``."""
-        return float(np.min(self.box_widths)) if len(self.box_widths) else 0.0
 
     def _describe(self) -> list[str]:
         return [f"Ruckig {self.profile_duration:.4g} s + {self.smoothing_time:.3g} s smoothing "

@@ -42,7 +42,7 @@ from .._validate import InputError
 from .adapters import as_trajectory, polynomial_pieces
 from .pieces import PiecewiseTrajectory, PolynomialPieces
 from .sampled import SampledTrajectory
-from .smoothing import MAX_SMOOTHNESS, smooth_rest_to_rest
+from .smoothing import MAX_SMOOTHNESS, BoxSmoothed, smooth_rest_to_rest
 
 __all__ = ["DEFAULT_BOX_WIDTH", "MAX_SHARE", "MAX_SMOOTHED_SAMPLES", "Smoothed", "smooth",
            "smooth_samples"]
@@ -52,7 +52,7 @@ MAX_SHARE = 0.25  # the default boxes take at most this share of the duration in
 MAX_SMOOTHED_SAMPLES = 200_000  # a log smoothed exactly has about this many pieces at most
 
 
-class Smoothed(PiecewiseTrajectory):
+class Smoothed(BoxSmoothed, PiecewiseTrajectory):
     """A motion smoothed by ``smooth`` (module docstring).
 
     Attributes (besides those of :class:`PiecewiseTrajectory`): ``original`` (the motion
@@ -85,11 +85,6 @@ class Smoothed(PiecewiseTrajectory):
     @property
     def default_tail(self) -> float:
         return self._tail
-
-    @property
-    def feature_width(self) -> float:
-        """The narrowest smoothing box [s] (0 without boxes): see ``Trajectory.feature_width``."""
-        return float(np.min(self.box_widths)) if len(self.box_widths) else 0.0
 
     def describe_smoothing(self) -> str:
         """One sentence for reports: what was smoothed, the boxes, the time added."""

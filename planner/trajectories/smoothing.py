@@ -31,6 +31,17 @@ from .pieces import PolynomialPieces, merge_breakpoints
 MAX_SMOOTHNESS = 40
 
 
+class BoxSmoothed:
+    """What every box-smoothed trajectory declares: its ``box_widths`` [s] and, from them, its
+    ``feature_width``, the narrowest box (0 without boxes; see ``Trajectory.feature_width``)."""
+
+    box_widths: np.ndarray
+
+    @property
+    def feature_width(self) -> float:
+        return float(np.min(self.box_widths)) if len(self.box_widths) else 0.0
+
+
 def require_smoothness(value: object) -> int:
     """The ``smoothness`` argument of the smoothed generators: an integer in [1, MAX_SMOOTHNESS]."""
     smoothness = _validate.integer("smoothness", value, 1)

@@ -30,7 +30,7 @@ from .. import _validate
 from .._validate import InputError
 from .base import Trajectory, link_velocity_limit
 from .pieces import PolynomialPieces
-from .smoothing import require_smoothness, smooth_rest_to_rest
+from .smoothing import BoxSmoothed, require_smoothness, smooth_rest_to_rest
 from .waypoint_path import WaypointPath
 
 if TYPE_CHECKING:
@@ -85,7 +85,7 @@ class PathMotion(Trajectory):
         return taylor.to_derivatives(q)
 
 
-class PathTrajectory(PathMotion):
+class PathTrajectory(BoxSmoothed, PathMotion):
     """The smoothed TOPP-RA motion along a path, and the record of how it was made.
 
     Attributes (besides those of :class:`PathMotion`): ``toppra_duration`` [s] of the
@@ -121,11 +121,6 @@ class PathTrajectory(PathMotion):
         self.limit_scale, self.iterations, self.peak_ratio = limit_scale, iterations, peak_ratio
         self.max_velocity, self.max_acceleration = max_velocity, max_acceleration
         self.max_joint_torque = max_joint_torque
-
-    @property
-    def feature_width(self) -> float:
-        """The narrowest smoothing box [s] (0 without boxes): see ``Trajectory.feature_width``."""
-        return float(np.min(self.box_widths)) if len(self.box_widths) else 0.0
 
     def _describe(self) -> list[str]:
         return [*super()._describe(), f"TOPP-RA {self.toppra_duration:.4g} s + {self.smoothing_time:.3g} s "

@@ -195,25 +195,19 @@ class WaypointPath(AbstractGeometricPath):
 
     def taylor_reference(self, s: Any, order: int, side: str = "right") -> np.ndarray:
         """:meth:`taylor` in numpy, the readable reference."""
-        smooth, base, change = self._parts(s, order, side)
-        q = np.zeros((order + 1, smooth.shape[1], self.dof))
-        for j in range(min(order, 2) + 1):  # q = L_i + S (L_{i+1} - L_i), D quadratic
-            q[j] += base[j]
-            q[j:] += smooth[:order + 1 - j, :, None] * change[j]
-        return np.moveaxis(q, 0, 1)
-
-    def _parts(self, s: Any, order: int, side: str) -> tuple:
-        """At each s: the smoothstep's Taylor coefficients per unit s (order+1, T) and those
-        of L_i and of L_{i+1} - L_i (three arrays (T, N) each)."""
         s = np.clip(np.atleast_1d(np.asarray(s, dtype=float)), 0.0, 1.0)
         b = self.parameters
         i = self.segment(s, side)
         x, h = s - b[i], b[i + 1] - b[i]
-        smooth = smoothstep_taylor(np.clip(x / h, 0.0, 1.0), self.smoothness, order)
-        smooth /= h ** np.arange(order + 1)[:, None]
-        x = x[:, None]
+        blend = smoothstep_taylor(np.clip(x / h, 0.0, 1.0), self.smoothness, order)
+        blend /= h ** np.arange(order + 1)[:, None]
+        q = np.zeros((order + 1, s.size, self.dof))
+        x = x[:, None]                    # q = L_i + S (L_{i+1} - L_i), D quadratic
         base, change = _series(self.local[:, i], x), _series(self._difference[:, i], x)
-        return smooth, base, change
+        for j in range(min(order, 2) + 1):
+            q[j] += base[j]
+            q[j:] += blend[:order + 1 - j, :, None] * change[j]
+        return np.moveaxis(q, 0, 1)
 
 
 def _series(coefficients: np.ndarray, x: np.ndarray) -> tuple:
