@@ -23,7 +23,7 @@ figures: $(STAMP)
 	  --plot docs/ruckig_plan.png --quiet
 
 test: $(STAMP) browser
-	MPLBACKEND=Agg $(PY) -m pytest -q
+	MPLBACKEND=Agg $(PY) -m pytest -q -n auto --durations=10
 
 # Debian's chromium for the browser tests (tests/test_motion_page.py): installed when
 # missing (as root, or with sudo -n); where it cannot be, those tests are skipped and say so
