@@ -8,12 +8,11 @@ The numpy versions stay the readable reference and are tested equal to these
 * :func:`taylor_shift` -- the Taylor coefficients of polynomial pieces at given times
   (``dynamics.taylor.shift`` on gathered pieces: e_k = sum_i binom(i, k) c_i delta^(i-k), the
   same products in the same order);
-* :func:`compose` -- the Taylor array of f(g(t)) from f's coefficients about g(t) and g's
-  Taylor array (``dynamics.taylor.compose``: Faa di Bruno in series form; here by the powers of
-  g(t + h) - g(t), computed once per sample for every column);
 * :func:`path_series` -- the waypoint path q(s) = L_i + S (L_{i+1} - L_i) (its smoothstep S by
-  the Jacobi recurrence of ``waypoint_path.smoothstep_taylor``) composed with s(t) in one pass
-  (``WaypointPath.taylor_reference`` and ``PathMotion.derivatives_reference``).
+  the Jacobi recurrence of ``waypoint_path.smoothstep_taylor``) composed with s(t) in one pass:
+  Faa di Bruno in series form as ``dynamics.taylor.compose``, by the powers of
+  s(t + h) - s(t), computed once per sample for every joint (``WaypointPath.taylor_reference``
+  and ``PathMotion.derivatives_reference``).
 
 A numpy evaluation of these costs ~30 array operations per coefficient over (T, K, N)
 temporaries; the loops here make one pass per sample, and from 1024 samples on the samples are
@@ -31,7 +30,7 @@ from numba import njit
 
 from dynamics.compiled import split_over_threads
 
-__all__ = ["compose", "path_series", "step_response", "taylor_shift"]
+__all__ = ["path_series", "step_response", "taylor_shift"]
 
 _JIT = dict(cache=True, nogil=True, error_model="numpy")
 
@@ -131,35 +130,6 @@ def _powers(inner, s, power):
             for l in range(1, k - j + 2):
                 acc += inner[s, l] * power[j - 1, k - l]
             power[j, k] = acc
-
-
-@njit(**_JIT)
-def _compose(outer, inner, out, start, stop):
-    T, K1, N = outer.shape
-    power = np.zeros((K1, K1))
-    power[0, 0] = 1.0
-    acc = np.empty(N)
-    for s in range(start, stop):
-        _powers(inner, s, power)
-        for k in range(K1):  # f(g(t+h)) = sum_j f_j step^j
-            for c in range(N):
-                acc[c] = 0.0
-            for j in range(k + 1):
-                pj = power[j, k]
-                for c in range(N):
-                    acc[c] += outer[s, j, c] * pj
-            for c in range(N):
-                out[s, k, c] = acc[c]
-
-
-def compose(outer: np.ndarray, inner: np.ndarray) -> np.ndarray:
-    """Taylor coefficients (T, K+1, N) of f(g(t)): ``outer`` (T, K+1, N) holds f^(k)(g(t))/k!,
-    ``inner`` (T, K+1) g's Taylor coefficients at t (sample-major layout)."""
-    out = np.empty(outer.shape)
-    outer = np.ascontiguousarray(outer, dtype=np.float64)
-    inner = np.ascontiguousarray(inner, dtype=np.float64)
-    split_over_threads(lambda start, stop: _compose(outer, inner, out, start, stop), len(outer))
-    return out
 
 
 def _smoothstep_tables(m: int, order: int) -> tuple:

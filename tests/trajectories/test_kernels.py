@@ -13,8 +13,6 @@ import pytest
 
 import models
 import planner
-from dynamics import taylor
-from planner.trajectories import kernels
 from planner.trajectories.filtered_step import step_response, step_response_reference
 from planner.trajectories.pieces import PolynomialPieces
 from planner.trajectories.waypoint_path import WaypointPath
@@ -55,17 +53,6 @@ def test_piece_taylor_shift_equals_the_binomial_sums(degree, order):
         compiled, reference = pieces.taylor(t, order, side), pieces.taylor_reference(t, order, side)
         assert np.all(order_errors(compiled, reference) < TOL)
         assert not np.any(compiled[:, degree + 1:])  # zero above the degree
-
-
-def test_compose_equals_faa_di_bruno_by_horner():
-    rng = np.random.default_rng(3)
-    outer, inner = rng.normal(size=(2500, 12, 4)), rng.normal(size=(2500, 12))
-    reference = np.moveaxis(taylor.compose(np.moveaxis(outer, 1, 0), inner.T), 0, 1)
-    assert np.all(order_errors(kernels.compose(outer, inner), reference) < TOL)
-    # g(t) = t: the composition is f itself
-    identity = np.zeros((2500, 12))
-    identity[:, 1] = 1.0
-    np.testing.assert_array_equal(kernels.compose(outer, identity), outer)
 
 
 @pytest.mark.parametrize("smoothness", [1, 2, 5, 11, 27, 40])
