@@ -145,7 +145,7 @@ def split_over_threads(work: Callable[[int, int], None], count: int, minimum: in
     kernel's pool and the calling thread) when ``count`` >= ``minimum``, else in one call.
     ``work`` must release the GIL (a ``nogil`` kernel) and treat its samples independently:
     the result then does not depend on how the range was split."""
-    threads = min(_threads(), max(count // max(minimum // 2, 1), 1))
+    threads = _threads()
     if count < minimum or threads < 2:
         work(0, count)
         return

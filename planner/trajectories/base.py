@@ -85,8 +85,9 @@ class Trajectory(ABC):
         feature (a peak of a signal that depends on them) between its breakpoints; 0: unknown,
         every piece may be one. A box-smoothed motion declares its narrowest box: between
         breakpoints its highest derivative is then linear in t and the lower ones vary over
-        a box or more. The limit check samples pieces narrower than a few grid steps only
-        where this is narrower too (``planner.limits.check.check_grid``)."""
+        a box or more. The limit check samples a motion whose feature width spans six grid
+        steps on its uniform grid alone: its breakpoints are kinks that the peak refinement
+        finds (``planner.limits.check.check_grid``)."""
         return 0.0
 
     @property
