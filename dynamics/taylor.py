@@ -20,6 +20,7 @@ __all__ = [
     "derivative",
     "expi",
     "cross",
+    "binomials",
     "shift",
     "compose",
 ]
@@ -73,6 +74,13 @@ def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return mul(a[..., i], b[..., j]) - mul(a[..., j], b[..., i])
 
 
+def binomials(order: int, degree: int) -> np.ndarray:
+    """``binom(i, k)`` as floats, (order+1, degree+1), zero where i < k: the weights of a Taylor
+    shift (:func:`shift`)."""
+    return np.array([[math.comb(i, k) if i >= k else 0 for i in range(degree + 1)]
+                     for k in range(order + 1)], dtype=float)
+
+
 def shift(coeffs: np.ndarray, delta: np.ndarray, order: int) -> np.ndarray:
     """Taylor array at ``t0 + delta`` of polynomials given by their coefficients at ``t0``.
 
@@ -81,7 +89,7 @@ def shift(coeffs: np.ndarray, delta: np.ndarray, order: int) -> np.ndarray:
     """
     degree = len(coeffs) - 1
     k, i = np.arange(order + 1)[:, None], np.arange(degree + 1)[None, :]
-    binom = np.array([[math.comb(b, a) if b >= a else 0 for b in range(degree + 1)] for a in range(order + 1)], float)
+    binom = binomials(order, degree)
     powers = np.asarray(delta, float)[None, :] ** np.arange(degree + 1)[:, None]  # (D+1, T)
     weights = binom[:, :, None] * powers[np.clip(i - k, 0, None)]  # (order+1, D+1, T)
     return np.einsum("kit,it...->kt...", weights, coeffs)

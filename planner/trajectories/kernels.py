@@ -23,11 +23,13 @@ computed alike wherever it runs). Compiled code is cached on disk (numba
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
 from numba import njit
 
+from dynamics import taylor
 from dynamics.compiled import split_over_threads
 
 __all__ = ["path_series", "step_response", "taylor_shift"]
@@ -112,9 +114,7 @@ def taylor_shift(coeffs: np.ndarray, index: np.ndarray, delta: np.ndarray, order
     out = np.empty((len(index), order + 1, coeffs.shape[2]))
     coeffs = np.ascontiguousarray(coeffs, dtype=np.float64)
     index, delta = np.asarray(index, dtype=np.int64), np.ascontiguousarray(delta, dtype=np.float64)
-    degree = coeffs.shape[1] - 1
-    binomial = np.array([[math.comb(i, k) if i >= k else 0 for i in range(degree + 1)]
-                         for k in range(order + 1)], dtype=float)
+    binomial = taylor.binomials(order, coeffs.shape[1] - 1)
     split_over_threads(lambda start, stop: _taylor_shift(coeffs, index, delta, int(order), binomial,
                                                          out, start, stop), len(index))
     return out
@@ -132,6 +132,7 @@ def _powers(inner, s, power):
             power[j, k] = acc
 
 
+@functools.lru_cache(maxsize=64)
 def _smoothstep_tables(m: int, order: int) -> tuple:
     """The constants of :func:`_smoothstep`: for k = 1..order the degree n_k and the
     three-term recurrence of its Jacobi polynomial P_n^(a, a) (P_1 = (a + 1) x,
