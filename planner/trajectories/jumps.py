@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .lsq_spline import design, knot_vector
+from .spline_kernels import lsq_residual
 
 __all__ = ["MARGIN", "Jump", "find_jumps"]
 
@@ -60,6 +61,12 @@ def _local_fit(x, y, sigma, knots, degree):
     return float(r @ r), keep.size, coef, keep, b
 
 
+def _chi2(x, y, sigma, knots, degree) -> tuple[float, int]:
+    """(chi2, parameters) of the least-squares fit of ``_local_fit``, without its design matrix
+    (compiled Givens rotations: the scans below make hundreds of fits per window)."""
+    return lsq_residual(x, y / sigma, knots, degree)
+
+
 def _bic(chi2: float, params: int, n: int) -> float:
     return chi2 + params * np.log(n)
 
@@ -75,7 +82,8 @@ def _best_break(x, y, sigma, spacing, degree, k, taus, levels):
     a low derivative must be placed to sigma / size)."""
     best = None
     for level in range(levels + 1):
-        chi = [_break_fit(x, y, sigma, spacing, degree, k, tau)[0] for tau in taus]
+        chi = [_chi2(x, y, sigma, knot_vector(x[0], x[-1], spacing, degree, ((tau, k),)), degree)[0]
+               for tau in taus]
         i = int(np.argmin(chi))
         previous = best
         if best is None or chi[i] < best[0]:
@@ -95,7 +103,7 @@ def _test(x, y, sigma, spacing, degree, max_order, h):
     smooth = []
     s = spacing
     while s >= 4 * h and (x[-1] - x[0]) / s < n / 3:
-        chi2, m, *_ = _local_fit(x, y, sigma, knot_vector(x[0], x[-1], s, degree), degree)
+        chi2, m = _chi2(x, y, sigma, knot_vector(x[0], x[-1], s, degree), degree)
         smooth.append(_bic(chi2, m, n))
         s /= 2
     if not smooth:

@@ -33,6 +33,7 @@ from scipy.interpolate import BSpline
 from scipy.linalg import cho_solve_banded, cholesky_banded
 
 from .._validate import InputError
+from .spline_kernels import bspline_basis, bspline_sum, bspline_variance
 from .pieces import PolynomialPieces
 
 __all__ = ["WINDOW_COEFFICIENTS", "WINDOW_MARGIN", "SplineFit", "WindowedFit", "design",
@@ -50,28 +51,19 @@ def knot_vector(t0: float, t1: float, spacing: float, degree: int,
     for tau, _ in breaks:  # a uniform knot next to a break would make the basis degenerate
         near = (np.abs(inner - tau) < 0.25 * spacing) & (inner > t0) & (inner < t1)
         inner = inner[~near]
-    return np.sort(np.r_[np.full(degree, t0), inner, np.full(degree, t1), *extra])
+    return np.sort(np.concatenate([np.full(degree, t0), inner, np.full(degree, t1), *extra]))
 
 
 def design(x: np.ndarray, knots: np.ndarray, degree: int, order: int) -> sp.csr_matrix:
     """The matrix D (len(x), ncoef) with (D c)_i = s^(order)(x_i) for the spline of ``degree``
-    on ``knots`` with coefficients c (sparse: degree + 1 - order nonzeros per row)."""
+    on ``knots`` with coefficients c (sparse: the degree + 1 B-splines nonzero at x_i, from the
+    compiled :func:`~planner.trajectories.kernels.bspline_basis`; x clipped to the knots' span)."""
     n = len(knots) - degree - 1
-    x = np.clip(np.asarray(x, dtype=float), knots[degree], knots[n])
-    if order > degree:
-        return sp.csr_matrix((len(x), n))
-    # d/dt of sum c_i B_{i,p} = sum p (c_{i+1} - c_i) / (t_{i+p+1} - t_{i+1}) B_{i+1,p-1}
-    chain = sp.identity(n, format="csr")
-    for level in range(order):
-        p = degree - level
-        m = n - level
-        width = knots[level + 1 + p:level + m + p] - knots[level + 1:level + m]
-        scale = np.where(width > 0, p / np.where(width > 0, width, 1.0), 0.0)
-        diff = sp.diags([-scale, scale], [0, 1], shape=(m - 1, m), format="csr")
-        chain = diff @ chain
-    inner = knots[order:len(knots) - order]
-    basis = BSpline.design_matrix(x, inner, degree - order, extrapolate=False)
-    return (basis @ chain).tocsr()
+    first, values = bspline_basis(x, knots, degree, order)
+    width = degree + 1
+    indices = (first[:, None] + np.arange(width)[None, :]).ravel()
+    return sp.csr_matrix((values[:, order].ravel(), indices, np.arange(len(first) + 1) * width),
+                         shape=(len(first), n))
 
 
 def rests(t: np.ndarray, y: np.ndarray, unit: np.ndarray, end: str) -> bool:
@@ -157,36 +149,21 @@ class SplineFit:
 
     def derivatives(self, t: Any, order: int) -> np.ndarray:
         """s^(k)(t) for k = 0..order: (len(t), order+1, N)."""
-        t = np.atleast_1d(np.asarray(t, dtype=float))
-        return np.stack([design(t, self.knots, self.degree, k) @ self.coeffs
-                         for k in range(order + 1)], axis=1)
+        first, values = bspline_basis(np.atleast_1d(np.asarray(t, dtype=float)), self.knots,
+                                      self.degree, order)
+        return bspline_sum(first, values, self.coeffs)
 
     def std(self, t: Any, order: int) -> np.ndarray:
-        """Standard deviation of s^(k)(t), k = 0..order, from the noise: (len(t), order+1, N)."""
-        t = np.atleast_1d(np.asarray(t, dtype=float))
-        out = np.empty((len(t), order + 1, self.coeffs.shape[1]))
-        m = self.covariance.shape[1]
-        rows = np.arange(len(t))
-        for k in range(order + 1):
-            d = (design(t, self.knots, self.degree, k) @ self.tie).tocsr()
-            d.sum_duplicates()
-            d.sort_indices()
-            counts = np.diff(d.indptr)
-            width = int(counts.max(initial=1))
-            first = np.zeros(len(t), dtype=int)
-            first[counts > 0] = d.indices[d.indptr[:-1][counts > 0]]
-            first = np.minimum(first, max(m - width, 0))
-            cols = first[:, None] + np.arange(width)[None, :]                    # (T, w)
-            dense = np.zeros((len(t), width))
-            owner = np.repeat(rows, counts)
-            dense[owner, d.indices - first[owner]] = d.data
-            low = np.minimum(cols[:, :, None], cols[:, None, :])
-            offset = np.abs(cols[:, :, None] - cols[:, None, :])
-            for g in range(self.covariance.shape[0]):
-                block = self.covariance[g][low, offset]                          # (T, w, w)
-                var = np.maximum(np.einsum("tm,tmn,tn->t", dense, block, dense), 0.0)
-                joints = np.flatnonzero(self.group == g)
-                out[:, k, joints] = np.sqrt(var)[:, None] * self.scale[joints]
+        """Standard deviation of s^(k)(t), k = 0..order, from the noise: (len(t), order+1, N).
+        Var = d^T Cov(c_free) d with d the tied basis (d_k(t)^T P) and the band of A^-1."""
+        first, values = bspline_basis(np.atleast_1d(np.asarray(t, dtype=float)), self.knots,
+                                      self.degree, order)
+        free = np.asarray(self.tie.argmax(axis=1), dtype=np.int64).ravel()  # c_i = c_free[free_i]
+        out = np.empty((len(first), order + 1, self.coeffs.shape[1]))
+        for g in range(self.covariance.shape[0]):
+            joints = np.flatnonzero(self.group == g)
+            std = np.sqrt(bspline_variance(first, values, free, self.covariance[g]))
+            out[:, :, joints] = std[:, :, None] * self.scale[joints]
         return out
 
     def pieces(self) -> PolynomialPieces:

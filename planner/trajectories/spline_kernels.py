@@ -1,0 +1,226 @@
+"""Compiled B-spline kernels (numba) for the least-squares reconstruction of logs.
+
+* :func:`bspline_basis` -- the p + 1 B-splines nonzero at each x and their derivatives, by the
+  NURBS Book's algorithm A2.3 (Piegl & Tiller, "DersBasisFuns"); tested equal to scipy's
+  ``BSpline`` derivatives of unit coefficient vectors (``tests/trajectories/test_spline_kernels.py``);
+* :func:`bspline_sum` -- the spline's derivatives from those values and its coefficients;
+* :func:`bspline_variance` -- the variance d^T Sigma d of each derivative from the band of a
+  coefficient covariance (tied coefficients summed);
+* :func:`lsq_residual` -- the least-squares residual sum of squares of a spline fit to samples,
+  by Givens rotations of each sample's row into the banded triangular factor (FITPACK's scheme,
+  O(samples p^2), no design matrix built): the model comparisons of :mod:`.jumps` make thousands
+  of such fits per log; tested equal to ``numpy.linalg.lstsq``.
+
+Every per-sample loop runs on one thread per core from 1024 samples on
+(``dynamics.compiled.split_over_threads``), and compiled code is cached on disk as the other
+kernels are.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from dynamics.compiled import split_over_threads
+
+__all__ = ["bspline_basis", "bspline_variance", "bspline_sum", "lsq_residual"]
+
+_JIT = dict(cache=True, nogil=True, error_model="numpy")
+
+
+@njit(**_JIT)
+def _span(u, knots, p):
+    """The last s in [p, n-1] with knots[s] <= u (right-continuous at a knot)."""
+    lo, hi = p, len(knots) - p - 2
+    while lo < hi:
+        mid = (lo + hi + 1) // 2
+        if knots[mid] <= u:
+            lo = mid
+        else:
+            hi = mid - 1
+    return lo
+
+
+@njit(**_JIT)
+def _basis_at(u, knots, p, order, ndu, a, left, right, out):
+    """out[k, j] = B_{s-p+j}^(k)(u), k = 0..order (zero above p), for u in the knots' span;
+    returns the span s (the last s in [p, n-1] with knots[s] <= u: right-continuous)."""
+    K = min(order, p)
+    s = _span(u, knots, p)
+    ndu[0, 0] = 1.0
+    for j in range(1, p + 1):
+        left[j] = u - knots[s + 1 - j]
+        right[j] = knots[s + j] - u
+        saved = 0.0
+        for r in range(j):
+            ndu[j, r] = right[r + 1] + left[j - r]  # knot differences (lower triangle)
+            temp = ndu[r, j - 1] / ndu[j, r]
+            ndu[r, j] = saved + right[r + 1] * temp  # basis values (upper triangle)
+            saved = left[j - r] * temp
+        ndu[j, j] = saved
+    for j in range(p + 1):
+        out[0, j] = ndu[j, p]
+    for r in range(p + 1):  # derivatives: differences of the lower-degree values
+        s1, s2 = 0, 1
+        a[0, 0] = 1.0
+        for k in range(1, K + 1):
+            d = 0.0
+            rk, pk = r - k, p - k
+            if r >= k:
+                a[s2, 0] = a[s1, 0] / ndu[pk + 1, rk]
+                d = a[s2, 0] * ndu[rk, pk]
+            j1 = 1 if rk >= -1 else -rk
+            j2 = k - 1 if r - 1 <= pk else p - r
+            for j in range(j1, j2 + 1):
+                a[s2, j] = (a[s1, j] - a[s1, j - 1]) / ndu[pk + 1, rk + j]
+                d += a[s2, j] * ndu[rk + j, pk]
+            if r <= pk:
+                a[s2, k] = -a[s1, k - 1] / ndu[pk + 1, r]
+                d += a[s2, k] * ndu[r, pk]
+            out[k, r] = d
+            s1, s2 = s2, s1
+    factor = float(p)
+    for k in range(1, order + 1):
+        for j in range(p + 1):
+            out[k, j] = out[k, j] * factor if k <= K else 0.0
+        factor *= p - k
+    return s
+
+
+@njit(**_JIT)
+def _bspline_basis(x, knots, p, order, first, out, start, stop):
+    n = len(knots) - p - 1
+    ndu = np.empty((p + 1, p + 1))
+    a = np.empty((2, p + 1))
+    left = np.empty(p + 1)
+    right = np.empty(p + 1)
+    for i in range(start, stop):
+        u = min(max(x[i], knots[p]), knots[n])
+        first[i] = _basis_at(u, knots, p, order, ndu, a, left, right, out[i]) - p
+
+
+def bspline_basis(x: np.ndarray, knots: np.ndarray, degree: int, order: int) -> tuple[np.ndarray, np.ndarray]:
+    """The B-splines of ``degree`` p on clamped ``knots`` that are nonzero at each x (clipped to
+    the knots' span; right-continuous at a knot), and their derivatives: (first (T,), values
+    (T, order+1, p+1)) with values[i, k, j] = d^k/dx^k B_{first[i]+j}(x[i])."""
+    x = np.ascontiguousarray(x, dtype=np.float64).ravel()
+    knots = np.ascontiguousarray(knots, dtype=np.float64)
+    first = np.empty(len(x), dtype=np.int64)
+    out = np.empty((len(x), order + 1, degree + 1))
+    split_over_threads(lambda start, stop: _bspline_basis(x, knots, int(degree), int(order), first, out,
+                                                          start, stop), len(x))
+    return first, out
+
+
+@njit(**_JIT)
+def _bspline_sum(first, values, coeffs, out, start, stop):
+    for i in range(start, stop):
+        for k in range(values.shape[1]):
+            for c in range(coeffs.shape[1]):
+                acc = 0.0
+                for j in range(values.shape[2]):
+                    acc += values[i, k, j] * coeffs[first[i] + j, c]
+                out[i, k, c] = acc
+
+
+def bspline_sum(first: np.ndarray, values: np.ndarray, coeffs: np.ndarray) -> np.ndarray:
+    """s^(k)(x_i) = sum_j values[i, k, j] coeffs[first[i] + j]: (T, K+1, N) from
+    :func:`bspline_basis` and the spline's coefficients (ncoef, N)."""
+    coeffs = np.ascontiguousarray(coeffs, dtype=np.float64)
+    out = np.empty((len(first), values.shape[1], coeffs.shape[1]))
+    split_over_threads(lambda start, stop: _bspline_sum(first, values, coeffs, out, start, stop),
+                       len(first))
+    return out
+
+
+@njit(**_JIT)
+def _bspline_variance(first, values, free, band, out, start, stop):
+    width = values.shape[2]
+    d = np.empty(width)
+    for i in range(start, stop):
+        f0 = free[first[i]]
+        span = free[first[i] + width - 1] - f0 + 1
+        for k in range(values.shape[1]):
+            for a in range(width):
+                d[a] = 0.0
+            for j in range(width):
+                d[free[first[i] + j] - f0] += values[i, k, j]
+            v = 0.0
+            for a in range(span):
+                if d[a] == 0.0:
+                    continue
+                row = 0.0
+                for b in range(a + 1, span):
+                    row += d[b] * band[f0 + a, b - a]
+                v += d[a] * (d[a] * band[f0 + a, 0] + 2.0 * row)
+            out[i, k] = max(v, 0.0)
+
+
+def bspline_variance(first: np.ndarray, values: np.ndarray, free: np.ndarray, band: np.ndarray) -> np.ndarray:
+    """Var(s^(k)(x_i)) = d^T Sigma d, d the basis of :func:`bspline_basis` with coefficient i
+    mapped to free column ``free[i]`` (tied coefficients summed), Sigma symmetric banded:
+    ``band`` (m, w+1) with band[a, o] = Sigma[a, a + o]: (T, K+1), clipped at zero."""
+    free = np.ascontiguousarray(free, dtype=np.int64)
+    band = np.ascontiguousarray(band, dtype=np.float64)
+    out = np.empty((len(first), values.shape[1]))
+    split_over_threads(lambda start, stop: _bspline_variance(first, values, free, band, out, start, stop),
+                       len(first))
+    return out
+
+
+@njit(**_JIT)
+def _lsq_residual(x, y, knots, p):
+    n = len(knots) - p - 1
+    w = p + 1
+    ndu = np.empty((w, w))
+    a = np.empty((2, w))
+    left = np.empty(w)
+    right = np.empty(w)
+    values = np.empty((1, w))
+    row = values[0]
+    R = np.zeros(n * w)  # R[c * w + o]: the triangular factor's entry (c, c + o)
+    z = np.zeros(n)
+    used = np.zeros(n, dtype=np.bool_)
+    chi2 = 0.0
+    for i in range(len(x)):
+        u = min(max(x[i], knots[p]), knots[n])
+        first = _basis_at(u, knots, p, 0, ndu, a, left, right, values) - p
+        rest = y[i]
+        for j in range(w):
+            if row[j] != 0.0:
+                used[first + j] = True
+        for j in range(w):  # rotate the row (row | y_i) into R, column by column
+            piv = row[j]
+            if piv == 0.0:
+                continue
+            base = (first + j) * w
+            diag = R[base]
+            if diag == 0.0:  # an empty row of R takes the sample's row
+                for o in range(w - j):
+                    R[base + o] = row[j + o]
+                z[first + j] = rest
+                rest = 0.0
+                break
+            r = math.sqrt(diag * diag + piv * piv)  # B-spline values are in [0, 1]: no overflow
+            cos, sin = diag / r, piv / r
+            R[base] = r
+            for o in range(1, w - j):
+                upper, lower = R[base + o], row[j + o]
+                R[base + o] = cos * upper + sin * lower
+                row[j + o] = cos * lower - sin * upper
+            upper = z[first + j]
+            z[first + j] = cos * upper + sin * rest
+            rest = cos * rest - sin * upper
+        chi2 += rest * rest
+    return chi2, np.count_nonzero(used)
+
+
+def lsq_residual(x: np.ndarray, y: np.ndarray, knots: np.ndarray, degree: int) -> tuple[float, int]:
+    """min_c sum_i (s_c(x_i) - y_i)^2 over splines s_c of ``degree`` on ``knots`` (x clipped to
+    their span), and the number of B-splines nonzero at some x (the fit's parameters)."""
+    chi2, used = _lsq_residual(np.ascontiguousarray(x, dtype=np.float64),
+                               np.ascontiguousarray(y, dtype=np.float64),
+                               np.ascontiguousarray(knots, dtype=np.float64), int(degree))
+    return float(chi2), int(used)
