@@ -13,7 +13,6 @@ from pathlib import Path
 
 import numpy as np
 import yaml
-from scipy.spatial.transform import Rotation
 
 ROTOR_MASS = 0.05  # [kg] rotor mass lumped into each carrier body
 MAX_ELASTIC_FREQUENCY = 150.0  # [rad/s] per-joint bound on sqrt(K/J), see _drivetrain
@@ -22,6 +21,8 @@ _RPY_STEP = np.pi / 2  # joint-origin rotations of orthogonal-axes arms are mult
 
 def _rotation(rpy: np.ndarray) -> np.ndarray:
     """URDF roll-pitch-yaw (fixed axes x, y, z) to a rotation matrix."""
+    from scipy.spatial.transform import Rotation  # on first use: ``import models`` stays light
+
     return Rotation.from_euler("xyz", rpy).as_matrix()
 
 

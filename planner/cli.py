@@ -10,7 +10,6 @@ import json
 import os
 import sys
 from pathlib import Path
-from types import SimpleNamespace
 from typing import TYPE_CHECKING, Any, Callable, Sequence
 
 import numpy as np
@@ -233,30 +232,36 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _library() -> SimpleNamespace:
-    """The commands' implementations: the one place where the command line loads the heavy
-    layers (the dynamics with Drake, the limit check, the planner, files, plots), so that
-    ``limit-check --help`` and argument errors do not wait for them."""
-    import models
-    from dynamics.robot import ElasticRobot
+class _Library:
+    """The commands' implementations, each imported on first use: the one place where the
+    command line loads the heavy layers (the dynamics with Drake, the limit check, the planner
+    with toppra and Ruckig, files, plots), so that ``limit-check --help`` and argument errors do
+    not wait for them, and a check does not load the planner or the plots it does not use."""
 
-    from .io import export_feedforward, load_trajectory, read_joint_vectors
-    from .limits import check_limits
-    from .limits.logs import is_long
-    from .planning import plan
-    from .planning.retime import retime
-    from .motion_page import write_motion_page
-    from .plotting import plot_report
-    from .trajectories import smooth
+    def __getattr__(self, name: str) -> Any:  # one import statement per name (the layout test reads them)
+        if name == "models": import models as value
+        elif name == "ElasticRobot": from dynamics.robot import ElasticRobot as value
+        elif name == "load_trajectory": from .io import load_trajectory as value
+        elif name == "read_joint_vectors": from .io import read_joint_vectors as value
+        elif name == "export_feedforward": from .io import export_feedforward as value
+        elif name == "check_limits": from .limits import check_limits as value
+        elif name == "is_long": from .limits.logs import is_long as value
+        elif name == "plan": from .planning import plan as value
+        elif name == "retime": from .planning.retime import retime as value
+        elif name == "smooth": from .trajectories import smooth as value
+        elif name == "plot_report": from .plotting import plot_report as value
+        elif name == "write_motion_page": from .motion_page import write_motion_page as value
+        else: raise AttributeError(name)
+        setattr(self, name, value)
+        return value
 
-    return SimpleNamespace(models=models, ElasticRobot=ElasticRobot, load_trajectory=load_trajectory,
-                           read_joint_vectors=read_joint_vectors, check_limits=check_limits,
-                           plan=plan, retime=retime, smooth=smooth, is_long=is_long,
-                           export_feedforward=export_feedforward, plot_report=plot_report,
-                           write_motion_page=write_motion_page)
+
+def _library() -> _Library:
+    """The library the commands use (a test replaces it to see that no work starts)."""
+    return _Library()
 
 
-def load_robot(spec: str, lib: SimpleNamespace | None = None) -> ElasticRobot:
+def load_robot(spec: str, lib: _Library | None = None) -> ElasticRobot:
     """A bundled model by name, or a robot YAML file by path."""
     lib = lib or _library()
     return lib.ElasticRobot.from_file(lib.models.locate(spec))
@@ -280,12 +285,12 @@ def _refuse_large(option: str, span: float, rate: float, why: str) -> None:
                           f"use --rate <= {max_rate(span):.4g}{option}")
 
 
-def _load(args: argparse.Namespace, path: str, robot: ElasticRobot, lib: SimpleNamespace) -> Any:
+def _load(args: argparse.Namespace, path: str, robot: ElasticRobot, lib: _Library) -> Any:
     with _input(f"trajectory file {path}"):
         return lib.load_trajectory(path, robot, topic=args.topic)
 
 
-def _check(args: argparse.Namespace, robot: ElasticRobot, lib: SimpleNamespace) -> tuple[Any, Any, dict]:
+def _check(args: argparse.Namespace, robot: ElasticRobot, lib: _Library) -> tuple[Any, Any, dict]:
     trajectory = _load(args, args.trajectory, robot, lib)
     if args.smooth_width is not None and not args.smooth:
         raise InputError("--smooth-width needs --smooth")
@@ -331,7 +336,7 @@ def _check(args: argparse.Namespace, robot: ElasticRobot, lib: SimpleNamespace) 
     return trajectory, report, extra
 
 
-def _retime(args: argparse.Namespace, robot: ElasticRobot, lib: SimpleNamespace) -> tuple[Any, Any, dict]:
+def _retime(args: argparse.Namespace, robot: ElasticRobot, lib: _Library) -> tuple[Any, Any, dict]:
     given = [option for option, value in (("--goal", args.goal), ("--start", args.start),
              ("--method", args.method), ("--waypoints", args.waypoints), ("--order", args.order))
              if value is not None]
@@ -356,7 +361,7 @@ def _retime(args: argparse.Namespace, robot: ElasticRobot, lib: SimpleNamespace)
                        "interpolation": getattr(motion, "method", "")}, "plan": result.to_dict()}
 
 
-def _plan(args: argparse.Namespace, robot: ElasticRobot, lib: SimpleNamespace) -> tuple[Any, Any, dict]:
+def _plan(args: argparse.Namespace, robot: ElasticRobot, lib: _Library) -> tuple[Any, Any, dict]:
     if args.source is not None:
         return _retime(args, robot, lib)
     if args.smooth is not None or args.smooth_width is not None or args.topic is not None:
