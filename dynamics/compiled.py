@@ -24,7 +24,7 @@ from typing import Callable, NamedTuple
 import numpy as np
 
 from .errors import InputError
-from .kernel import BLOCK, _serial, _singles, _work
+from .kernel import BLOCK, _one, _serial, _singles, _work
 from .model import ChainModel
 from .result import InverseDynamicsResult, check_orders
 
@@ -222,8 +222,9 @@ class FeedForward:
     """The elastic (or rigid) inverse dynamics of one sample at a time, for online use.
 
     Built once per robot (``model``: a ``ChainModel`` or an ``ElasticRobot``), it fixes the
-    orders, converts the model and preallocates the work arrays of a one-sample block; a call
-    then runs the scalar (B = 1) kernel on the calling thread: about 12 us on lbr2 (the kernel 8 us).
+    orders and converts the model; a call is one compiled step on the calling thread (the
+    finiteness check, a one-sample block's work arrays, the scalar B = 1 kernel): about 12 us on
+    lbr2 on the machine of the README's kernel figures (the kernel 8 us).
 
         ff = dynamics.FeedForward(robot)          # rigid=False, joint_orders=None as inverse_dynamics
         s = ff(qd)                                # qd (K+1, N): q and its derivatives at one instant
@@ -243,22 +244,17 @@ class FeedForward:
         self.order = self._orders.order
         self.num_joints = model.num_joints
         self._args = compiled_model(model).arguments(self._orders)
-        Lmax, TLmax = _sizes(self._orders)
-        self._work = _work(self.num_joints, self.order, Lmax, TLmax, 1)
-        self._qd = np.zeros((1, self.order + 1, self.num_joints))
-        self._out = np.empty((6, 1, self.num_joints))
+        self._sizes = _sizes(self._orders)
 
     def __call__(self, qd) -> InverseDynamicsResult:
-        qd = np.asarray(qd, dtype=np.float64)
-        n, K1 = self.num_joints, self.order + 1
-        if qd.ndim != 2 or qd.shape[1] != n or qd.shape[0] < K1:
-            raise InputError(f"qd must have shape (K+1, {n}) with K >= {self.order}; got shape {qd.shape}")
-        buf = self._qd
-        buf[0] = qd[:K1]
-        if not np.isfinite(buf).all():
+        qd = np.ascontiguousarray(qd, dtype=np.float64)  # one compiled layout
+        if qd.ndim != 2 or qd.shape[1] != self.num_joints or qd.shape[0] <= self.order:
+            raise InputError(f"qd must have shape (K+1, {self.num_joints}) with K >= {self.order}; "
+                             f"got shape {qd.shape}")
+        finite, out = _one(qd, self._args, *self._sizes)
+        if not finite:
             raise InputError("qd contains NaN or inf")
-        _singles(buf, 0, 1, self._args, self._work, self._out)
-        return InverseDynamicsResult(*self._out[:, 0].copy(), rigid=self.rigid)
+        return InverseDynamicsResult(*out, rigid=self.rigid)
 
     def at(self, trajectory, t: float) -> InverseDynamicsResult:
         """The sample of ``trajectory`` (anything with ``derivatives(times, order)``) at time t [s]."""

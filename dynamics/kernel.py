@@ -439,6 +439,24 @@ def _singles(qd, start, stop, model, work1, out):
 
 
 @njit(**_JIT)
+def _one(qd, model, Lmax, TLmax):
+    """One sample qd (K+1, N) -> (finite, results (6, N)): the online call of ``FeedForward`` in
+    one compiled step (the finiteness check, the work arrays and the B = 1 kernel); nothing is
+    computed when qd holds NaN or inf."""
+    order = model[0]
+    K1, n = order + 1, qd.shape[1]
+    sample = np.empty((1, K1, n))
+    for k in range(K1):
+        for j in range(n):
+            if not np.isfinite(qd[k, j]):
+                return False, np.zeros((6, n))
+            sample[0, k, j] = qd[k, j]
+    out = np.empty((6, 1, n))
+    _block(sample, 0, 1, 1, model, _work(n, order, Lmax, TLmax, 1), out)
+    return True, out[:, 0]
+
+
+@njit(**_JIT)
 def _serial(qd, start, split, stop, model, work, work1, out):
     """Samples [start, split) in blocks of BLOCK (the last one padded) with the work arrays
     ``work``, samples [split, stop) one at a time with ``work1``.  Releases the GIL, so that
