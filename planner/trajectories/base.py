@@ -117,11 +117,14 @@ class Trajectory(ABC):
             raise InputError(f"t must be a scalar or a 1-D array, got shape {times.shape}")
         if not np.all(np.isfinite(times)):
             raise InputError("t contains NaN or inf")
-        out = np.zeros((times.size, order + 1, self.num_joints))
         before, after = self._rest_masks(times, side)
+        moving = ~(before | after)
+        if times.size and moving.all():  # the usual case: no copy into a zero array
+            out = np.asarray(self._evaluate(times, order, side), dtype=float)
+            return out[0] if scalar else out
+        out = np.zeros((times.size, order + 1, self.num_joints))
         out[before, 0] = self.q_start
         out[after, 0] = self.q_goal
-        moving = ~(before | after)
         if moving.any():
             out[moving] = self._evaluate(times[moving], order, side)
         return out[0] if scalar else out

@@ -98,7 +98,9 @@ class PolynomialPieces:
 
     def derivatives(self, t: Any, order: int, side: str = "right") -> np.ndarray:
         """f^(k)(t) for k = 0..order, shape (len(t), order+1, N)."""
-        return self.taylor(t, order, side) * taylor.factorials(order + 1)[None, :, None]
+        out = self.taylor(t, order, side)
+        out *= taylor.factorials(order + 1)[None, :, None]
+        return out
 
     def piece_integrals(self) -> np.ndarray:
         """Integral of f over each piece, (P, N)."""

@@ -82,4 +82,6 @@ class TimeScaled(Trajectory):
             on = self._breakpoints[index] == t
             u[on] = np.asarray(self.unit.breakpoints, dtype=float)[index[on]]
         scale = self.factor ** -np.arange(order + 1.0)
-        return self.unit.derivatives(u, order, side=side) * scale[None, :, None]
+        out = self.unit.derivatives(u, order, side=side)  # a new array: scaled in place
+        out *= scale[None, :, None]
+        return out

@@ -73,7 +73,8 @@ class PathMotion(Trajectory):
     def _evaluate(self, t: np.ndarray, order: int, side: str) -> np.ndarray:
         inner = self.path_parameter.taylor(t, order, side)[:, :, 0]      # s^(k)/k!
         q = self.path.series(inner)                    # q(s(t)): Faa di Bruno, compiled
-        return q * taylor.factorials(order + 1)[None, :, None]
+        q *= taylor.factorials(order + 1)[None, :, None]
+        return q
 
     def derivatives_reference(self, t: Any, order: int) -> np.ndarray:
         """q^(k)(t), k = 0..order, in numpy (``dynamics.taylor.compose`` of the reference
