@@ -145,8 +145,8 @@ def split_over_threads(work: Callable[[int, int], None], count: int, minimum: in
     kernel's pool and the calling thread) when ``count`` >= ``minimum``, else in one call.
     ``work`` must release the GIL (a ``nogil`` kernel) and treat its samples independently:
     the result then does not depend on how the range was split."""
-    threads = _threads()
-    if count < minimum or threads < 2:
+    threads = _threads() if count >= minimum else 1  # (the affinity query is a system call)
+    if threads < 2:
         work(0, count)
         return
     step = -(-count // (2 * threads))  # two chunks per thread: a busy core takes fewer

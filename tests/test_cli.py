@@ -170,6 +170,17 @@ def test_exit_statuses_in_a_subprocess(files):
     assert "limit-check" in subprocess_run("--help").stdout
 
 
+def test_a_check_loads_neither_the_planner_nor_the_plots(files):
+    """A check imports what it uses: not toppra, Ruckig or matplotlib (the planner and the plots,
+    seconds of import on a slow machine), and gives its verdict."""
+    code = ("import sys; from planner import cli\n"
+            f"status = cli.main(['check', {str(files / 'slow.csv')!r}, '--robot', 'planar2'])\n"
+            "print(status, sorted(m for m in ('toppra', 'ruckig', 'matplotlib') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT,
+                         timeout=300, check=True).stdout
+    assert "FEASIBLE" in out and out.strip().splitlines()[-1] == "0 []", out
+
+
 @pytest.mark.slow
 def test_installed_script(files):
     script = shutil.which("limit-check", path=str(Path(sys.executable).parent))
