@@ -7,8 +7,10 @@ o_j + 1, force lengths max o along the path + 1) are cached on it per (rigid, jo
 Large batches are spread over one Python thread per core (the compiled code releases the GIL),
 which take chunks of blocks in turn; one sample runs the scalar B = 1 code on the calling thread.
 
-``FeedForward`` is the online entry point: built once per robot, it preallocates the work arrays
-of a one-sample block and evaluates one sample's derivatives in about 12 us (lbr2).
+``FeedForward`` is the online entry point: built once per robot, it evaluates one sample's
+derivatives in one compiled call (``kernel._one``): on lbr2 12-16 us on the machine of the
+README's kernel figures (measured with the earlier, slower call), 23-47 us on the slower machine
+of its later runs.
 """
 
 from __future__ import annotations
@@ -223,8 +225,8 @@ class FeedForward:
 
     Built once per robot (``model``: a ``ChainModel`` or an ``ElasticRobot``), it fixes the
     orders and converts the model; a call is one compiled step on the calling thread (the
-    finiteness check, a one-sample block's work arrays, the scalar B = 1 kernel): about 12 us on
-    lbr2 on the machine of the README's kernel figures (the kernel 8 us).
+    finiteness check, a one-sample block's work arrays, the scalar B = 1 kernel): on lbr2 12-16
+    us on the machine of the README's kernel figures (the kernel 8 us), 23-47 us on a slower one.
 
         ff = dynamics.FeedForward(robot)          # rigid=False, joint_orders=None as inverse_dynamics
         s = ff(qd)                                # qd (K+1, N): q and its derivatives at one instant
