@@ -7,7 +7,8 @@ The numpy versions stay the readable reference and are tested equal to these
   (``filtered_step.step_response_reference``: the Laguerre forms of its module doc);
 * :func:`taylor_shift` -- the Taylor coefficients of polynomial pieces at given times
   (``dynamics.taylor.shift`` on gathered pieces: e_k = sum_i binom(i, k) c_i delta^(i-k), the
-  same products in the same order);
+  same binomials and order of summation; the powers of delta by repeated products, where numpy
+  calls pow: equal to rounding, and twice as fast);
 * :func:`path_series` -- the waypoint path q(s) = L_i + S (L_{i+1} - L_i) (its smoothstep S by
   the Jacobi recurrence of ``waypoint_path.smoothstep_taylor``) composed with s(t) in one pass:
   Faa di Bruno in series form as ``dynamics.taylor.compose``, by the powers of
@@ -95,8 +96,9 @@ def _taylor_shift(coeffs, index, delta, order, binomial, out, start, stop):
     acc = np.empty(columns)
     for s in range(start, stop):
         p, d = index[s], delta[s]
-        for j in range(degree + 1):
-            power[j] = d ** float(j)  # libm's pow, as numpy's power
+        power[0] = 1.0
+        for j in range(1, degree + 1):  # repeated products (numpy's reference: pow; to rounding)
+            power[j] = power[j - 1] * d
         for k in range(order + 1):  # e_k = sum_{i >= k} binom(i, k) d^(i-k) c_i, i ascending
             for c in range(columns):
                 acc[c] = 0.0
