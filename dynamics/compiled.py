@@ -142,7 +142,7 @@ def _pool() -> ThreadPoolExecutor:
     return _POOL[0]
 
 
-def split_over_threads(work: Callable[[int, int], None], count: int, minimum: int = 1024) -> None:
+def split_over_threads(work: Callable[[int, int], None], count: int, minimum: int = 512) -> None:
     """Run ``work(start, stop)`` over ``range(count)`` in chunks, on one thread per core (the
     kernel's pool and the calling thread) when ``count`` >= ``minimum``, else in one call.
     ``work`` must release the GIL (a ``nogil`` kernel) and treat its samples independently:

@@ -16,7 +16,7 @@ The numpy versions stay the readable reference and are tested equal to these
   and ``PathMotion.derivatives_reference``).
 
 A numpy evaluation of these costs ~30 array operations per coefficient over (T, K, N)
-temporaries; the loops here make one pass per sample, and from 1024 samples on the samples are
+temporaries; the loops here make one pass per sample, and from 512 samples on the samples are
 split over one thread per core (``dynamics.compiled.split_over_threads``: each sample is
 computed alike wherever it runs). Compiled code is cached on disk (numba
 ``cache=True``), as the inverse-dynamics kernel is: only the first process on a machine compiles.

@@ -11,7 +11,7 @@
   O(samples p^2), no design matrix built): the model comparisons of :mod:`.jumps` make thousands
   of such fits per log; tested equal to ``numpy.linalg.lstsq``.
 
-Every per-sample loop runs on one thread per core from 1024 samples on
+Every per-sample loop runs on one thread per core from 512 samples on
 (``dynamics.compiled.split_over_threads``), and compiled code is cached on disk as the other
 kernels are.
 """

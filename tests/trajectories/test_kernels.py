@@ -80,7 +80,7 @@ def test_toppra_motion_equals_its_numpy_composition():
 
 
 def test_a_sample_does_not_depend_on_the_split_over_threads():
-    # above 1024 samples the kernels split the samples over threads: each sample alone is the same
+    # from 512 samples on the kernels split the samples over threads: each sample alone is the same
     t = np.linspace(0.0, 3.0, 5000)
     whole = step_response(t, 16, 12, 8.0)
     alone = np.concatenate([step_response(t[k:k + 7], 16, 12, 8.0) for k in range(0, t.size, 7)])
