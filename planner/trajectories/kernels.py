@@ -93,21 +93,17 @@ def _taylor_shift(coeffs, index, delta, order, binomial, out, start, stop):
     degree = coeffs.shape[1] - 1
     columns = coeffs.shape[2]
     power = np.empty(degree + 1)
-    acc = np.empty(columns)
     for s in range(start, stop):
         p, d = index[s], delta[s]
         power[0] = 1.0
         for j in range(1, degree + 1):  # repeated products (numpy's reference: pow; to rounding)
             power[j] = power[j - 1] * d
-        for k in range(order + 1):  # e_k = sum_{i >= k} binom(i, k) d^(i-k) c_i, i ascending
-            for c in range(columns):
-                acc[c] = 0.0
-            for i in range(k, degree + 1):
-                weight = binomial[k, i] * power[i - k]
-                for c in range(columns):
-                    acc[c] += weight * coeffs[p, i, c]
-            for c in range(columns):
-                out[s, k, c] = acc[c]
+        for c in range(columns):
+            for k in range(order + 1):  # e_k = sum_{i >= k} binom(i, k) d^(i-k) c_i, i ascending
+                v = 0.0
+                for i in range(k, degree + 1):
+                    v += binomial[k, i] * power[i - k] * coeffs[p, i, c]
+                out[s, k, c] = v
 
 
 def taylor_shift(coeffs: np.ndarray, index: np.ndarray, delta: np.ndarray, order: int) -> np.ndarray:
@@ -198,7 +194,6 @@ def _path_series(inner, index, parameters, local, difference, m, tables, out, st
     q = np.empty((K1, N))  # the path's Taylor coefficients in s at s(t)
     power = np.zeros((K1, K1))
     power[0, 0] = 1.0
-    acc = np.empty(N)
     for s in range(start, stop):
         i = index[s]
         value = min(max(inner[s, 0], 0.0), 1.0)
@@ -228,15 +223,12 @@ def _path_series(inner, index, parameters, local, difference, m, tables, out, st
                     v += base2
                 q[k, c] = v
         _powers(inner, s, power)
-        for k in range(K1):  # q(s(t + h)) = sum_j q_j (s(t + h) - s(t))^j
-            for c in range(N):
-                acc[c] = 0.0
-            for j in range(k + 1):
-                pj = power[j, k]
-                for c in range(N):
-                    acc[c] += q[j, c] * pj
-            for c in range(N):
-                out[s, k, c] = acc[c]
+        for c in range(N):  # q(s(t + h)) = sum_j q_j (s(t + h) - s(t))^j
+            for k in range(K1):
+                v = 0.0  # a scalar sum, j ascending
+                for j in range(k + 1):
+                    v += q[j, c] * power[j, k]
+                out[s, k, c] = v
 
 
 def path_series(inner: np.ndarray, index: np.ndarray, parameters: np.ndarray, local: np.ndarray,
