@@ -137,7 +137,8 @@ class Trajectory(ABC):
 
     @abstractmethod
     def _evaluate(self, t: np.ndarray, order: int, side: str) -> np.ndarray:
-        """Derivatives (len(t), order+1, N) for samples that are moving."""
+        """Derivatives (len(t), order+1, N) for samples that are moving: a new array, which
+        ``derivatives`` may hand to its caller as it is."""
 
     def exact_pieces(self) -> Any:
         """q(t) on [0, duration] as exact :class:`~planner.trajectories.pieces.PolynomialPieces`

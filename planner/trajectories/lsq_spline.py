@@ -57,7 +57,7 @@ def knot_vector(t0: float, t1: float, spacing: float, degree: int,
 def design(x: np.ndarray, knots: np.ndarray, degree: int, order: int) -> sp.csr_matrix:
     """The matrix D (len(x), ncoef) with (D c)_i = s^(order)(x_i) for the spline of ``degree``
     on ``knots`` with coefficients c (sparse: the degree + 1 B-splines nonzero at x_i, from the
-    compiled :func:`~planner.trajectories.kernels.bspline_basis`; x clipped to the knots' span)."""
+    compiled :func:`~planner.trajectories.spline_kernels.bspline_basis`; x clipped to the knots' span)."""
     n = len(knots) - degree - 1
     first, values = bspline_basis(x, knots, degree, order)
     width = degree + 1

@@ -11,9 +11,9 @@
   O(samples p^2), no design matrix built): the model comparisons of :mod:`.jumps` make thousands
   of such fits per log; tested equal to ``numpy.linalg.lstsq``.
 
-Every per-sample loop runs on one thread per core from 512 samples on
-(``dynamics.compiled.split_over_threads``), and compiled code is cached on disk as the other
-kernels are.
+The basis, the sums and the variances (independent per sample) run on one thread per core from
+512 samples on (``dynamics.compiled.split_over_threads``); the residual is one sequential pass
+(a window's fit). Compiled code is cached on disk as the other kernels are.
 """
 
 from __future__ import annotations
