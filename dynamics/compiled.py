@@ -142,16 +142,18 @@ def _pool() -> ThreadPoolExecutor:
     return _POOL[0]
 
 
-def split_over_threads(work: Callable[[int, int], None], count: int, minimum: int = 512) -> None:
-    """Run ``work(start, stop)`` over ``range(count)`` in chunks, on one thread per core (the
-    kernel's pool and the calling thread) when ``count`` >= ``minimum``, else in one call.
-    ``work`` must release the GIL (a ``nogil`` kernel) and treat its samples independently:
-    the result then does not depend on how the range was split."""
+def split_over_threads(work: Callable[[int, int], None], count: int, minimum: int = 512,
+                       step: int | None = None) -> None:
+    """Run ``work(start, stop)`` over ``range(count)`` in chunks of ``step`` (default: two
+    chunks per thread), taken in turn by one thread per core (the kernel's pool and the calling
+    thread, so that a core busy with other work takes fewer) when ``count`` >= ``minimum``, else
+    in one call. ``work`` must release the GIL (a ``nogil`` kernel) and treat its samples
+    independently: the result then does not depend on how the range was split."""
     threads = _threads() if count >= minimum else 1  # (the affinity query is a system call)
     if threads < 2:
         work(0, count)
         return
-    step = -(-count // (2 * threads))  # two chunks per thread: a busy core takes fewer
+    step = step or -(-count // (2 * threads))
     chunks, counter = -(-count // step), itertools.count()
 
     def worker() -> None:
@@ -198,19 +200,11 @@ def run(model: ChainModel, qd: np.ndarray, orders: _Orders, *, parallel: bool | 
     if not parallel or threads < 2:
         _serial(qd, 0, split, T, args, _thread_work(*sizes, BLOCK if split else 1), work1, out)
         return out
-    chunk = CHUNK_BLOCKS * BLOCK
-    chunks, counter = -(-split // chunk), itertools.count()
 
-    def worker() -> None:
-        work, single = _thread_work(*sizes, BLOCK), _thread_work(*sizes, 1)
-        while (c := next(counter)) < chunks:  # itertools.count is atomic under the GIL
-            start, stop = c * chunk, min(c * chunk + chunk, split)
-            _serial(qd, start, stop, stop, args, work, single, out)
+    def chunk(start: int, stop: int) -> None:  # whole blocks, with this thread's work arrays
+        _serial(qd, start, stop, stop, args, _thread_work(*sizes, BLOCK), _thread_work(*sizes, 1), out)
 
-    helpers = [_pool().submit(worker) for _ in range(threads - 1)]
-    worker()  # the calling thread takes chunks too
-    for helper in helpers:
-        helper.result()
+    split_over_threads(chunk, split, minimum=0, step=CHUNK_BLOCKS * BLOCK)
     _singles(qd, split, T, args, work1, out)
     return out
 
