@@ -71,8 +71,13 @@ def _bic(chi2: float, params: int, n: int) -> float:
     return chi2 + params * np.log(n)
 
 
+def _break_knots(x, spacing, degree, k, tau):
+    """The window's knots of spacing H with a break of order k at tau."""
+    return knot_vector(x[0], x[-1], spacing, degree, ((tau, k),))
+
+
 def _break_fit(x, y, sigma, spacing, degree, k, tau):
-    knots = knot_vector(x[0], x[-1], spacing, degree, ((tau, k),))
+    knots = _break_knots(x, spacing, degree, k, tau)
     return _local_fit(x, y, sigma, knots, degree) + (knots,)
 
 
@@ -82,8 +87,7 @@ def _best_break(x, y, sigma, spacing, degree, k, taus, levels):
     a low derivative must be placed to sigma / size)."""
     best = None
     for level in range(levels + 1):
-        chi = [_chi2(x, y, sigma, knot_vector(x[0], x[-1], spacing, degree, ((tau, k),)), degree)[0]
-               for tau in taus]
+        chi = [_chi2(x, y, sigma, _break_knots(x, spacing, degree, k, tau), degree)[0] for tau in taus]
         i = int(np.argmin(chi))
         previous = best
         if best is None or chi[i] < best[0]:
@@ -118,7 +122,7 @@ def _test(x, y, sigma, spacing, degree, max_order, h):
     for k in range(max_order, -1, -1):
         chi2, tau = _best_break(x, y, sigma, spacing, degree, k,
                                 np.linspace(where - step, where + step, 9), 24)
-        m = len(knot_vector(x[0], x[-1], spacing, degree, ((tau, k),))) - degree - 1
+        m = len(_break_knots(x, spacing, degree, k, tau)) - degree - 1
         score = _bic(chi2, m + 1, n)
         if best is None or score < best[0]:
             best = (score, k, tau)

@@ -36,7 +36,7 @@ from .._validate import InputError
 from .spline_kernels import bspline_basis, bspline_sum, bspline_variance
 from .pieces import PolynomialPieces
 
-__all__ = ["WINDOW_COEFFICIENTS", "WINDOW_MARGIN", "SplineFit", "WindowedFit", "design",
+__all__ = ["WINDOW_COEFFICIENTS", "WINDOW_MARGIN", "SplineFit", "WindowedFit", "design", "designs",
            "fit_spline", "fit_windowed", "knot_vector", "rests"]
 
 
@@ -58,12 +58,18 @@ def design(x: np.ndarray, knots: np.ndarray, degree: int, order: int) -> sp.csr_
     """The matrix D (len(x), ncoef) with (D c)_i = s^(order)(x_i) for the spline of ``degree``
     on ``knots`` with coefficients c (sparse: the degree + 1 B-splines nonzero at x_i, from the
     compiled :func:`~planner.trajectories.spline_kernels.bspline_basis`; x clipped to the knots' span)."""
+    return designs(x, knots, degree, order)[order]
+
+
+def designs(x: np.ndarray, knots: np.ndarray, degree: int, order: int) -> list[sp.csr_matrix]:
+    """The matrices of :func:`design` for the orders 0..``order``, from one basis evaluation."""
     n = len(knots) - degree - 1
     first, values = bspline_basis(x, knots, degree, order)
     width = degree + 1
     indices = (first[:, None] + np.arange(width)[None, :]).ravel()
-    return sp.csr_matrix((values[:, order].ravel(), indices, np.arange(len(first) + 1) * width),
-                         shape=(len(first), n))
+    indptr = np.arange(len(first) + 1) * width
+    return [sp.csr_matrix((values[:, k].ravel(), indices, indptr), shape=(len(first), n))
+            for k in range(order + 1)]
 
 
 def rests(t: np.ndarray, y: np.ndarray, unit: np.ndarray, end: str) -> bool:
@@ -188,7 +194,7 @@ def fit_spline(t: np.ndarray, y: np.ndarray, sigma: np.ndarray, spacing: float, 
         knots = knot_vector(t[0], t[-1], spacing, degree, breaks)
     n = len(knots) - degree - 1
     tie = _tie(n, degree, rest)
-    mats = [(design(t, knots, degree, g) @ tie).tocsc() for g in range(G + 1)]
+    mats = [(d @ tie).tocsc() for d in designs(t, knots, degree, G)]
     m = tie.shape[1]
     if m > len(t) * (G + 1):
         raise InputError(f"knot spacing {spacing:g} s is too fine for {len(t)} samples")
