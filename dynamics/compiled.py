@@ -16,7 +16,6 @@ of its later runs.
 from __future__ import annotations
 
 import itertools
-import math
 import os
 import threading
 import weakref
@@ -25,6 +24,7 @@ from typing import Callable, NamedTuple
 
 import numpy as np
 
+from . import taylor
 from .errors import InputError
 from .kernel import BLOCK, _one, _serial, _singles, _work
 from .model import ChainModel
@@ -90,16 +90,7 @@ class CompiledModel:
         """The kernel's model arguments, in its order."""
         return (orders.order, orders.rigid, self.parent, self.child_ptr, self.child_idx, orders.th_len,
                 orders.f_len, self.E, self.r, self.inertia, self.axis, self.reduction, self.stiffness,
-                self.rotor_inertia, self.damping, self.gravity, _factorials(orders.order + 1), self.perm)
-
-
-_FACTORIALS: dict = {}
-
-
-def _factorials(n: int) -> np.ndarray:
-    if n not in _FACTORIALS:
-        _FACTORIALS[n] = np.array([math.factorial(k) for k in range(n)], dtype=np.float64)
-    return _FACTORIALS[n]
+                self.rotor_inertia, self.damping, self.gravity, taylor.factorials(orders.order + 1), self.perm)
 
 
 _MODELS: dict[int, tuple[weakref.ref, CompiledModel]] = {}

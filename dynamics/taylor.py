@@ -9,6 +9,7 @@ result is as long as its shortest operand.  Nothing here knows about robots.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -26,9 +27,10 @@ __all__ = [
 ]
 
 
+@functools.lru_cache(maxsize=None)
 def factorials(n: int) -> np.ndarray:
-    """``[0!, 1!, ..., (n-1)!]`` as floats."""
-    return np.array([math.factorial(k) for k in range(n)], dtype=float)
+    """``[0!, 1!, ..., (n-1)!]`` as floats (cached and read-only: one array per n)."""
+    return _read_only(np.array([math.factorial(k) for k in range(n)], dtype=float))
 
 
 def from_derivatives(qd: np.ndarray) -> np.ndarray:
@@ -74,11 +76,17 @@ def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return mul(a[..., i], b[..., j]) - mul(a[..., j], b[..., i])
 
 
+@functools.lru_cache(maxsize=None)
 def binomials(order: int, degree: int) -> np.ndarray:
     """``binom(i, k)`` as floats, (order+1, degree+1), zero where i < k: the weights of a Taylor
-    shift (:func:`shift`)."""
-    return np.array([[math.comb(i, k) if i >= k else 0 for i in range(degree + 1)]
-                     for k in range(order + 1)], dtype=float)
+    shift (:func:`shift`); cached and read-only."""
+    return _read_only(np.array([[math.comb(i, k) if i >= k else 0 for i in range(degree + 1)]
+                                for k in range(order + 1)], dtype=float))
+
+
+def _read_only(array: np.ndarray) -> np.ndarray:
+    array.flags.writeable = False
+    return array
 
 
 def shift(coeffs: np.ndarray, delta: np.ndarray, order: int) -> np.ndarray:

@@ -115,7 +115,7 @@ class Trajectory(ABC):
         times = np.atleast_1d(np.asarray(t, dtype=float))
         if times.ndim != 1:
             raise InputError(f"t must be a scalar or a 1-D array, got shape {times.shape}")
-        if not np.all(np.isfinite(times)):
+        if not np.isfinite(times).all():  # the method: np.all's wrapper costs 4 us a call
             raise InputError("t contains NaN or inf")
         before, after = self._rest_masks(times, side)
         moving = ~(before | after)

@@ -31,6 +31,7 @@ in double precision), naming the highest derivative that works.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -123,6 +124,8 @@ class FilteredStep(Trajectory):
         self.bandwidth = bandwidth
         self.tolerance = tolerance
         super().__init__(q_start, q_goal, duration, smoothness=order)
+        self._step = self.q_goal - self.q_start
+        self._log_size = math.log(max(float(np.max(np.abs(self._step))), 1e-300))  # of |step|
 
     def _describe(self) -> list[str]:
         return [f"bandwidth {self.bandwidth:.4g} rad/s"]
@@ -131,11 +134,10 @@ class FilteredStep(Trajectory):
         """As :meth:`Trajectory.derivatives`; a derivative whose peak w^order |q_goal - q_start|
         exceeds MAX_VALUE (beyond double precision) is refused, naming what works."""
         order = _validate.integer("order", order, 0)
-        size = max(float(np.max(np.abs(self.q_goal - self.q_start))), 1e-300)
-        log_peak = order * np.log(self.bandwidth) + np.log(size)  # of w^order |step|
-        if order <= self.smoothness and log_peak > np.log(MAX_VALUE):
-            highest = int((np.log(MAX_VALUE) - np.log(size)) / np.log(self.bandwidth))
-            shortest = self.duration * np.exp((log_peak - np.log(MAX_VALUE)) / order)
+        log_peak = order * math.log(self.bandwidth) + self._log_size  # of w^order |step|
+        if order <= self.smoothness and log_peak > math.log(MAX_VALUE):
+            highest = int((math.log(MAX_VALUE) - self._log_size) / math.log(self.bandwidth))
+            shortest = self.duration * math.exp((log_peak - math.log(MAX_VALUE)) / order)
             raise InputError(
                 f"derivative {order} of this filtered step (order {self.order} over "
                 f"{self.duration:.3g} s, bandwidth {self.bandwidth:.3g} rad/s) reaches "
@@ -149,7 +151,7 @@ class FilteredStep(Trajectory):
 
     def _evaluate(self, t: np.ndarray, order: int, side: str) -> np.ndarray:
         y = step_response(t, self.order, order, self.bandwidth)
-        out = (self.q_goal - self.q_start)[None, None, :] * y[:, :, None]
+        out = self._step[None, None, :] * y[:, :, None]
         out[:, 0] += self.q_start
         return out
 

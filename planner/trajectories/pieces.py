@@ -78,8 +78,8 @@ class PolynomialPieces:
 
     def piece_index(self, t: np.ndarray, side: str = "right") -> np.ndarray:
         """Index of the piece holding t (the later one at a breakpoint for 'right')."""
-        index = np.searchsorted(self.breakpoints, t, side=side) - 1
-        return np.clip(index, 0, self.num_pieces - 1)
+        index = self.breakpoints.searchsorted(t, side=side) - 1
+        return np.minimum(np.maximum(index, 0), self.num_pieces - 1)  # np.clip: 3x slower
 
     def taylor(self, t: Any, order: int, side: str = "right") -> np.ndarray:
         """Taylor coefficients f^(k)(t)/k!, shape (len(t), order+1, N) (compiled:

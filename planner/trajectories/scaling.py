@@ -77,7 +77,7 @@ class TimeScaled(Trajectory):
     def _evaluate(self, t: np.ndarray, order: int, side: str) -> np.ndarray:
         u = t / self.factor
         # a breakpoint maps back onto the unit's breakpoint exactly (t / x may round off it)
-        index = np.clip(np.searchsorted(self._breakpoints, t), 0, max(self._breakpoints.size - 1, 0))
+        index = np.minimum(self._breakpoints.searchsorted(t), max(self._breakpoints.size - 1, 0))
         if self._breakpoints.size:
             on = self._breakpoints[index] == t
             u[on] = np.asarray(self.unit.breakpoints, dtype=float)[index[on]]

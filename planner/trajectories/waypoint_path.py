@@ -190,8 +190,8 @@ class WaypointPath(AbstractGeometricPath):
     def segment(self, s: np.ndarray, side: str = "right") -> np.ndarray:
         """Index i of the segment [s_i, s_{i+1}] holding each s (clipped to [0, 1])."""
         b = self.parameters
-        s = np.clip(s, 0.0, 1.0)
-        return np.clip(np.searchsorted(b, s, side=side) - 1, 0, b.size - 2)
+        s = np.minimum(np.maximum(s, 0.0), 1.0)  # np.clip and np.searchsorted: 2-3x slower
+        return np.minimum(np.maximum(b.searchsorted(s, side=side) - 1, 0), b.size - 2)
 
     def taylor_reference(self, s: Any, order: int, side: str = "right") -> np.ndarray:
         """:meth:`taylor` in numpy, the readable reference."""
