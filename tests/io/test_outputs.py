@@ -154,6 +154,57 @@ def test_interrupt_or_error_midway_leaves_no_temporary_file(tmp_path):
         assert listing(tmp_path) == ["a.csv"] and (tmp_path / "a.csv").read_bytes() == OLD
 
 
+TERMINATED_MIDWAY = """
+import os, signal, sys
+from planner import cli
+from planner.io import outputs
+fsync = os.fsync
+def signalled(fd):  # the export is written but not yet renamed: the signal arrives now
+    os.kill(os.getpid(), getattr(signal, sys.argv[1]))
+    fsync(fd)
+outputs.os.fsync = signalled
+sys.exit(cli.main(sys.argv[2:]))
+"""
+
+
+@pytest.mark.parametrize("name, status", [("SIGTERM", 143), ("SIGHUP", 129)])
+def test_a_terminated_run_writes_nothing_and_leaves_no_temporary_file(folder, name, status):
+    """A real SIGTERM (SIGHUP) delivered while the export is being written: exit 128 + signum,
+    one line on stderr, the JSON object on stdout, the old file kept, nothing else left."""
+    (folder / "ff.csv").write_bytes(OLD)
+    env = dict(os.environ, PYTHONPATH=str(ROOT), MPLBACKEND="Agg")
+    run = subprocess.run([sys.executable, "-c", TERMINATED_MIDWAY, name, "check", "in.csv", "--robot",
+                          "planar2", "--export", "ff.csv", "--plot", "p.png", "--json"],
+                         cwd=folder, env=env, capture_output=True, text=True, timeout=120)
+    assert run.returncode == status, run.stderr
+    assert run.stderr.strip() == f"limit-check: terminated by {name}"
+    answer = json.loads(run.stdout)
+    assert answer["exit_status"] == status and answer["error"] == f"terminated by {name}"
+    assert listing(folder) == ["ff.csv", "in.csv"] and (folder / "ff.csv").read_bytes() == OLD
+
+
+def test_termination_handlers_are_put_back_and_an_embedders_are_kept():
+    """Inside a run SIGTERM raises cli.Terminated; after it the default handler is back; a
+    handler the embedding program installed is never replaced."""
+    assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
+    with pytest.raises(cli.Terminated) as stop:
+        with cli._termination_raises():
+            os.kill(os.getpid(), signal.SIGTERM)
+            for _ in range(1000):  # the handler runs at the next bytecode boundary
+                pass
+    assert stop.value.signum == signal.SIGTERM
+    assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
+
+    def own(*_):
+        pass
+    previous = signal.signal(signal.SIGTERM, own)
+    try:
+        with cli._termination_raises():
+            assert signal.getsignal(signal.SIGTERM) is own
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 def test_commit_renames_all_and_keeps_permissions(tmp_path):
     (tmp_path / "a.csv").write_bytes(OLD)
     os.chmod(tmp_path / "a.csv", 0o640)
