@@ -14,6 +14,7 @@ import html
 import json
 import logging
 import tempfile
+import urllib.parse
 import xml.etree.ElementTree as ET
 from contextlib import contextmanager
 from pathlib import Path
@@ -38,6 +39,7 @@ MAX_FRAMES = 20_000  # a longer recording is made at a lower frame rate (the pag
 MAX_PLOT_POINTS = 2_000  # per curve; longer grids are reduced to the maximum of each bucket
 BACKGROUND = (0.93, 0.94, 0.96)  # RGB of the 3D view's background, 0..1
 VISUALIZER_PATH = "/drake/visualizer"  # where MeshcatVisualizer puts the geometry frames
+_LOG = logging.getLogger(__name__)
 _JS = Path(__file__).with_name("motion_page.js")
 _CSS = Path(__file__).with_name("motion_page.css")
 _LABELS = {  # what a plot shows, in % of the nominal limit
@@ -65,7 +67,8 @@ def write_motion_page(path: str | Path, robot: Any, report: LimitReport, *,
     allowed level, the violations, and a time cursor tied to the animation.
 
     Geometry that cannot be drawn (a mesh file that is missing, a ``package://`` URI that
-    does not resolve) is left out and the page says so. The file appears only when it is
+    does not resolve, a glTF whose buffer or image file is missing) is left out; the page says
+    so and each is logged as a warning (logger ``planner.motion_page``). The file appears only when it is
     complete (written next to ``path``, then renamed). Returns ``path``. Raises ValueError
     (InputError) for a path that does not end in .html/.htm, a report of another robot,
     or a bad frame rate; FileNotFoundError if the directory of ``path`` does not exist.
@@ -188,16 +191,21 @@ class _Scene:
 
     def __init__(self, robot: Any):
         self.robot, self.notes = robot, []
+        description = Path(self.robot.description)
         with tempfile.TemporaryDirectory(prefix="motion-page-") as scratch:
+            drawable, skipped = _drawable_copy(description, Path(scratch))
             try:
-                self._build(Path(self.robot.description))
+                if skipped:  # Drake parses a glTF whose buffer is missing, and draws nothing
+                    raise RuntimeError(skipped[0])
+                self._build(description)
             except RuntimeError as first:  # Drake's parser: a mesh or package it cannot find
-                drawable, skipped = _drawable_copy(Path(self.robot.description), Path(scratch))
                 self.notes.extend(skipped)
+                for note in skipped:  # on stderr too (where nothing else handles the logger)
+                    _LOG.warning("motion page: %s", note)
                 try:
                     self._build(drawable)
                 except RuntimeError as second:
-                    raise ValueError(f"{self.robot.description}: Drake cannot parse its visual "
+                    raise ValueError(f"{description}: Drake cannot parse its visual "
                                      f"geometry: {str(first).splitlines()[0]} (and without the "
                                      f"geometry it cannot find: {str(second).splitlines()[0]})") from None
 
@@ -350,8 +358,10 @@ def _drawable_copy(description: Path, scratch: Path) -> tuple[Path, list[str]]:
         for element, attribute in meshes:
             uri = (element.get(attribute) if attribute else element.text or "").strip()
             found = resolve(uri)
-            if found is None:  # a missing mesh: the whole visual is left out
-                notes.append(f"link '{link}': mesh '{uri}' not found, that visual is not drawn")
+            missing = _missing_parts(found) if found is not None else []
+            if found is None or missing:  # a missing mesh or part of one: the visual is left out
+                notes.append(f"link '{link}': mesh '{uri}' " + (f"names '{missing[0]}', which is not found;"
+                             if missing else "not found,") + " that visual is not drawn")
                 parents[visual].remove(visual)
                 break
             if attribute:
@@ -366,6 +376,20 @@ def _drawable_copy(description: Path, scratch: Path) -> tuple[Path, list[str]]:
     copy = scratch / description.name
     tree.write(copy, encoding="utf-8", xml_declaration=True)
     return copy, notes
+
+
+def _missing_parts(mesh: Path) -> list[str]:
+    """The files a glTF mesh names (its ``buffers`` and ``images``, relative to the mesh) that
+    do not exist; the mesh itself if it is not a readable glTF; [] for other formats."""
+    if mesh.suffix.lower() != ".gltf":
+        return []
+    try:
+        document = json.loads(mesh.read_text(encoding="utf-8"))
+        parts = [item.get("uri") for key in ("buffers", "images") for item in document.get(key, [])]
+    except (OSError, ValueError, AttributeError, TypeError):  # not JSON, or not a glTF's layout
+        return [mesh.name]
+    return [uri for uri in parts if isinstance(uri, str) and not uri.startswith("data:")
+            and not (mesh.parent / urllib.parse.unquote(uri)).is_file()]
 
 
 @contextmanager

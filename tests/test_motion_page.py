@@ -175,9 +175,10 @@ def test_frames():
     assert list(frame_times(0.0, 30.0)) == [0.0]
 
 
-def test_geometry_that_cannot_be_found_is_skipped_with_a_note(report, tmp_path):
+def test_geometry_that_cannot_be_found_is_skipped_with_a_note(report, tmp_path, caplog):
     """A description whose mesh files are missing or in an unknown package: those visuals
-    (and all collision geometry) are left out, the primitives drawn, the page says so."""
+    (and all collision geometry) are left out, the primitives drawn, the page says so and a
+    warning is logged for each."""
     source = Path(models.path(ROBOT)).parent
     urdf = (source / "lbr2.urdf").read_text()
     bad = ('<visual><geometry><mesh filename="package://no_such_package/link1.obj"/></geometry></visual>'
@@ -196,8 +197,37 @@ def test_geometry_that_cannot_be_found_is_skipped_with_a_note(report, tmp_path):
     assert any("package://no_such_package/link1.obj" in n and "link1" in n for n in notes), notes
     assert any("meshes/missing.gltf" in n for n in notes), notes
     assert any("textures/missing.png" in n for n in notes), notes
+    assert [r.getMessage() for r in caplog.records if r.name == "planner.motion_page"] == \
+        [f"motion page: {n}" for n in notes]
     objects = [c["path"] for c in meshcat_commands(path.read_text()) if c["type"] == "set_object"]
     assert sum("/drake/visualizer/lbr2/" in p for p in objects) == 9  # the 9 cylinders
+
+
+def test_a_gltf_whose_buffer_is_missing_is_skipped_with_a_note(tmp_path):
+    """Drake parses a glTF whose .bin is missing and Meshcat then draws nothing for it (only a
+    log line): such a visual is left out and the page names the missing file; the other meshes
+    of the robot are still drawn."""
+    name = next(m for m in MESH_ROBOTS if m in models.names())
+    source = Path(models.path(name)).parent
+    shutil.copytree(source, tmp_path / name)
+    gltf = sorted((tmp_path / name / "meshes").glob("*.gltf"))[0]
+    buffer = json.loads(gltf.read_text())["buffers"][0]["uri"]
+    (gltf.parent / buffer).unlink()
+    robot = dynamics.ElasticRobot.from_file(tmp_path / name / f"{name}.yaml")
+    n = robot.num_joints
+    report = planner.check_limits(robot, planner.filtered_step([0.0] * n, [0.5] * n, order=
+                                  max(16, robot.required_order + 1), duration=0.5), refine=False)
+    text = write_motion_page(tmp_path / "page.html", robot, report).read_text()
+    skipped = [n for n in embedded_data(text)["notes"] if n not in report.notes]
+    assert skipped and all(f"mesh 'meshes/{gltf.name}' names '{buffer}', which is not found" in n
+                           for n in skipped), skipped
+    assert len(skipped) == Path(robot.description).read_text().count(f"meshes/{gltf.name}")
+    intact = write_motion_page(tmp_path / "intact.html", models.load(name), report).read_text()
+
+    def drawn(page):
+        return [c["path"] for c in meshcat_commands(page) if c["type"] == "set_object"
+                and "/drake/visualizer/" in c["path"] and "gltf" in json.dumps(c["object"])]
+    assert len(drawn(text)) == len(drawn(intact)) - len(skipped)
 
 
 MESH_ROBOTS = ("iiwa14", "panda", "ur3e")  # glTF meshes
