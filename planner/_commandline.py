@@ -1,23 +1,27 @@
 """What limit-check's commands share: the argparse ``type=`` functions (with limit-check's
 messages), an option whose help ends in an example, the options every subcommand has
-(``--robot``, ``--margin``, ``--rate``), and the one-line message of an error. ``planner.cli`` (check,
+(``--robot``, ``--margin``, ``--rate``), the one-line message of an error, and SIGTERM and
+SIGHUP as an exception (:class:`Terminated`). ``planner.cli`` (check,
 plan) and ``planner.batch.commands`` (batch, size) both build on these, and a batch row's
 error is the line ``limit-check check`` prints.
 
-This module imports only argparse, math and the validators: building a parser loads nothing
+This module imports only the standard library and the validators: building a parser loads nothing
 heavy.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
+import signal
+import threading
 from typing import Any, Callable
 
 from ._validate import InputError, parse_number
 
 __all__ = ["RATE_RANGE", "add", "add_common", "input_message", "integer", "margin",
-           "number", "one_line", "ranged", "rate"]
+           "number", "one_line", "ranged", "rate", "Terminated", "termination_raises"]
 
 RATE_RANGE = (10.0, 100_000.0)  # [Hz] accepted by --rate (the check grid itself is >= 1 kHz)
 
@@ -95,3 +99,34 @@ def input_message(err: BaseException, what: str) -> str:
     request): a missing key is named as missing in ``what``."""
     message = one_line(err)
     return f"missing {message} in {what}" if isinstance(err, KeyError) else message
+
+
+class Terminated(BaseException):
+    """SIGTERM or SIGHUP arrived (``signum``): raised in the main thread like a
+    KeyboardInterrupt, so that every ``with`` block unwinds (staged outputs and partial files
+    removed, a local Dask cluster closed) before the process exits with 128 + signum."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signum)
+        self.signum = signum
+
+
+def _raise_terminated(signum: int, _frame: Any) -> None:
+    raise Terminated(signum)
+
+
+@contextlib.contextmanager
+def termination_raises():
+    """SIGTERM and SIGHUP raise :class:`Terminated` while the command runs (where their handler
+    is the default one and this is the main thread: an embedding program's own handlers are
+    left alone); the previous handlers are put back after."""
+    previous = {}
+    if threading.current_thread() is threading.main_thread():
+        for signum in (signal.SIGTERM, signal.SIGHUP):
+            if signal.getsignal(signum) is signal.SIG_DFL:
+                previous[signum] = signal.signal(signum, _raise_terminated)
+    try:
+        yield
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)

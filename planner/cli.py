@@ -10,7 +10,6 @@ import json
 import os
 import signal
 import sys
-import threading
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Callable, Sequence
 
@@ -483,37 +482,6 @@ def run(args: argparse.Namespace) -> int:
     return status
 
 
-class Terminated(BaseException):
-    """SIGTERM or SIGHUP arrived (``signum``): raised in the main thread like a
-    KeyboardInterrupt, so that every ``with`` block unwinds (staged outputs and partial files
-    removed, a local Dask cluster closed) before the process exits with 128 + signum."""
-
-    def __init__(self, signum: int) -> None:
-        super().__init__(signum)
-        self.signum = signum
-
-
-def _raise_terminated(signum: int, _frame: Any) -> None:
-    raise Terminated(signum)
-
-
-@contextlib.contextmanager
-def _termination_raises():
-    """SIGTERM and SIGHUP raise :class:`Terminated` while the command runs (where their handler
-    is the default one and this is the main thread: an embedding program's own handlers are
-    left alone); the previous handlers are put back after."""
-    previous = {}
-    if threading.current_thread() is threading.main_thread():
-        for signum in (signal.SIGTERM, signal.SIGHUP):
-            if signal.getsignal(signum) is signal.SIG_DFL:
-                previous[signum] = signal.signal(signum, _raise_terminated)
-    try:
-        yield
-    finally:
-        for signum, handler in previous.items():
-            signal.signal(signum, handler)
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     """Console entry point; returns the exit status (0 feasible, 1 violated or not smooth, 2 bad
     input, 3 internal error, 4 undecided)."""
@@ -532,12 +500,12 @@ def main(argv: Sequence[str] | None = None) -> int:
             args = build_parser().parse_args(argv)
         except SystemExit as done:  # --help
             return int(done.code or 0)
-        with _termination_raises():
+        with options.termination_raises():
             return run(args)
     except KeyboardInterrupt:
         print("limit-check: interrupted", file=sys.stderr)
         return failed("interrupted", 130)
-    except Terminated as stop:
+    except options.Terminated as stop:
         name = signal.Signals(stop.signum).name
         print(f"limit-check: terminated by {name}", file=sys.stderr)
         return failed(f"terminated by {name}", 128 + stop.signum)

@@ -184,11 +184,11 @@ def test_a_terminated_run_writes_nothing_and_leaves_no_temporary_file(folder, na
 
 
 def test_termination_handlers_are_put_back_and_an_embedders_are_kept():
-    """Inside a run SIGTERM raises cli.Terminated; after it the default handler is back; a
+    """Inside a run SIGTERM raises Terminated; after it the default handler is back; a
     handler the embedding program installed is never replaced."""
     assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
-    with pytest.raises(cli.Terminated) as stop:
-        with cli._termination_raises():
+    with pytest.raises(cli.options.Terminated) as stop:
+        with cli.options.termination_raises():
             os.kill(os.getpid(), signal.SIGTERM)
             for _ in range(1000):  # the handler runs at the next bytecode boundary
                 pass
@@ -199,7 +199,7 @@ def test_termination_handlers_are_put_back_and_an_embedders_are_kept():
         pass
     previous = signal.signal(signal.SIGTERM, own)
     try:
-        with cli._termination_raises():
+        with cli.options.termination_raises():
             assert signal.getsignal(signal.SIGTERM) is own
     finally:
         signal.signal(signal.SIGTERM, previous)
