@@ -64,7 +64,7 @@ class ChainModel:
         """Highest derivative of q the elastic solution needs: max_j o_j + 2."""
         if self.joint_orders is None:
             raise ValueError("the model's joint orders are not analysed yet (structure.analyse)")
-        return int(np.max(self.joint_orders)) + 2
+        return int(np.asarray(self.joint_orders).max()) + 2
 
     @property
     def generic_order(self) -> int:

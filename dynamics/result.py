@@ -65,7 +65,7 @@ def check_orders(model: ChainModel, rigid: bool, joint_orders=None) -> np.ndarra
     if rigid:
         return np.zeros(model.num_joints, dtype=int)
     orders = np.asarray(model.joint_orders if joint_orders is None else joint_orders, dtype=int)
-    if orders.shape != (model.num_joints,) or np.any(orders < model.joint_orders):
+    if orders.shape != (model.num_joints,) or (orders < model.joint_orders).any():
         raise InputError(f"joint_orders must be {model.num_joints} integers >= the model's "
                          f"{model.joint_orders.tolist()}, got {np.asarray(joint_orders).tolist()}")
     return orders

@@ -162,13 +162,13 @@ def check_limits(robot: ElasticRobot, trajectory: Trajectory, *, margin: float =
 
 
 def _peaks(robot: ElasticRobot, trajectory: Any, evaluation: Evaluation, ranges: list[AdmissibleRange],
-           model: str) -> tuple[dict, int]:
+           model: str, grid_rho: dict[str, np.ndarray] | None = None) -> tuple[dict, int]:
     """Refined peaks of the ``model`` ("elastic" or "rigid") on the evaluation's grid."""
     def at(t: np.ndarray) -> dict[str, np.ndarray]:
         return evaluate(robot, trajectory.derivatives, t, elastic=model == "elastic",
                         rigid=model == "rigid").signals(model)
 
-    return refined_peaks(at, evaluation.t, evaluation.signals(model), ranges)
+    return refined_peaks(at, evaluation.t, evaluation.signals(model), ranges, grid_rho=grid_rho)
 
 
 def _rigid_peaks(evaluation: Evaluation, ranges: list[AdmissibleRange],
@@ -194,14 +194,15 @@ def _check(robot: ElasticRobot, trajectory: Any, margin: float, rate: float,
     t, grid_notes = check_grid(robot, trajectory, float(trajectory.duration) + tail, rate)
     grid = evaluate(robot, trajectory.derivatives, t, elastic=True, rigid=rigid)
     elastic = grid.signals("elastic")
-    peaks, extra = _peaks(robot, trajectory, grid, ranges, "elastic") if refine else ({}, 0)
+    rho_of = {r.quantity: r.utilization(elastic[r.quantity]) for r in ranges}  # once per grid
+    peaks, extra = _peaks(robot, trajectory, grid, ranges, "elastic", rho_of) if refine else ({}, 0)
     rigid_peaks = {}
     if rigid:
         rigid_peaks = _rigid_peaks(grid, ranges, _peaks(robot, trajectory, grid, ranges, "rigid")[0]
                                    if refine else {})
     checks = []
     for r in ranges:
-        rho = r.utilization(elastic[r.quantity])
+        rho = rho_of[r.quantity]
         for j in np.flatnonzero(np.isfinite(r.half)):
             sampled = sampled_peak(t, rho[:, j], elastic[r.quantity][:, j])
             peak_rho, peak_t, peak = max(peaks.get((r.quantity, j), sampled), sampled)

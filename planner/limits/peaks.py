@@ -30,12 +30,17 @@ _ZOOM_SPREAD = 1e-6  # ... the samples within +-3h/4 of the best are this close 
 JUMP = 1e-9  # [s] a sample this long before a breakpoint gives the left-hand limit
 
 
-def candidates(rho: np.ndarray) -> np.ndarray:
-    """Grid indices of the local maxima of rho (T,) within the candidate band of the max."""
-    padded = np.concatenate(([-np.inf], rho, [-np.inf]))
-    local = (rho >= padded[:-2]) & (rho >= padded[2:])
-    index = np.flatnonzero(local & (rho >= (1.0 - _CANDIDATE_BAND) * rho.max()))
-    return index[np.argsort(rho[index])[::-1][:_MAX_CANDIDATES]]
+def candidates(rho: np.ndarray) -> list[np.ndarray]:
+    """Per column of rho (T, M): the grid indices of its local maxima within the candidate
+    band of its max, largest first (at most _MAX_CANDIDATES)."""
+    edge = np.full((1, rho.shape[1]), -np.inf)
+    padded = np.concatenate((edge, rho, edge))
+    chosen = (rho >= padded[:-2]) & (rho >= padded[2:]) & (rho >= (1.0 - _CANDIDATE_BAND) * rho.max(axis=0))
+    out = []
+    for column in range(rho.shape[1]):
+        index = np.flatnonzero(chosen[:, column])
+        out.append(index[np.argsort(rho[index, column])[::-1][:_MAX_CANDIDATES]])
+    return out
 
 
 def window_values(local: dict[str, np.ndarray], ranges: list[AdmissibleRange], w_range: np.ndarray,
@@ -58,18 +63,21 @@ def window_values(local: dict[str, np.ndarray], ranges: list[AdmissibleRange], w
 
 
 def _at_unique(evaluate: Callable[[np.ndarray], dict[str, np.ndarray]],
-               times: np.ndarray) -> dict[str, np.ndarray]:
-    """``evaluate`` at ``times``, each distinct time once: windows of different quantities and
-    joints around the same grid point ask for the same times, and one evaluation gives every
-    quantity of every joint (a sample's values do not depend on the others evaluated with it)."""
+               times: np.ndarray) -> tuple[dict[str, np.ndarray], int]:
+    """``evaluate`` at ``times``, each distinct time once, and the number of distinct times:
+    windows of different quantities and joints around the same grid point ask for the same
+    times, and one evaluation gives every quantity of every joint (a sample's values do not
+    depend on the others evaluated with it)."""
     unique, inverse = np.unique(times, return_inverse=True)
-    return {quantity: values[inverse] for quantity, values in evaluate(unique).items()}
+    return {quantity: values[inverse] for quantity, values in evaluate(unique).items()}, unique.size
 
 
 def refined_peaks(evaluate: Callable[[np.ndarray], dict[str, np.ndarray]], t: np.ndarray,
-                   grid: dict[str, np.ndarray], ranges: list[AdmissibleRange]
+                   grid: dict[str, np.ndarray], ranges: list[AdmissibleRange], *,
+                   grid_rho: dict[str, np.ndarray] | None = None
                   ) -> tuple[dict[tuple[str, int], tuple[float, float, float]], int]:
-    """Refine every (quantity, joint) peak with batched local evaluations.
+    """Refine every (quantity, joint) peak with batched local evaluations (``grid``: the
+    signals at ``t``; ``grid_rho``: their utilisation per quantity where the caller has it).
 
     Each candidate grid maximum k gets a window between its grid neighbours (not across a
     jump at a breakpoint), sampled at _REFINE_POINTS; the best windows are then zoomed:
@@ -79,9 +87,10 @@ def refined_peaks(evaluate: Callable[[np.ndarray], dict[str, np.ndarray]], t: np
     """
     windows = []  # (quantity index, joint, grid index)
     for r_index, r in enumerate(ranges):
-        rho = r.utilization(grid[r.quantity])
-        for j in np.flatnonzero(np.isfinite(r.half)):
-            windows += [(r_index, j, k) for k in candidates(rho[:, j])]
+        limited = np.flatnonzero(np.isfinite(r.half))
+        rho = grid_rho[r.quantity] if grid_rho is not None else r.utilization(grid[r.quantity])
+        for j, found in zip(limited, candidates(rho[:, limited])):
+            windows += [(r_index, j, k) for k in found]
     if not windows:
         return {}, 0
     w_range, w_joint, w_index = (np.array(a) for a in zip(*windows))
@@ -90,8 +99,8 @@ def refined_peaks(evaluate: Callable[[np.ndarray], dict[str, np.ndarray]], t: np
     lo = np.where(t[w_index] - lo <= 2 * JUMP, t[w_index], lo)
     hi = np.where(hi - t[w_index] <= 2 * JUMP, t[w_index], hi)
     local_t = lo[:, None] + (hi - lo)[:, None] * np.linspace(0.0, 1.0, _REFINE_POINTS)
-    rho, value = window_values(_at_unique(evaluate, local_t.ravel()), ranges, w_range, w_joint)
-    samples = np.unique(local_t).size
+    local, samples = _at_unique(evaluate, local_t.ravel())
+    rho, value = window_values(local, ranges, w_range, w_joint)
     rows = np.arange(len(windows))
     k = rho.argmax(axis=1)
     best_rho, best_t, best_value = rho[rows, k], local_t[rows, k], value[rows, k]
@@ -107,9 +116,9 @@ def refined_peaks(evaluate: Callable[[np.ndarray], dict[str, np.ndarray]], t: np
         if not zoom.size:
             break
         zt = np.clip(best_t[zoom, None] + h[zoom, None] * _ZOOM_OFFSETS, lo[zoom, None], hi[zoom, None])
-        z_rho, z_value = window_values(_at_unique(evaluate, zt.ravel()), ranges, w_range[zoom],
-                                        w_joint[zoom])
-        samples += np.unique(zt).size
+        local, count = _at_unique(evaluate, zt.ravel())
+        z_rho, z_value = window_values(local, ranges, w_range[zoom], w_joint[zoom])
+        samples += count
         m = z_rho.argmax(axis=1)
         z_rows = np.arange(len(zoom))
         spread = best_rho[zoom] - z_rho.min(axis=1)  # before the update: old best vs the new

@@ -18,6 +18,8 @@ whole range of the bundled robots), which is no violation; 1e-9 rad beyond still
 
 from __future__ import annotations
 
+import functools
+
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -87,14 +89,23 @@ class AdmissibleRange:
     def utilization(self, x: np.ndarray, joints: np.ndarray | None = None) -> np.ndarray:
         """rho = |x - c| / h for values x (..., N), or x (M, P) of the joints (M,); 1 where
         |x - c| exceeds h by no more than the rounding."""
-        centre, half, rounding = self.centre, self.half, np.broadcast_to(self.rounding, self.half.shape)
+        centred, rounds = self._kind
+        centre, half = self.centre, self.half
         if joints is not None:
-            centre, half, rounding = centre[joints, None], half[joints, None], rounding[joints, None]
-        distance = np.abs(x - centre) if np.any(centre) else np.abs(x)
+            centre, half = centre[joints, None], half[joints, None]
+        distance = np.abs(x - centre) if centred else np.abs(x)
         rho = distance / half
-        if not np.any(rounding):  # limits of magnitudes: nothing rounds onto the bound
+        if not rounds:  # limits of magnitudes: nothing rounds onto the bound
             return rho
+        rounding = np.broadcast_to(self.rounding, self.half.shape)
+        if joints is not None:
+            rounding = rounding[joints, None]
         return np.where((distance > half) & (distance <= half + rounding), 1.0, rho)
+
+    @functools.cached_property
+    def _kind(self) -> tuple[bool, bool]:
+        """(any centre is nonzero, any rounding is nonzero): the work utilization can skip."""
+        return bool(np.any(self.centre)), bool(np.any(self.rounding))
 
     def limit(self, joint: int, value: float) -> float:
         """The nominal limit of ``joint`` on the side of ``value`` (a magnitude, or for

@@ -150,10 +150,8 @@ class FilteredStep(Trajectory):
         return before, np.zeros_like(before)
 
     def _evaluate(self, t: np.ndarray, order: int, side: str) -> np.ndarray:
-        y = step_response(t, self.order, order, self.bandwidth)
-        out = self._step[None, None, :] * y[:, :, None]
-        out[:, 0] += self.q_start
-        return out
+        return kernels.step_motion(step_response(t, self.order, order, self.bandwidth), self.q_start,
+                                   self._step)
 
 
 def filtered_step(q_start: Any, q_goal: Any, order: int = 16, duration: float | None = None,

@@ -4,7 +4,8 @@ The numpy versions stay the readable reference and are tested equal to these
 (``tests/trajectories/test_kernels.py``, to rounding):
 
 * :func:`step_response` -- the filtered step's derivatives y^(m)(t)
-  (``filtered_step.step_response_reference``: the Laguerre forms of its module doc);
+  (``filtered_step.step_response_reference``: the Laguerre forms of its module doc), and
+  :func:`step_motion`, q_start + (q_goal - q_start) y^(m) per joint;
 * :func:`taylor_shift` -- the Taylor coefficients of polynomial pieces at given times
   (``dynamics.taylor.shift`` on gathered pieces: e_k = sum_i binom(i, k) c_i delta^(i-k), the
   same binomials and order of summation; the powers of delta by repeated products, where numpy
@@ -33,7 +34,7 @@ from numba import njit
 from dynamics import taylor
 from dynamics.compiled import split_over_threads
 
-__all__ = ["path_series", "step_response", "taylor_shift"]
+__all__ = ["path_series", "step_motion", "step_response", "taylor_shift"]
 
 _JIT = dict(cache=True, nogil=True, error_model="numpy")
 
@@ -86,6 +87,26 @@ def step_response(x: np.ndarray, order: int, max_derivative: int, bandwidth: flo
     order, max_derivative, bandwidth = int(order), int(max_derivative), float(bandwidth)
     split_over_threads(lambda start, stop: _step_response(x, order, max_derivative, bandwidth, out,
                                                           start, stop), x.shape[0])
+
+
+@njit(**_JIT)
+def _step_motion(y, q_start, step, out, start, stop):
+    for i in range(start, stop):
+        for j in range(step.shape[0]):
+            out[i, 0, j] = step[j] * y[i, 0] + q_start[j]
+        for m in range(1, y.shape[1]):
+            for j in range(step.shape[0]):
+                out[i, m, j] = step[j] * y[i, m]
+
+
+def step_motion(y: np.ndarray, q_start: np.ndarray, step: np.ndarray) -> np.ndarray:
+    """q^(m)(t) = q_start [m = 0] + step y^(m)(t): (T, M+1, N) from the filtered step's y (T, M+1)
+    (the products of numpy's broadcast ``step * y[:, :, None]``, in one compiled pass)."""
+    y = np.ascontiguousarray(y, dtype=np.float64)
+    q_start, step = (np.ascontiguousarray(v, dtype=np.float64) for v in (q_start, step))
+    out = np.empty((y.shape[0], y.shape[1], step.shape[0]))
+    split_over_threads(lambda start, stop: _step_motion(y, q_start, step, out, start, stop), y.shape[0])
+    return out
 
 
 @njit(**_JIT)

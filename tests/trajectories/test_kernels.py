@@ -43,6 +43,19 @@ def test_step_response_equals_the_numpy_forms(order, derivatives, bandwidth):
     assert np.all(np.isfinite(compiled))
 
 
+def test_filtered_step_motion_is_numpys_broadcast_product():
+    """q^(m) = q_start [m = 0] + (q_goal - q_start) y^(m): the compiled pass makes numpy's own
+    products (bitwise), over threads and at a step whose joints move by very different amounts."""
+    q_start, q_goal = np.array([0.3, -1.0, 2.0, 0.0]), np.array([0.3 + 1e-9, 2.5, -3.0, 1e3])
+    step = planner.filtered_step(q_start, q_goal, order=12, duration=0.8)
+    t = np.r_[np.linspace(0.0, 1.2, 1500), 0.8]
+    y = step_response(t, 12, 12, step.bandwidth)
+    expected = (q_goal - q_start)[None, None, :] * y[:, :, None]
+    expected[:, 0] += q_start
+    np.testing.assert_array_equal(step.derivatives(t, 12), expected)
+    np.testing.assert_array_equal(step.derivatives(t[:3], 12), expected[:3])  # one thread
+
+
 @pytest.mark.parametrize("degree, order", [(0, 3), (3, 3), (11, 10), (15, 20)])
 def test_piece_taylor_shift_equals_the_binomial_sums(degree, order):
     rng = np.random.default_rng(degree)
