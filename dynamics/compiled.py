@@ -210,8 +210,9 @@ class FeedForward:
 
     Built once per robot (``model``: a ``ChainModel`` or an ``ElasticRobot``), it fixes the
     orders and converts the model; a call is one compiled step on the calling thread (the
-    finiteness check, a one-sample block's work arrays, the scalar B = 1 kernel): on lbr2 12-16
-    us on the machine of the README's kernel figures (the kernel 8 us), 23-47 us on a slower one.
+    finiteness check, a one-sample block's work arrays, the scalar B = 1 kernel): on lbr2 a
+    median of 14-22 us on the machine of the README's current kernel figures, 29-47 us on a
+    slower one (README, "Benchmark").
 
         ff = dynamics.FeedForward(robot)          # rigid=False, joint_orders=None as inverse_dynamics
         s = ff(qd)                                # qd (K+1, N): q and its derivatives at one instant

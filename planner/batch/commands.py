@@ -43,7 +43,8 @@ the table); files are written complete or not at all.
 
 exit status: 0 every file feasible, 1 some violated or undecided (none in error), 2 some
 error row, or bad input (an option or the robot: one line "limit-check: error: ..."),
-3 an internal error of the command itself.
+3 an internal error of the command itself; 130 Ctrl-C, 143 SIGTERM, 129 SIGHUP: no output
+file is written and the local cluster is closed.
 
 examples:
   limit-check batch programs/*.csv --robot lbr2
@@ -67,7 +68,8 @@ stiffness [Nm/rad]; optional max_joint_torque [Nm], max_deflection [rad] (replac
 YAML's; kept when not given), mass [kg], cost, source (text).
 
 exit status: 0 a feasible choice, verified together; 1 no feasible choice; 2 bad input (an
-option, the robot, the catalogue, or a motion that cannot be checked), 3 internal error.
+option, the robot, the catalogue, or a motion that cannot be checked), 3 internal error;
+130 Ctrl-C, 143 SIGTERM, 129 SIGHUP (nothing written).
 
 examples:
   limit-check size --robot lbr2 --motions cycle/*.csv --catalogue examples/lbr2_drives_catalogue.yaml
