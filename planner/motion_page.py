@@ -68,8 +68,8 @@ def write_motion_page(path: str | Path, robot: Any, report: LimitReport, *,
 
     Geometry that cannot be drawn (a mesh file that is missing, a ``package://`` URI that
     does not resolve, a glTF whose buffer or image file is missing) is left out; the page says
-    so and each is logged as a warning (logger ``planner.motion_page``). The file appears only when it is
-    complete (written next to ``path``, then renamed). Returns ``path``. Raises ValueError
+    so and each is logged as a warning (logger ``planner.motion_page``). The file appears only
+    when it is complete (written next to ``path``, then renamed). Returns ``path``. Raises ValueError
     (InputError) for a path that does not end in .html/.htm, a report of another robot,
     or a bad frame rate; FileNotFoundError if the directory of ``path`` does not exist.
     """

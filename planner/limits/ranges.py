@@ -19,7 +19,6 @@ whole range of the bundled robots), which is no violation; 1e-9 rad beyond still
 from __future__ import annotations
 
 import functools
-
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
