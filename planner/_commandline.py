@@ -122,8 +122,9 @@ def termination_raises():
     left alone); the previous handlers are put back after."""
     previous = {}
     if threading.current_thread() is threading.main_thread():
-        for signum in (signal.SIGTERM, signal.SIGHUP):
-            if signal.getsignal(signum) is signal.SIG_DFL:
+        for name in ("SIGTERM", "SIGHUP"):  # (no SIGHUP on Windows)
+            signum = getattr(signal, name, None)
+            if signum is not None and signal.getsignal(signum) is signal.SIG_DFL:
                 previous[signum] = signal.signal(signum, _raise_terminated)
     try:
         yield
