@@ -193,21 +193,26 @@ class _Scene:
         self.robot, self.notes = robot, []
         description = Path(self.robot.description)
         with tempfile.TemporaryDirectory(prefix="motion-page-") as scratch:
+            # what cannot be drawn is found here, not by Drake: it parses a glTF whose buffer
+            # is missing, and Meshcat then draws nothing for it
             drawable, skipped = _drawable_copy(description, Path(scratch))
-            try:
-                if skipped:  # Drake parses a glTF whose buffer is missing, and draws nothing
-                    raise RuntimeError(skipped[0])
-                self._build(description)
-            except RuntimeError as first:  # Drake's parser: a mesh or package it cannot find
-                self.notes.extend(skipped)
-                for note in skipped:  # on stderr too (where nothing else handles the logger)
-                    _LOG.warning("motion page: %s", note)
+            if not skipped:  # every visual resolves: the description as it is
                 try:
-                    self._build(drawable)
-                except RuntimeError as second:
-                    raise ValueError(f"{description}: Drake cannot parse its visual "
-                                     f"geometry: {str(first).splitlines()[0]} (and without the "
-                                     f"geometry it cannot find: {str(second).splitlines()[0]})") from None
+                    self._build(description)
+                    return
+                except RuntimeError as err:  # Drake's parser: e.g. a collision mesh it cannot find
+                    first = str(err).splitlines()[0]
+            else:
+                first = skipped[0]
+            self.notes.extend(skipped)
+            for note in skipped:  # on stderr too (where nothing else handles the logger)
+                _LOG.warning("motion page: %s", note)
+            try:
+                self._build(drawable)
+            except RuntimeError as second:
+                raise ValueError(f"{description}: Drake cannot parse its visual geometry: {first} "
+                                 f"(and without the geometry it cannot find: "
+                                 f"{str(second).splitlines()[0]})") from None
 
     def _build(self, description: Path) -> None:
         builder = DiagramBuilder()
@@ -358,10 +363,9 @@ def _drawable_copy(description: Path, scratch: Path) -> tuple[Path, list[str]]:
         for element, attribute in meshes:
             uri = (element.get(attribute) if attribute else element.text or "").strip()
             found = resolve(uri)
-            missing = _missing_parts(found) if found is not None else []
-            if found is None or missing:  # a missing mesh or part of one: the visual is left out
-                notes.append(f"link '{link}': mesh '{uri}' " + (f"names '{missing[0]}', which is not found;"
-                             if missing else "not found,") + " that visual is not drawn")
+            problem = "not found," if found is None else _gltf_problem(found)
+            if problem:  # a missing mesh or part of one: the whole visual is left out
+                notes.append(f"link '{link}': mesh '{uri}' {problem} that visual is not drawn")
                 parents[visual].remove(visual)
                 break
             if attribute:
@@ -378,18 +382,20 @@ def _drawable_copy(description: Path, scratch: Path) -> tuple[Path, list[str]]:
     return copy, notes
 
 
-def _missing_parts(mesh: Path) -> list[str]:
-    """The files a glTF mesh names (its ``buffers`` and ``images``, relative to the mesh) that
-    do not exist; the mesh itself if it is not a readable glTF; [] for other formats."""
+def _gltf_problem(mesh: Path) -> str | None:
+    """Why a glTF mesh cannot be drawn (the phrase of a note): not readable as glTF, or a file
+    it names (its ``buffers`` and ``images``, relative to the mesh) does not exist; None for
+    a complete glTF and for other formats."""
     if mesh.suffix.lower() != ".gltf":
-        return []
+        return None
     try:
         document = json.loads(mesh.read_text(encoding="utf-8"))
         parts = [item.get("uri") for key in ("buffers", "images") for item in document.get(key, [])]
     except (OSError, ValueError, AttributeError, TypeError):  # not JSON, or not a glTF's layout
-        return [mesh.name]
-    return [uri for uri in parts if isinstance(uri, str) and not uri.startswith("data:")
-            and not (mesh.parent / urllib.parse.unquote(uri)).is_file()]
+        return "is not a readable glTF file (JSON with buffers and images);"
+    missing = [uri for uri in parts if isinstance(uri, str) and not uri.startswith("data:")
+               and not (mesh.parent / urllib.parse.unquote(uri)).is_file()]
+    return f"names '{missing[0]}', which is not found;" if missing else None
 
 
 @contextmanager

@@ -203,24 +203,34 @@ def test_geometry_that_cannot_be_found_is_skipped_with_a_note(report, tmp_path, 
     assert sum("/drake/visualizer/lbr2/" in p for p in objects) == 9  # the 9 cylinders
 
 
-def test_a_gltf_whose_buffer_is_missing_is_skipped_with_a_note(tmp_path):
+def _missing_buffer(gltf: Path) -> str:
+    buffer = json.loads(gltf.read_text())["buffers"][0]["uri"]
+    (gltf.parent / buffer).unlink()
+    return f"names '{buffer}', which is not found; that visual is not drawn"
+
+
+def _unreadable(gltf: Path) -> str:
+    gltf.write_text("not a glTF")
+    return "is not a readable glTF file (JSON with buffers and images); that visual is not drawn"
+
+
+@pytest.mark.parametrize("damage", [_missing_buffer, _unreadable], ids=["missing buffer", "unreadable"])
+def test_a_gltf_whose_buffer_is_missing_is_skipped_with_a_note(tmp_path, damage):
     """Drake parses a glTF whose .bin is missing and Meshcat then draws nothing for it (only a
-    log line): such a visual is left out and the page names the missing file; the other meshes
-    of the robot are still drawn."""
+    log line): such a visual is left out and the page names the missing file (an unreadable
+    glTF likewise, saying so); the other meshes of the robot are still drawn."""
     name = next(m for m in MESH_ROBOTS if m in models.names())
     source = Path(models.path(name)).parent
     shutil.copytree(source, tmp_path / name)
     gltf = sorted((tmp_path / name / "meshes").glob("*.gltf"))[0]
-    buffer = json.loads(gltf.read_text())["buffers"][0]["uri"]
-    (gltf.parent / buffer).unlink()
+    why = damage(gltf)
     robot = dynamics.ElasticRobot.from_file(tmp_path / name / f"{name}.yaml")
     n = robot.num_joints
     report = planner.check_limits(robot, planner.filtered_step([0.0] * n, [0.5] * n, order=
                                   max(16, robot.required_order + 1), duration=0.5), refine=False)
     text = write_motion_page(tmp_path / "page.html", robot, report).read_text()
     skipped = [n for n in embedded_data(text)["notes"] if n not in report.notes]
-    assert skipped and all(f"mesh 'meshes/{gltf.name}' names '{buffer}', which is not found" in n
-                           for n in skipped), skipped
+    assert skipped and all(n.endswith(f"mesh 'meshes/{gltf.name}' {why}") for n in skipped), skipped
     assert len(skipped) == Path(robot.description).read_text().count(f"meshes/{gltf.name}")
     intact = write_motion_page(tmp_path / "intact.html", models.load(name), report).read_text()
 

@@ -171,13 +171,16 @@ def _peaks(robot: ElasticRobot, trajectory: Any, evaluation: Evaluation, ranges:
     return refined_peaks(at, evaluation.t, evaluation.signals(model), ranges, grid_rho=grid_rho)
 
 
-def _rigid_peaks(evaluation: Evaluation, ranges: list[AdmissibleRange],
-                 peaks: dict) -> dict[tuple[str, int], float]:
-    """The rigid model's peak value per (quantity, joint): the refined one or the grid's."""
+def _rigid_peaks(robot: ElasticRobot, trajectory: Any, evaluation: Evaluation,
+                 ranges: list[AdmissibleRange], refine: bool) -> dict[tuple[str, int], float]:
+    """The rigid model's peak value per (quantity, joint): the refined one (``refine``) or the
+    grid's."""
     rigid = evaluation.signals("rigid")
+    rho_of = {r.quantity: r.utilization(rigid[r.quantity]) for r in ranges}  # once per grid
+    peaks = _peaks(robot, trajectory, evaluation, ranges, "rigid", rho_of)[0] if refine else {}
     out = {}
     for r in ranges:
-        rho = r.utilization(rigid[r.quantity])
+        rho = rho_of[r.quantity]
         for j in np.flatnonzero(np.isfinite(r.half)):
             sampled = sampled_peak(evaluation.t, rho[:, j], rigid[r.quantity][:, j])
             out[(r.quantity, int(j))] = max(peaks.get((r.quantity, j), sampled), sampled)[2]
@@ -196,10 +199,7 @@ def _check(robot: ElasticRobot, trajectory: Any, margin: float, rate: float,
     elastic = grid.signals("elastic")
     rho_of = {r.quantity: r.utilization(elastic[r.quantity]) for r in ranges}  # once per grid
     peaks, extra = _peaks(robot, trajectory, grid, ranges, "elastic", rho_of) if refine else ({}, 0)
-    rigid_peaks = {}
-    if rigid:
-        rigid_peaks = _rigid_peaks(grid, ranges, _peaks(robot, trajectory, grid, ranges, "rigid")[0]
-                                   if refine else {})
+    rigid_peaks = _rigid_peaks(robot, trajectory, grid, ranges, refine) if rigid else {}
     checks = []
     for r in ranges:
         rho = rho_of[r.quantity]
@@ -229,8 +229,7 @@ def add_rigid_model(robot: ElasticRobot, trajectory: Any, report: LimitReport, *
     ``rigid=True``; the elastic part is not evaluated again."""
     ranges = admissible_ranges(robot, report.margin)
     grid = Evaluation(report.t, report.motion, report.elastic, rigid_model(robot, report.motion))
-    rigid_peaks = _rigid_peaks(grid, ranges, _peaks(robot, trajectory, grid, ranges, "rigid")[0]
-                               if refine else {})
+    rigid_peaks = _rigid_peaks(robot, trajectory, grid, ranges, refine)
     checks = [dataclasses.replace(c, rigid_peak=rigid_peaks[(c.quantity, report.joints.index(c.joint))])
               for c in report.checks]
     return dataclasses.replace(report, checks=checks, rigid=grid.rigid, notes=list(report.notes))

@@ -157,12 +157,11 @@ def test_interrupt_or_error_midway_leaves_no_temporary_file(tmp_path):
 TERMINATED_MIDWAY = """
 import os, signal, sys
 from planner import cli
-from planner.io import outputs
 fsync = os.fsync
 def signalled(fd):  # the export is written but not yet renamed: the signal arrives now
     os.kill(os.getpid(), getattr(signal, sys.argv[1]))
     fsync(fd)
-outputs.os.fsync = signalled
+os.fsync = signalled
 sys.exit(cli.main(sys.argv[2:]))
 """
 
