@@ -25,6 +25,7 @@ from pydrake.multibody.tree import (
 )
 from scipy.integrate import solve_ivp
 
+from .drives import drive_forces
 from .model import _frame_with_z_along
 from .robot import ElasticRobot
 
@@ -125,8 +126,7 @@ class RotorPlant:
         def rhs(t: float, x: np.ndarray) -> np.ndarray:
             q, theta, v = x[:n], x[n:2 * n], x[2 * n:]
             self.set_state(q, theta, v[:n], v[n:])
-            u = r.stiffness * (theta / r.reduction - q)
-            applied = np.concatenate([u, tau(t) - u / r.reduction])
+            applied = np.concatenate(drive_forces(r, q, theta, v[:n], v[n:], tau(t)))
             M = plant.CalcMassMatrix(ctx)[np.ix_(order, order)]
             # everything but M vdot: Coriolis, gravity and Drake's joint damping (force elements)
             plant.CalcForceElementsContribution(ctx, forces)
