@@ -64,6 +64,8 @@ class CompiledModel:
         self.E, self.r, self.inertia, self.axis = f64(model.E), f64(model.r), f64(model.inertia), f64(model.rotor_axis)
         self.reduction, self.stiffness = f64(model.reduction), f64(model.stiffness)
         self.rotor_inertia, self.damping = f64(model.rotor_inertia), f64(model.damping)
+        self.drive_terms = tuple(f64(getattr(model, name)) for name in (  # drives.py, in the kernel's order
+            "stiffness_cubic", "motor_viscous", "motor_coulomb", "motor_stribeck", "joint_coulomb", "joint_stribeck"))
         self.gravity = f64(model.base_acceleration)
         # E_i that are signed permutations (exact zeros and +-1, as for axes along the frame
         # axes): perm[i, c] the column of row c's entry, perm[i, 3 + d] the row of column d's;
@@ -90,7 +92,8 @@ class CompiledModel:
         """The kernel's model arguments, in its order."""
         return (orders.order, orders.rigid, self.parent, self.child_ptr, self.child_idx, orders.th_len,
                 orders.f_len, self.E, self.r, self.inertia, self.axis, self.reduction, self.stiffness,
-                self.rotor_inertia, self.damping, self.gravity, taylor.factorials(orders.order + 1), self.perm)
+                self.rotor_inertia, self.damping, self.gravity, taylor.factorials(orders.order + 1), self.perm,
+                *self.drive_terms)
 
 
 _MODELS: dict[int, tuple[weakref.ref, CompiledModel]] = {}
@@ -170,15 +173,15 @@ def _thread_work(n: int, order: int, Lmax: int, TLmax: int, B: int) -> tuple:
 
 
 def run(model: ChainModel, qd: np.ndarray, orders: _Orders, *, parallel: bool | None = None) -> np.ndarray:
-    """The kernel on validated derivatives ``qd`` (T, >= order+1, N): (6, T, N) tau, theta,
-    theta_dot, theta_ddot, u, deflection.  ``parallel``: spread the blocks over one thread per
+    """The kernel on validated derivatives ``qd`` (T, >= order+1, N): (7, T, N) tau, theta,
+    theta_dot, theta_ddot, u, deflection, motor_friction.  ``parallel``: spread the blocks over one thread per
     core (None: when there are at least ``PARALLEL_MIN_BLOCKS`` blocks per core).  The threads
     take chunks of ``CHUNK_BLOCKS`` blocks in turn, so that a core busy with other work takes
     fewer; every block is computed alike wherever it runs, so the results do not depend on it."""
     cm = compiled_model(model)
     qd = np.ascontiguousarray(qd[:, : orders.order + 1], dtype=np.float64)
     T, n = qd.shape[0], cm.num_joints
-    out = np.empty((6, T, n))
+    out = np.empty((7, T, n))
     args = cm.arguments(orders)
     sizes = (n, orders.order) + _sizes(orders)
     rest = T % BLOCK  # samples past the last full block: one at a time if few, else a padded block

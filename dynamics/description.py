@@ -14,8 +14,10 @@ Everything a description says about the joints is used in one way, in every plan
   Drake applies ``-d qdot`` to the joint (``CalcForceElementsContribution``), the elastic model
   adds ``d qdot`` to the spring torque (the spring supplies it).  Damping the YAML gives is set on
   the plant's joint, so Drake and the elastic model always use the same value.
-- **Coulomb friction** (``<dynamics friction>``) is refused: Drake ignores it and the elastic
-  model has none.
+- **Coulomb friction** ``<dynamics friction="C">`` [Nm] is read (``Description.friction``), but
+  Drake's continuous plant ignores it: the robot takes it as the smooth link-side friction
+  C tanh(qdot / v) of ``drives.py`` only where its YAML gives the Stribeck velocity v
+  (``joint_friction: {stribeck_velocity: v}``), and refuses it otherwise.
 - **Joints**: revolute and continuous joints are elastic joints; fixed joints are welded (their
   bodies merge into the parent link); every other kind (prismatic, planar, ball, universal,
   screw, a floating joint) is refused.  A root link the description leaves unattached is welded
@@ -56,6 +58,7 @@ class Description:
     gear_ratio, rotor_inertia   {joint name: value} where the description's transmission gives
                                 them (read before the actuators were neutralised)
     damping                     {joint name: d [Nm s/rad]} of every revolute joint, as set on the plant
+    friction                    {joint name: C [Nm]} of the joints with a nonzero <dynamics friction>
     notes                       what was read or ignored, for ``robot.notes``
     """
 
@@ -63,6 +66,7 @@ class Description:
     gear_ratio: dict[str, float] = field(default_factory=dict)
     rotor_inertia: dict[str, float] = field(default_factory=dict)
     damping: dict[str, float] = field(default_factory=dict)
+    friction: dict[str, float] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
 
 
@@ -75,9 +79,11 @@ def _attribute(tag: str, name: str) -> str | None:
     return m.group(1) if m else None
 
 
-def _check_text(description: Path, text: str) -> None:
-    """What Drake reads without a word but the toolkit cannot model: floating joints (Drake leaves
-    the child free, which would then be welded) and Coulomb friction (Drake ignores it)."""
+def _check_text(description: Path, text: str) -> dict[str, float]:
+    """What Drake reads without a word but the toolkit must see itself: floating joints (Drake
+    leaves the child free, which would then be welded: refused) and Coulomb friction (Drake ignores
+    it): returned as {joint name: C [Nm]} where nonzero."""
+    friction = {}
     urdf = description.suffix.lower() == ".urdf"
     for m in re.finditer(r"<joint\b([^>]*)>(.*?)</joint>", text, flags=re.S):
         head, body = m.group(1), m.group(2)
@@ -97,11 +103,12 @@ def _check_text(description: Path, text: str) -> None:
                 x = float(value) if value is not None else 0.0
             except ValueError:
                 x = math.nan
+            if not (math.isfinite(x) and x >= 0):
+                raise InputError(f"{description}: joint '{name}': <dynamics friction> must be a number >= 0 [Nm], "
+                                 f"got {value!r}")
             if x != 0.0:
-                raise InputError(
-                    f"{description}: joint '{name}' has Coulomb friction {value} (<dynamics friction>); "
-                    f"the elastic model has no Coulomb friction and Drake's plant would ignore it: set it to 0 "
-                    f"or remove it (viscous <dynamics damping> is modelled)")
+                friction[name] = x
+    return friction
 
 
 def _root_bodies(plant: MultibodyPlant, instances) -> list:
@@ -142,13 +149,13 @@ def load_description(description: Path, gravity: np.ndarray, *, damping: dict[st
         text = _without_comments(description.read_text())
     except (OSError, UnicodeDecodeError) as err:
         raise InputError(f"robot description '{description}' cannot be read: {err}") from None
-    _check_text(description, text)
+    friction = _check_text(description, text)
     plant = MultibodyPlant(time_step=0.0)  # no SceneGraph: geometry (and its URIs) is never loaded
     try:
         instances = Parser(plant).AddModels(str(description))
     except Exception as err:  # Drake raises RuntimeError with a long message
         raise InputError(f"{description}: Drake cannot parse it: {str(err).splitlines()[0]}") from None
-    out = Description(plant)
+    out = Description(plant, friction=friction)
     for index in plant.GetJointIndices():
         joint = plant.get_joint(index)
         if joint.num_positions() > 0 and joint.type_name() != "revolute":

@@ -6,6 +6,14 @@ link velocities to order K; the inboard sweep here forms the link forces (eq. 14
 closes the loop through the drivetrains tip to base: u_i gives theta_i by eq. 3, whose
 derivatives enter the rotor momentum on the carrier link (eq. 22) and so the forces of the links
 further in.  Motor torques follow from the rotor torque balance (eq. 32).
+
+Beyond the seed paper, the drive law of ``drives.py``: the spring supplies the link-side
+friction C' tanh(qdot / v') beside the damping d qdot (both in u, differentiated with it); a
+hardening spring u = K d + K3 d^3 is inverted on the Taylor arrays (``taylor.cubic_inverse``),
+so theta = N (q + d) stays exact; the motor friction b theta_dot + C tanh(theta_dot / v) adds to
+tau.  None of them changes the order a joint needs: d^(m) needs u^(0..m) only (the
+characteristic's slope K + 3 K3 d^2 >= K > 0), as u^(m) / K did; the friction in u^(m) needs
+q^(m+1), below the q^(m+2) of the link accelerations; the motor friction needs theta_dot only.
 """
 
 from __future__ import annotations
@@ -15,6 +23,7 @@ import math
 import numpy as np
 
 from . import taylor
+from .drives import motor_friction
 from .errors import InputError
 from .kinematics import outboard
 from .model import ChainModel
@@ -85,19 +94,21 @@ def reference_inverse_dynamics(model: ChainModel, qd: np.ndarray, orders: np.nda
     order = 2 if rigid else int(orders.max()) + 2
     q = taylor.from_derivatives(qd[:, : order + 1, :])
     rot, V, Vg = outboard(model, q)
-    u, theta = _inboard(model, q, rot, V, Vg, orders, rigid)
-    return _result(model, q, V, u, theta, rigid)
+    u, theta, d = _inboard(model, q, rot, V, Vg, orders, rigid)
+    return _result(model, q, V, u, theta, d, rigid)
 
 
 def _inboard(model: ChainModel, q: np.ndarray, rot: list, V: list, Vg: list,
-             orders: np.ndarray, rigid: bool) -> tuple[list, list]:
-    """Inboard sweep (eq. 14-15, 22-25): spring torques u_i and motor angles theta_i, tip to base,
-    each a Taylor array to the order its joint needs."""
+             orders: np.ndarray, rigid: bool) -> tuple[list, list, list]:
+    """Inboard sweep (eq. 14-15, 22-25): spring torques u_i, motor angles theta_i and spring
+    deflections d_i = theta_i/N_i - q_i, tip to base, each a Taylor array to the order its joint
+    needs (d: None for the rigid variant)."""
     n = model.num_joints
     qdot = taylor.derivative(q)
     force_order = [max(orders[k] for k in model.path_to_base(i)) for i in range(n)]
     theta: list = [None] * n
     u: list = [None] * n
+    d: list = [None] * n
     f_in: list = [np.zeros((force_order[i] + 1,) + q.shape[1:2] + (6,)) for i in range(n)]
     for i in reversed(range(n)):
         L = force_order[i] + 1
@@ -109,38 +120,45 @@ def _inboard(model: ChainModel, q: np.ndarray, rot: list, V: list, Vg: list,
         for j in model.children(i):  # rotors carried by link i (eq. 22)
             f[..., :3] += _pad(_rotor_torque(model.rotor_axis[j], model.rotor_inertia[j], Vi, theta[j]), L)
         u[i] = f[..., 2] + model.damping[i] * qdot[:L, :, i]  # eq. 15: u_i = H_i^T f_i (+ d qdot)
+        if model.joint_coulomb[i]:  # + C' tanh(qdot / v'), the link-side friction
+            u[i] = u[i] + model.joint_coulomb[i] * taylor.tanh(qdot[:L, :, i] / model.joint_stribeck[i])
         if rigid:
             theta[i] = model.reduction[i] * q[:, :, i]
-        else:  # eq. 3: theta = N (q + u / K), to the order joint i needs
+        else:  # eq. 3: theta = N (q + d), d from u = K d + K3 d^3, to the order joint i needs
             o = orders[i] + 1
-            theta[i] = model.reduction[i] * (q[:o, :, i] + u[i][:o] / model.stiffness[i])
+            d[i] = taylor.cubic_inverse(u[i][:o], model.stiffness[i], model.stiffness_cubic[i])
+            theta[i] = model.reduction[i] * (q[:o, :, i] + d[i])
         p = model.parent[i]
         if p >= 0:
             f_p = fixed_force_transpose(model.E[i], model.r[i], rotz_force(rot[i], f))
             f_in[p] += f_p[: force_order[p] + 1]
-    return u, theta
+    return u, theta, d
 
 
-def _result(model: ChainModel, q: np.ndarray, V: list, u: list, theta: list, rigid: bool) -> InverseDynamicsResult:
-    """Motor torques by eq. 32, tau = u/N + I (theta_ddot + n . w_dot of the carrier), and the
-    Taylor coefficients turned into derivatives."""
+def _result(model: ChainModel, q: np.ndarray, V: list, u: list, theta: list, d: list,
+            rigid: bool) -> InverseDynamicsResult:
+    """Motor torques by eq. 32 plus the motor friction, tau = u/N + I (theta_ddot + n . w_dot
+    of the carrier) + tau_f(theta_dot), and the Taylor coefficients turned into derivatives."""
+    def column(series: list, k: int) -> np.ndarray:
+        return np.column_stack([s[k] for s in series]) * math.factorial(k)
+
     n = model.num_joints
+    theta_dot = column(theta, 1)
+    friction = motor_friction(model, theta_dot)
     tau = np.empty((q.shape[1], n))
     for j in range(n):
         p = model.parent[j]
         w_dot = 0.0 if p < 0 else V[p][1, :, :3] @ model.rotor_axis[j]
-        tau[:, j] = u[j][0] / model.reduction[j] + model.rotor_inertia[j] * (2.0 * theta[j][2] + w_dot)
-
-    def column(series: list, k: int) -> np.ndarray:
-        return np.column_stack([s[k] for s in series]) * math.factorial(k)
-
+        tau[:, j] = (u[j][0] / model.reduction[j] + model.rotor_inertia[j] * (2.0 * theta[j][2] + w_dot)
+                     + friction[:, j])
     u0 = column(u, 0)
     return InverseDynamicsResult(
         tau=tau,
         theta=column(theta, 0),
-        theta_dot=column(theta, 1),
+        theta_dot=theta_dot,
         theta_ddot=column(theta, 2),
         u=u0,
-        deflection=np.zeros_like(u0) if rigid else -u0 / model.stiffness,
+        deflection=np.zeros_like(u0) if rigid else -column(d, 0),
+        motor_friction=friction,
         rigid=rigid,
     )

@@ -27,6 +27,8 @@ import numba
 import numpy as np
 from numba import njit
 
+from .taylor import NEWTON_STEPS
+
 __all__ = ["BLOCK"]
 
 BLOCK = 64  # samples per block: the length of every vectorized inner loop
@@ -100,6 +102,55 @@ def _expi(x, xdot, zr, zi, length, B, acc):
         for b in range(B):
             zr[_u(o + b)] = acc[_u(b)] / m
             zi[_u(o + b)] = acc[_u(B + b)] / m
+
+
+@_step
+def _tanh(x, y, w, length, B):
+    """taylor.tanh: y = tanh x to ``length`` coefficients, from y' = (1 - y^2) x':
+    n y[n] = sum_{k<n} (k + 1) x[k + 1] w[n-1-k], w = 1 - y^2 (w[0] = 1 / cosh^2 x[0])."""
+    for b in range(B):
+        c = math.cosh(x[_u(b)])
+        y[_u(b)] = math.tanh(x[_u(b)])
+        w[_u(b)] = 1.0 / (c * c)
+    for n in range(1, length):
+        o = n * B
+        for b in range(B):
+            y[_u(o + b)] = 0.0
+            w[_u(o + b)] = 0.0
+        for k in range(n):
+            kk = k + 1.0
+            for b in range(B):
+                y[_u(o + b)] += kk * x[_u((k + 1) * B + b)] * w[_u((n - 1 - k) * B + b)]
+        for b in range(B):
+            y[_u(o + b)] /= n
+        for k in range(n + 1):
+            for b in range(B):
+                w[_u(o + b)] -= y[_u(k * B + b)] * y[_u((n - k) * B + b)]
+
+
+@_step
+def _cubic_inverse(u, a, c, x, s, acc, length, B):
+    """taylor.cubic_inverse: x with a x + c x^3 = u (a > 0, c > 0) to ``length`` coefficients:
+    x[0] by NEWTON_STEPS Newton steps from taylor.cubic_root's start, then
+    x[n] = (u[n] - c r[n]) / (a + 3 c x[0]^2) with s = x^2; ``acc`` (2B): p and r."""
+    for b in range(B):
+        size = abs(u[_u(b)])
+        z = min(size / a, np.cbrt(size / c))
+        for _ in range(NEWTON_STEPS):
+            z = z - (a * z + c * z**3 - size) / (a + 3.0 * c * z * z)
+        x[_u(b)] = math.copysign(z, u[_u(b)])
+        s[_u(b)] = x[_u(b)] * x[_u(b)]
+    for n in range(1, length):
+        o = n * B
+        for y in range(2 * B):
+            acc[_u(y)] = 0.0
+        for k in range(1, n):
+            for b in range(B):
+                acc[_u(b)] += x[_u(k * B + b)] * x[_u((n - k) * B + b)]
+                acc[_u(B + b)] += s[_u(k * B + b)] * x[_u((n - k) * B + b)]
+        for b in range(B):
+            x[_u(o + b)] = (u[_u(o + b)] - c * (acc[_u(B + b)] + acc[_u(b)] * x[_u(b)])) / (a + 3.0 * c * s[_u(b)])
+            s[_u(o + b)] = acc[_u(b)] + 2.0 * x[_u(b)] * x[_u(o + b)]
 
 
 # --- the outboard sweep (kinematics.py, spatial.py) --------------------------------------------
@@ -324,22 +375,35 @@ def _rotor_torque(axis, inertia, V, theta, theta_len, f, length, B, thd, thdd, w
 
 
 @_step
-def _spring_torque(f, damping, qdot, u, length, B):
-    """u_i = H_i^T f_i + d_i qdot_i (eq. 15), k < length."""
+def _spring_torque(f, damping, coulomb, stribeck, qdot, u, x, y, w, length, B):
+    """u_i = H_i^T f_i + d_i qdot_i (eq. 15) + C'_i tanh(qdot_i / v'_i) (the link-side friction
+    of ``drives.py``), k < length; ``x``, ``y``, ``w``: work arrays of ``_tanh``."""
     for k in range(length):
         for b in range(B):
             u[_u(k * B + b)] = f[_u(k * 6 * B + 2 * B + b)] + damping * qdot[_u(k * B + b)]
+    if coulomb != 0.0:
+        for z in range(length * B):
+            x[_u(z)] = qdot[_u(z)] / stribeck
+        _tanh(x, y, w, length, B)
+        for z in range(length * B):
+            u[_u(z)] += coulomb * y[_u(z)]
 
 
 @_step
-def _motor_angle(reduction, stiffness, q, u, theta, length, rigid, B):
-    """theta_i = N (q + u / K) (eq. 3), or N q for the rigid variant, to ``length`` coefficients."""
+def _motor_angle(reduction, stiffness, cubic, q, u, theta, d, s, acc, length, rigid, B):
+    """theta_i = N (q + d) (eq. 3) with u = K d + K3 d^3 (d = u / K for K3 = 0; else
+    ``_cubic_inverse`` into d, with ``s``, ``acc``), or N q for the rigid variant, to ``length``
+    coefficients."""
     if rigid:
         for y in range(length * B):
             theta[_u(y)] = reduction * q[_u(y)]
-    else:
+    elif cubic == 0.0:
         for y in range(length * B):
             theta[_u(y)] = reduction * (q[_u(y)] + u[_u(y)] / stiffness)
+    else:
+        _cubic_inverse(u, stiffness, cubic, d, s, acc, length, B)
+        for y in range(length * B):
+            theta[_u(y)] = reduction * (q[_u(y)] + d[_u(y)])
 
 
 @_step
@@ -389,25 +453,29 @@ def _fixed_force_transpose(E, r, perm, f, out, length, B):
 
 
 @_step
-def _result(t0, nb, B, parent, axis, reduction, rotor_inertia, stiffness, rigid, V, theta, u, out):
-    """inverse._result: motor torques by eq. 32, tau = u/N + I (theta_ddot + n . w_dot of the
-    carrier), and the Taylor coefficients turned into derivatives, for the nb stored lanes."""
+def _result(t0, nb, B, parent, axis, reduction, rotor_inertia, stiffness, cubic, viscous, coulomb, stribeck,
+            rigid, V, theta, u, d, out):
+    """inverse._result: motor torques by eq. 32 plus the motor friction, tau = u/N + I (theta_ddot
+    + n . w_dot of the carrier) + b theta_dot + C tanh(theta_dot / v), and the Taylor
+    coefficients turned into derivatives, for the nb stored lanes."""
     C6 = 6 * B
     for j in range(parent.shape[0]):
         p = parent[j] + 1
         n0, n1, n2 = axis[j, 0], axis[j, 1], axis[j, 2]
-        Nj, Ij, Kj = reduction[j], rotor_inertia[j], stiffness[j]
-        Vp, th, uj = V[p], theta[j], u[j]
+        Nj, Ij, Kj, bj, cj, vj = reduction[j], rotor_inertia[j], stiffness[j], viscous[j], coulomb[j], stribeck[j]
+        Vp, th, uj, dj = V[p], theta[j], u[j], d[j]
         for b in range(nb):
             w_dot = Vp[_u(C6 + b)] * n0 + Vp[_u(C6 + B + b)] * n1 + Vp[_u(C6 + 2 * B + b)] * n2
-            u0 = uj[_u(b)]
+            u0, th1 = uj[_u(b)], th[_u(B + b)]
+            friction = bj * th1 + (cj * math.tanh(th1 / vj) if cj != 0.0 else 0.0)
             t = t0 + b
-            out[0, t, j] = u0 / Nj + Ij * (2.0 * th[_u(2 * B + b)] + w_dot)
+            out[0, t, j] = u0 / Nj + Ij * (2.0 * th[_u(2 * B + b)] + w_dot) + friction
             out[1, t, j] = th[_u(b)]
-            out[2, t, j] = th[_u(B + b)]
+            out[2, t, j] = th1
             out[3, t, j] = th[_u(2 * B + b)] * 2.0
             out[4, t, j] = u0
-            out[5, t, j] = 0.0 if rigid else -u0 / Kj
+            out[5, t, j] = 0.0 if rigid else (-u0 / Kj if cubic[j] == 0.0 else -dj[_u(b)])
+            out[6, t, j] = friction
 
 
 # --- the driver: Algorithm 1 on one block -----------------------------------------------------
@@ -416,14 +484,14 @@ def _result(t0, nb, B, parent, axis, reduction, rotor_inertia, stiffness, rigid,
 @njit(**_JIT)
 def _block(qd, t0, nb, B, model, work, out):
     """Algorithm 1 for the samples t0 .. t0 + nb - 1 of ``qd`` (T, K+1, N); results into ``out``
-    (6, T, N): tau, theta, theta_dot, theta_ddot, u, deflection.  Every loop over the samples
+    (7, T, N): tau, theta, theta_dot, theta_ddot, u, deflection, motor_friction.  Every loop over the samples
     runs over the B (a compile-time constant) lanes of the block; lanes past nb repeat the last
     sample and are not stored.  ``model``: ``CompiledModel.arguments``; ``work``: ``_work``.
     """
     numba.literally(B)  # compiled per block length: B = 1 is scalar code, B = BLOCK vectorized
     (order, rigid, parent, child_ptr, child_idx, th_len, f_len, E, r, M, axis, red, stiff, rin,
-     damp, grav, fact, perm) = model
-    (q, qdot, zr, zi, V, Vg, w9, fin, f, h, cr, ft, th, u, wn, thd, thdd, acc) = work
+     damp, grav, fact, perm, cubic, m_visc, m_coul, m_strb, j_coul, j_strb) = model
+    (q, qdot, zr, zi, V, Vg, w9, fin, f, h, cr, ft, th, u, wn, thd, thdd, acc, d, s2, x, y, w) = work
     n, C6 = parent.shape[0], 6 * B
     for j in range(n):  # Taylor arrays of q and qdot
         _from_derivatives(qd, t0, nb, j, fact, q[j], order + 1, B)
@@ -448,14 +516,14 @@ def _block(qd, t0, nb, B, model, work, out):
         for c in range(child_ptr[i], child_ptr[i + 1]):  # + the rotors carried (eq. 22)
             j = child_idx[c]
             _rotor_torque(axis[j], rin[j], V[s], th[j], th_len[j], f, L, B, thd, thdd, wn, cr)
-        _spring_torque(f, damp[i], qdot[i], u[i], L, B)  # eq. 15
-        _motor_angle(red[i], stiff[i], q[i], u[i], th[i], th_len[i], rigid, B)  # eq. 3
+        _spring_torque(f, damp[i], j_coul[i], j_strb[i], qdot[i], u[i], x, y, w, L, B)  # eq. 15
+        _motor_angle(red[i], stiff[i], cubic[i], q[i], u[i], th[i], d[i], s2, acc, th_len[i], rigid, B)  # eq. 3
         pi = parent[i]
         if pi >= 0:  # f_i to the parent, to the parent's order
             _rotz_force(zr[i], zi[i], f, ft, f_len[pi], B)
             _fixed_force_transpose(E[i], r[i], perm[i], ft, fin[pi], f_len[pi], B)
 
-    _result(t0, nb, B, parent, axis, red, rin, stiff, rigid, V, th, u, out)  # eq. 32
+    _result(t0, nb, B, parent, axis, red, rin, stiff, cubic, m_visc, m_coul, m_strb, rigid, V, th, u, d, out)  # eq. 32
 
 
 @njit(**_JIT)
@@ -467,7 +535,8 @@ def _work(n, order, Lmax, TLmax, B):
             np.empty((n, Lmax * 6 * B)), np.empty(Lmax * 6 * B), np.empty((Lmax + 1) * 6 * B),
             np.empty(Lmax * 6 * B), np.empty(Lmax * 6 * B), np.empty((n, TLmax * B)),
             np.empty((n, Lmax * B)), np.empty(Lmax * 3 * B), np.empty(TLmax * B), np.empty(TLmax * B),
-            np.empty(2 * B))
+            np.empty(2 * B), np.empty((n, TLmax * B)), np.empty(TLmax * B), np.empty(Lmax * B),
+            np.empty(Lmax * B), np.empty(Lmax * B))
 
 
 @njit(**_JIT)
@@ -479,7 +548,7 @@ def _singles(qd, start, stop, model, work1, out):
 
 @njit(**_JIT)
 def _one(qd, model, Lmax, TLmax):
-    """One sample qd (K+1, N) -> (finite, results (6, N)): the online call of ``FeedForward`` in
+    """One sample qd (K+1, N) -> (finite, results (7, N)): the online call of ``FeedForward`` in
     one compiled step (the finiteness check, the work arrays and the B = 1 kernel); nothing is
     computed when qd holds NaN or inf."""
     order = model[0]
@@ -488,9 +557,9 @@ def _one(qd, model, Lmax, TLmax):
     for k in range(K1):
         for j in range(n):
             if not np.isfinite(qd[k, j]):
-                return False, np.zeros((6, n))
+                return False, np.zeros((7, n))
             sample[0, k, j] = qd[k, j]
-    out = np.empty((6, 1, n))
+    out = np.empty((7, 1, n))
     _block(sample, 0, 1, 1, model, _work(n, order, Lmax, TLmax, 1), out)
     return True, out[:, 0]
 

@@ -22,6 +22,10 @@ from pydrake.multibody.tree import RevoluteJoint
 
 __all__ = ["ChainModel", "extract_chain"]
 
+#: the drive terms beyond the seed paper and their neutral values
+_DRIVE_TERMS = {"stiffness_cubic": 0.0, "motor_viscous": 0.0, "motor_coulomb": 0.0, "motor_stribeck": 1.0,
+                "joint_coulomb": 0.0, "joint_stribeck": 1.0}
+
 
 @dataclass(frozen=True, repr=False)
 class ChainModel:
@@ -40,6 +44,13 @@ class ChainModel:
     joint_names      (N,) names, base to tip
     joint_orders     o_j (N,) ints: the highest derivative of theta_j the solution needs
                      (``structure.joint_orders``); None until the structure is analysed
+    stiffness_cubic  K3 [Nm/rad^3] (N,): the spring torque is u = K d + K3 d^3, d = theta/N - q
+    motor_viscous, motor_coulomb, motor_stribeck   b [Nm s/rad], C [Nm], v [rad/s] (N,): the
+                     motor friction b theta_dot + C tanh(theta_dot / v) at the motor shaft
+    joint_coulomb, joint_stribeck   C [Nm], v [rad/s] (N,): the link-side friction
+                     C tanh(qdot / v), supplied by the spring beside ``damping``
+    (``drives.py`` states the force law; zeros: the seed paper's linear, frictionless drives;
+    a Stribeck velocity is 1 where its Coulomb term is 0)
     """
 
     parent: np.ndarray
@@ -54,6 +65,18 @@ class ChainModel:
     base_acceleration: np.ndarray
     joint_names: tuple[str, ...]
     joint_orders: np.ndarray | None = None
+    stiffness_cubic: np.ndarray | None = None
+    motor_viscous: np.ndarray | None = None
+    motor_coulomb: np.ndarray | None = None
+    motor_stribeck: np.ndarray | None = None
+    joint_coulomb: np.ndarray | None = None
+    joint_stribeck: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        n = len(self.parent)
+        for name, default in _DRIVE_TERMS.items():  # not given: the paper's drives
+            value = getattr(self, name)
+            object.__setattr__(self, name, np.full(n, default) if value is None else np.asarray(value, float))
 
     @property
     def num_joints(self) -> int:

@@ -24,8 +24,11 @@ class InverseDynamicsResult:
     tau          motor torque at the motor shaft [Nm]
     theta        motor angle at the motor shaft, relative to the carrier link [rad]
     theta_dot    motor velocity [rad/s];  theta_ddot  motor acceleration [rad/s^2]
-    u            spring (joint, torque-sensor) torque on the link, u = K (theta/N - q) [Nm]
-    deflection   q - theta/N [rad]
+    u            spring (joint, torque-sensor) torque on the link, u = K d + K3 d^3 with
+                 d = theta/N - q [Nm] (``drives.py``)
+    deflection   q - theta/N = -d [rad]
+    motor_friction  the motor friction b theta_dot + C tanh(theta_dot / v) at the motor shaft,
+                 included in tau [Nm] (zero without ``motor_friction`` in the robot YAML)
     """
 
     tau: np.ndarray
@@ -34,6 +37,7 @@ class InverseDynamicsResult:
     theta_ddot: np.ndarray
     u: np.ndarray
     deflection: np.ndarray
+    motor_friction: np.ndarray
     rigid: bool
 
     def __repr__(self) -> str:

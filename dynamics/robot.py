@@ -29,7 +29,18 @@ __all__ = ["ElasticRobot", "parse_description"]
 
 _REQUIRED = ("name", "stiffness", "max_motor_torque", "max_motor_velocity")
 _DRIVE = ("reduction", "rotor_inertia")  # required unless the description's transmission gives them
-_OPTIONAL = _DRIVE + ("rotor_axis", "max_joint_torque", "max_deflection", "damping")
+_OPTIONAL = _DRIVE + ("rotor_axis", "max_joint_torque", "max_deflection", "damping", "stiffness_cubic",
+                      "motor_friction", "joint_friction")
+#: the friction mappings of a joint entry: key -> (its keys, ChainModel fields of coulomb, stribeck_velocity)
+_FRICTION = {"motor_friction": ("viscous", "coulomb", "stribeck_velocity"),
+             "joint_friction": ("coulomb", "stribeck_velocity")}
+#: drive terms beyond the seed paper: ChainModel field -> (entry key, its key, value when not given)
+_DRIVE_TERMS = {"stiffness_cubic": ("stiffness_cubic", None, 0.0),
+                "motor_viscous": ("motor_friction", "viscous", 0.0),
+                "motor_coulomb": ("motor_friction", "coulomb", 0.0),
+                "motor_stribeck": ("motor_friction", "stribeck_velocity", 1.0),
+                "joint_coulomb": ("joint_friction", "coulomb", 0.0),
+                "joint_stribeck": ("joint_friction", "stribeck_velocity", 1.0)}
 _TOP_LEVEL = ("name", "description", "gravity", "joints", "payload")
 _PAYLOAD_KEYS = ("mass", "com", "inertia", "frame")
 _TRANSMISSION = {"reduction": "drake:gear_ratio", "rotor_inertia": "drake:rotor_inertia"}
@@ -54,6 +65,26 @@ def _vector3(where: str, key: str, value) -> np.ndarray:
     if None in xs:
         raise InputError(f"{where}: '{key}' must be a list of 3 finite numbers, got {value!r}")
     return np.asarray(xs, dtype=float)
+
+
+def _friction(where: str, key: str, value) -> dict:
+    """A ``motor_friction`` or ``joint_friction`` mapping, validated: each value >= 0, the Stribeck
+    velocity > 0; a Coulomb term needs its Stribeck velocity."""
+    keys = _FRICTION[key]
+    if not isinstance(value, dict):
+        raise InputError(f"{where}: '{key}' must be a mapping with keys {', '.join(keys)}, got {value!r}")
+    unknown = set(value) - set(keys)
+    if unknown:
+        raise InputError(f"{where}: '{key}' has unknown key(s) {sorted(unknown)}; expected {', '.join(keys)}")
+    out = {k: (_positive if k == "stribeck_velocity" else _non_negative)(where, f"{key}.{k}", v)
+           for k, v in value.items()}
+    if out.get("coulomb", 0.0) > 0 and "stribeck_velocity" not in out:
+        velocity = "theta_dot" if key == "motor_friction" else "qdot"
+        raise InputError(f"{where}: '{key}' gives coulomb {out['coulomb']:g} Nm without 'stribeck_velocity' "
+                         f"[rad/s]: the Coulomb term is coulomb * tanh({velocity} / stribeck_velocity), smooth so "
+                         f"that the motor torque has every derivative the elastic model needs (a sign function "
+                         f"would make it jump at zero velocity); give stribeck_velocity")
+    return out
 
 
 def _read_yaml(path: Path) -> dict:
@@ -103,6 +134,10 @@ def _parse_joint(path: Path, index: int, entry: dict) -> dict:
         if abs(np.linalg.norm(axis) - 1.0) > 1e-6:
             raise InputError(f"{where}: 'rotor_axis' must be a unit vector, got norm {np.linalg.norm(axis):.6g}")
         joint["rotor_axis"] = axis
+    joint["stiffness_cubic"] = (_non_negative(where, "stiffness_cubic", entry["stiffness_cubic"])
+                                if "stiffness_cubic" in entry else 0.0)
+    for key in _FRICTION:
+        joint[key] = _friction(where, key, entry[key]) if key in entry else {}
     return joint
 
 
@@ -140,6 +175,19 @@ def _resolve_drive(source: Path, description: Path, joint: dict, read: Descripti
             raise InputError(f"{joint['where']}: {key} {given:g} in {source.name} differs from "
                              f"{_TRANSMISSION[key]} {described:g} in {description.name}; give it in one place "
                              f"or make both agree")
+    described, given = read.friction.get(name, 0.0), joint["joint_friction"]
+    if described != 0.0:
+        if "stribeck_velocity" not in given:
+            raise InputError(f"{description}: joint '{name}' has Coulomb friction {described:g} Nm "
+                             f"(<dynamics friction>), which the elastic model takes as the smooth "
+                             f"{described:g} tanh(qdot / v) only with a Stribeck velocity v: give "
+                             f"'joint_friction: {{stribeck_velocity: v}}' [rad/s] for '{name}' in {source.name}, "
+                             f"or set the friction to 0 in {description.name}")
+        if "coulomb" in given and not _agree(given["coulomb"], described):
+            raise InputError(f"{joint['where']}: joint_friction coulomb {given['coulomb']:g} in {source.name} "
+                             f"differs from <dynamics friction> {described:g} in {description.name}; give it "
+                             f"in one place or make both agree")
+        joint["joint_friction"] = {**given, "coulomb": described}
     described = read.damping.get(name, 0.0)
     if joint["damping"] is None:
         joint["damping"] = described
@@ -148,6 +196,20 @@ def _resolve_drive(source: Path, description: Path, joint: dict, read: Descripti
                          f"<dynamics damping> {described:g} in {description.name}; give it in one place "
                          f"or make both agree")
     return joint
+
+
+def _drive_notes(robot: "ElasticRobot") -> list[str]:
+    """What the report says about the drive terms beyond the seed paper that a robot uses."""
+    notes = []
+    for field, text in (("stiffness_cubic", "hardening springs u = K d + K3 d^3, K3 [Nm/rad^3]"),
+                        ("motor_coulomb", "motor friction b theta_dot + C tanh(theta_dot / v) at the motor shaft, "
+                                          "C [Nm]"),
+                        ("motor_viscous", "viscous motor friction b [Nm s/rad]"),
+                        ("joint_coulomb", "link-side friction C tanh(qdot / v) in u, C [Nm]")):
+        values = getattr(robot, field)
+        if np.any(values > 0):
+            notes.append(f"{text} " + ", ".join(f"{n} {x:g}" for n, x in zip(robot.joint_names, values) if x > 0))
+    return notes
 
 
 def parse_description(description: Path, gravity: np.ndarray) -> MultibodyPlant:
@@ -196,6 +258,8 @@ class ElasticRobot:
         self.reduction, self.stiffness, self.rotor_inertia = (column(k) for k in ("reduction", "stiffness",
                                                                                   "rotor_inertia"))
         self.damping = column("damping")
+        for field, (key, sub, default) in _DRIVE_TERMS.items():  # drives.py's terms beyond the paper
+            setattr(self, field, np.array([j[key] if sub is None else j[key].get(sub, default) for j in joints]))
         self.max_motor_torque, self.max_motor_velocity = column("max_motor_torque"), column("max_motor_velocity")
         self.max_joint_torque, self.max_deflection = column("max_joint_torque"), column("max_deflection")
         self.payloads = tuple(self._place(probe, p) for p in payloads)
@@ -204,6 +268,7 @@ class ElasticRobot:
             self.notes.append("viscous joint damping d [Nm s/rad] "
                               + ", ".join(f"{n} {d:g}" for n, d in zip(self.joint_names, self.damping) if d > 0)
                               + ": u = H^T f + d qdot in the elastic model, -d qdot on Drake's joints")
+        self.notes += _drive_notes(self)
         if self.payloads or any(read.damping.get(n, 0.0) != d for n, d in zip(self.joint_names, self.damping)):
             self.plant = self.build_plant()
             self.plant.Finalize()
@@ -219,10 +284,10 @@ class ElasticRobot:
             for j, d in zip(joints, drake_joints)
         ])
         self.model: ChainModel
-        self.model, self.S_zero, self.C_zero = analyse(extract_chain(
+        self.model, self.S_zero, self.C_zero = analyse(dataclasses.replace(extract_chain(
             self.plant, drake_joints, list(self.rotor_axis),
             self.reduction, self.stiffness, self.rotor_inertia, self.damping,
-        ))
+        ), **{field: getattr(self, field) for field in _DRIVE_TERMS}))
         self._context = self.plant.CreateDefaultContext()
 
     @classmethod

@@ -20,6 +20,8 @@ __all__ = [
     "mul",
     "derivative",
     "expi",
+    "tanh",
+    "cubic_inverse",
     "cross",
     "binomials",
     "shift",
@@ -68,6 +70,55 @@ def expi(x: np.ndarray) -> np.ndarray:
     for n in range(1, len(x)):
         z[n] = 1j * np.einsum("k...,k...->...", kx[:n], z[n - 1 :: -1]) / n
     return z
+
+
+def tanh(x: np.ndarray) -> np.ndarray:
+    """Taylor array of ``tanh x``, from ``y' = (1 - y^2) x'``: n y[n] = sum_{k<n} (k+1) x[k+1] w[n-1-k]
+    with w = 1 - y^2 (w[0] = 1 / cosh^2 x[0], exact where tanh saturates)."""
+    y, w = np.empty_like(x), np.empty_like(x)
+    y[0], w[0] = np.tanh(x[0]), 1.0 / np.cosh(x[0]) ** 2
+    kx = derivative(x)
+    for n in range(1, len(x)):
+        y[n] = np.einsum("k...,k...->...", kx[:n], w[n - 1 :: -1]) / n
+        w[n] = -np.einsum("k...,k...->...", y[: n + 1], y[n::-1])
+    return y
+
+
+NEWTON_STEPS = 6  # Newton steps of cubic_root: from its start, 6 reach the root to rounding
+
+
+def cubic_root(u: np.ndarray, a: float, b: float) -> np.ndarray:
+    """The real root x of ``a x + b x^3 = u`` (a > 0, b > 0), elementwise, by Newton's method.
+
+    |u| / a and (|u| / b)^(1/3) both bound |x| from above, and the smaller one is within a factor
+    1.47 of it; a x + b x^3 is convex for x > 0, so Newton's method from there descends
+    monotonically and quadratically: NEWTON_STEPS steps reach the root to rounding (tested)."""
+    size = np.abs(u)
+    x = np.minimum(size / a, np.cbrt(size / b))
+    for _ in range(NEWTON_STEPS):
+        x = x - (a * x + b * x**3 - size) / (a + 3.0 * b * x * x)
+    return np.copysign(x, u)
+
+
+def cubic_inverse(u: np.ndarray, a: float, b: float) -> np.ndarray:
+    """Taylor array of x with ``a x + b x^3 = u`` (a > 0, b >= 0), u a Taylor array.
+
+    x[0] = ``cubic_root(u[0])``; then coefficient n of the equation is linear in x[n]:
+    u[n] = (a + 3 b x[0]^2) x[n] + b r[n], r[n] the part of (x^3)[n] without x[n]
+    (with s = x^2: r[n] = sum_{0<k<n} s[k] x[n-k] + p[n] x[0], p[n] = sum_{0<k<n} x[k] x[n-k]),
+    so x[n] needs u[0..n] only, like u / a."""
+    if b == 0.0:
+        return u / a
+    x, s = np.empty_like(u), np.empty_like(u)  # s = x^2
+    x[0] = cubic_root(u[0], a, b)
+    s[0] = x[0] * x[0]
+    slope = a + 3.0 * b * s[0]
+    for n in range(1, len(u)):
+        p = np.einsum("k...,k...->...", x[1:n], x[n - 1 : 0 : -1])
+        r = np.einsum("k...,k...->...", s[1:n], x[n - 1 : 0 : -1]) + p * x[0]
+        x[n] = (u[n] - b * r) / slope
+        s[n] = p + 2.0 * x[0] * x[n]
+    return x
 
 
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:

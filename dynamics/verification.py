@@ -26,6 +26,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import MultibodyForces_
 from scipy.interpolate import make_interp_spline
 
+from .drives import joint_friction, motor_friction
 from .rotor_plant import RotorPlant
 
 __all__ = ["SOFT_DRIVE", "soft_drives", "sinusoids", "random_states", "rel_err", "rotor_plant_errors", "simulate_tracking_error",
@@ -88,27 +89,36 @@ def rel_err(a: np.ndarray, b: np.ndarray) -> float:
 
 
 def rotor_plant_errors(robot, qd: np.ndarray, res, plant: RotorPlant | None = None) -> tuple[float, float]:
-    """Largest relative errors over the samples of u against the forces Drake's inverse dynamics
-    of the rotor plant puts on the joints, and of tau - u/N against those on the rotors."""
+    """Largest relative errors over the samples of u (minus the link-side friction of
+    ``drives.py``) against the forces Drake's inverse dynamics of the rotor plant puts on the
+    joints, and of tau - u/N (minus the motor friction) against those on the rotors."""
     plant = plant or RotorPlant(robot)
+    model = robot.model
     err_q = err_theta = 0.0
     for t in range(len(qd)):
         f_q, f_theta = plant.generalized_forces(qd[t, 0], res.theta[t], qd[t, 1], res.theta_dot[t],
                                                 qd[t, 2], res.theta_ddot[t])
-        err_q = max(err_q, rel_err(res.u[t], f_q))
-        err_theta = max(err_theta, rel_err(res.tau[t] - res.u[t] / robot.reduction, f_theta))
+        err_q = max(err_q, rel_err(res.u[t] - joint_friction(model, qd[t, 1]), f_q))
+        err_theta = max(err_theta, rel_err(res.tau[t] - res.u[t] / robot.reduction
+                                           - motor_friction(model, res.theta_dot[t]), f_theta))
     return err_q, err_theta
 
 
 def simulate_tracking_error(robot, torques_from: Callable[[np.ndarray], object], duration: float = 2.0,
-                            rtol: float = 1e-11, motion=None) -> float:
+                            rtol: float = 1e-11, motion=None, exact: bool = False) -> float:
     """Drive the rotor plant with the motor torques ``torques_from(qd)`` (an elastic or rigid
     result) of ``motion`` (default ``sinusoids(N, seed=N)``), started in the state the result gives
-    at t = 0; max |q_sim - q_desired| [rad] over ``duration`` [s]."""
+    at t = 0; max |q_sim - q_desired| [rad] over ``duration`` [s].  The torques are interpolated
+    from a 0.5 ms grid (degree 7), or, ``exact``, computed at every time the integrator asks for
+    (for torques with features shorter than the grid, as the motor friction's tanh near zero
+    speed)."""
     qd = motion or sinusoids(robot.num_joints, seed=robot.num_joints)
     grid = np.linspace(0.0, duration, int(2000 * duration) + 1)  # tau on a 0.5 ms grid ...
     res = torques_from(qd(grid, robot.required_order))
     tau = make_interp_spline(grid, res.tau, k=7)  # ... interpolated to O(h^8)
+    if exact:
+        def tau(t: float) -> np.ndarray:  # noqa: F811 (the torques at t itself)
+            return torques_from(qd(np.array([t]), robot.required_order)).tau[0]
     start = qd(0.0, 1)[0]
     x0 = np.concatenate([start[0], res.theta[0], start[1], res.theta_dot[0]])
     t_eval = np.linspace(0.0, duration, 201)

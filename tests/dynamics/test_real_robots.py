@@ -178,12 +178,26 @@ def test_drive_data_missing_everywhere(tmp_path):
     np.testing.assert_array_equal(robot.rotor_inertia, reference.rotor_inertia)
 
 
-def test_coulomb_friction_is_refused(tmp_path):
-    path, _, urdf = copy_model("ur3e", tmp_path)
+def test_coulomb_friction_needs_a_stribeck_velocity(tmp_path):
+    """<dynamics friction> is refused with the hint to give joint_friction's stribeck_velocity;
+    with it, it is the robot's link-side friction (and a YAML coulomb must agree)."""
+    path, spec, urdf = copy_model("ur3e", tmp_path)
     dynamics.ElasticRobot.from_file(path)  # friction="0.0" upstream: nothing to model
     text = urdf.read_text()
     urdf.write_text(text.replace('friction="0.0"', 'friction="0.3"', 1))
-    with pytest.raises(ValueError, match=r"joint 'ur_shoulder_pan_joint' has Coulomb friction 0.3.*set it to 0"):
+    with pytest.raises(ValueError, match=r"joint 'ur_shoulder_pan_joint' has Coulomb friction 0.3 Nm.*"
+                                         r"joint_friction: \{stribeck_velocity: v\}.*or set the friction to 0"):
+        dynamics.ElasticRobot.from_file(path)
+    spec["joints"][0]["joint_friction"] = {"stribeck_velocity": 0.1}
+    robot = dynamics.ElasticRobot.from_file(write(path, spec))
+    assert robot.model.joint_coulomb.tolist() == [0.3] + [0.0] * 5
+    assert robot.model.joint_stribeck[0] == 0.1
+    assert any("link-side friction" in note and "ur_shoulder_pan_joint 0.3" in note for note in robot.notes)
+    spec["joints"][0]["joint_friction"] = {"stribeck_velocity": 0.1, "coulomb": 0.5}
+    with pytest.raises(ValueError, match=r"joint_friction coulomb 0.5 in ur3e.yaml differs from <dynamics friction> 0.3"):
+        dynamics.ElasticRobot.from_file(write(path, spec))
+    urdf.write_text(text.replace('friction="0.0"', 'friction="-1"', 1))
+    with pytest.raises(ValueError, match=r"<dynamics friction> must be a number >= 0"):
         dynamics.ElasticRobot.from_file(path)
 
 
