@@ -35,6 +35,9 @@ __all__ = ["FeedForward", "compiled_model", "run", "split_over_threads"]
 PARALLEL_MIN_BLOCKS = 2  # blocks per thread, at least, to run on several threads
 CHUNK_BLOCKS = 2  # blocks a thread takes at a time
 SINGLE_MAX = 16  # at most this many samples past the last full block run one at a time
+#: the per-joint drive parameters (ChainModel fields, drives.py), the rows of the kernel's ``drives``
+DRIVE_ROWS = ("reduction", "stiffness", "rotor_inertia", "damping", "stiffness_cubic", "motor_viscous",
+              "motor_coulomb", "motor_stribeck", "joint_coulomb", "joint_stribeck")
 
 
 # ---------------------------------------------------------------------------------------------
@@ -62,10 +65,7 @@ class CompiledModel:
         self.paths = [model.path_to_base(i) for i in range(n)]
         f64 = lambda x: np.ascontiguousarray(x, dtype=np.float64)  # noqa: E731
         self.E, self.r, self.inertia, self.axis = f64(model.E), f64(model.r), f64(model.inertia), f64(model.rotor_axis)
-        self.reduction, self.stiffness = f64(model.reduction), f64(model.stiffness)
-        self.rotor_inertia, self.damping = f64(model.rotor_inertia), f64(model.damping)
-        self.drive_terms = tuple(f64(getattr(model, name)) for name in (  # drives.py, in the kernel's order
-            "stiffness_cubic", "motor_viscous", "motor_coulomb", "motor_stribeck", "joint_coulomb", "joint_stribeck"))
+        self.drives = f64([getattr(model, name) for name in DRIVE_ROWS])  # (10, N): one array to pass
         self.gravity = f64(model.base_acceleration)
         # E_i that are signed permutations (exact zeros and +-1, as for axes along the frame
         # axes): perm[i, c] the column of row c's entry, perm[i, 3 + d] the row of column d's;
@@ -91,9 +91,8 @@ class CompiledModel:
     def arguments(self, orders: _Orders) -> tuple:
         """The kernel's model arguments, in its order."""
         return (orders.order, orders.rigid, self.parent, self.child_ptr, self.child_idx, orders.th_len,
-                orders.f_len, self.E, self.r, self.inertia, self.axis, self.reduction, self.stiffness,
-                self.rotor_inertia, self.damping, self.gravity, taylor.factorials(orders.order + 1), self.perm,
-                *self.drive_terms)
+                orders.f_len, self.E, self.r, self.inertia, self.axis, self.drives, self.gravity,
+                taylor.factorials(orders.order + 1), self.perm)
 
 
 _MODELS: dict[int, tuple[weakref.ref, CompiledModel]] = {}

@@ -25,10 +25,13 @@ simulation), so that a new term enters all of them at once.  The inverse dynamic
 (``inverse.py``, ``kernel.py``) implements the same law on Taylor arrays: u from the link side
 plus the friction ``C' tanh(qdot / v')`` (``taylor.tanh``), d from u by inverting the spring
 characteristic (``taylor.cubic_inverse``), and ``motor_friction`` added to the motor torque.
+``catalogue_spring`` fits K and K3 to a Harmonic Drive catalogue's three stiffness segments.
 """
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -37,7 +40,7 @@ if TYPE_CHECKING:
     from .model import ChainModel
     from .robot import ElasticRobot
 
-__all__ = ["drive_forces", "joint_friction", "motor_friction", "spring_torque"]
+__all__ = ["SpringFit", "catalogue_spring", "drive_forces", "joint_friction", "motor_friction", "spring_torque"]
 
 
 def spring_torque(model: ChainModel, deflection: np.ndarray) -> np.ndarray:
@@ -68,3 +71,41 @@ def drive_forces(robot: ElasticRobot | ChainModel, q: np.ndarray, theta: np.ndar
     model = getattr(robot, "model", robot)
     u = spring_torque(model, theta / model.reduction - q)
     return u - joint_friction(model, qdot), tau - u / model.reduction - motor_friction(model, theta_dot)
+
+
+@dataclass(frozen=True)
+class SpringFit:
+    """A hardening spring u = K d + K3 d^3 fitted to a piecewise-linear catalogue characteristic:
+    ``stiffness`` K [Nm/rad], ``stiffness_cubic`` K3 [Nm/rad^3] (the robot YAML's keys), and the
+    fit's largest torque error ``max_error`` [Nm] and its ``rms_error`` [Nm] over the torques
+    0 .. ``max_torque`` [Nm]."""
+
+    stiffness: float
+    stiffness_cubic: float
+    max_error: float
+    rms_error: float
+    max_torque: float
+
+    def __repr__(self) -> str:
+        return (f"SpringFit(stiffness={self.stiffness:.4g}, stiffness_cubic={self.stiffness_cubic:.4g}, "
+                f"error <= {self.max_error:.3g} Nm of {self.max_torque:g} Nm)")
+
+
+def catalogue_spring(T1: float, T2: float, K1: float, K2: float, K3: float, max_torque: float, *,
+                     sensor_stiffness: float = math.inf, samples: int = 400) -> SpringFit:
+    """Fit u = K d + K3' d^3 to the Harmonic Drive catalogue's torsional characteristic.
+
+    The catalogue gives the wind-up as three straight segments: slope K1 [Nm/rad] up to the
+    torque T1 [Nm], K2 from T1 to T2, K3 beyond; ``sensor_stiffness`` [Nm/rad] adds a linear
+    spring in series (a joint torque sensor).  K and K3' >= 0 minimise the squared torque error
+    at ``samples`` deflections spread evenly over the torques 0 .. ``max_torque``.
+    """
+    from scipy.optimize import nnls
+
+    torque = np.linspace(0.0, float(max_torque), samples)
+    wind_up = (np.minimum(torque, T1) / K1 + np.clip(torque - T1, 0.0, T2 - T1) / K2
+               + np.maximum(torque - T2, 0.0) / K3 + torque / sensor_stiffness)
+    (K, cubic), _ = nnls(np.column_stack([wind_up, wind_up**3]), torque)
+    error = K * wind_up + cubic * wind_up**3 - torque
+    return SpringFit(float(K), float(cubic), float(np.abs(error).max()), float(np.sqrt(np.mean(error**2))),
+                     float(max_torque))

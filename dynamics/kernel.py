@@ -1,22 +1,17 @@
 """The compiled elastic inverse dynamics: Algorithm 1 of ``inverse.py``, compiled with numba.
 
 ``_block`` is the driver, read beside ``inverse.reference_inverse_dynamics``: the Taylor arrays
-of q, the outboard sweep (``kinematics.outboard``: exp(i q_i), the fixed and the joint part of
-phi_{i,i-1}, eq. 12), the inboard sweep tip to base (``inverse._inboard``: f_i = M a + V x* M V +
-phi^T f_i+1 + the rotors carried, eq. 14, 22-25; u_i, eq. 15; theta_i, eq. 3) and the motor
-torques (``inverse._result``, eq. 32).  Each step is a compiled function named after its numpy
-twin and tested against it (``tests/dynamics/test_kernel_steps.py``).  What changes is the
-layout: samples are processed in blocks of ``BLOCK``, the sample axis is the innermost
-(contiguous) one, and every Cauchy product is a loop over the samples of a block, which LLVM
-vectorizes.  No fast-math beyond fused multiply-adds (no reassociation): each sample sees the
-same IEEE operations in every block and on every thread, so results do not depend on the block
-size or the number of threads; they differ from the numpy reference only by rounding (order of
-summation, fused multiply-adds: <= 1e-13 relative, ``tests/dynamics/test_kernel.py``).
-Compiled code is cached on disk (numba ``cache=True``, in ``dynamics/__pycache__``), so only the
-first process on a machine compiles (about 20 s); later processes load it in about 0.2 s.
-numba's cache checks only the file of the function it caches, so every compiled function lives
-in this one file.  The driver of the driver (flat model arrays, threads, ``FeedForward``) is
-``compiled.py``.
+of q, the outboard sweep (``kinematics.outboard``, eq. 12), the inboard sweep tip to base
+(``inverse._inboard``, eq. 14-15, 22-25, 3) and the motor torques (``inverse._result``, eq. 32).
+Each step is a compiled function named after its numpy twin and tested against it
+(``tests/dynamics/test_kernel_steps.py``).  The layout differs: samples in blocks of ``BLOCK``,
+the sample axis innermost, so every Cauchy product is a loop over the samples of a block, which
+LLVM vectorizes.  No fast-math beyond fused multiply-adds: results do not depend on the block
+size or the number of threads, and differ from the numpy reference by rounding only (<= 1e-13
+relative, ``tests/dynamics/test_kernel.py``).  Compiled code is cached on disk (numba
+``cache=True``): only the first process on a machine compiles (about 20 s).  numba's cache
+checks only the file of the function it caches, so every compiled function lives in this file
+(and it freezes the global ``taylor.NEWTON_STEPS``).  ``compiled.py`` drives it.
 """
 
 from __future__ import annotations
@@ -37,24 +32,15 @@ _JIT = dict(cache=True, nogil=True, error_model="numpy", fastmath={"contract"}) 
 _u = np.uint64  # unsigned indices: no wraparound test, so the addresses stay affine
 
 
-# ---------------------------------------------------------------------------------------------
-# Layout: the B samples of a block are the innermost axis, and the component axis is folded
-# into it: the Taylor array of a spatial vector V (K, T, 6) of the reference is, for one block,
-# a row V[k * 6B + c * B + b].  With B a compile-time constant every address in an inner loop
-# differs from the others of its array by a constant, so LLVM can check the few arrays of a loop
-# for overlap once and vectorize it.  Cauchy products take their terms two at a time (m, m + 1),
-# which halves the loads and stores of the accumulators.
-#
-# Each step below is the compiled twin of a numpy function of the reference, named after it
-# (``tests/dynamics/test_kernel_steps.py`` compares each with its twin).  The steps are inlined
-# into the driver ``_block`` (numba ``inline="always"``), so that B stays a compile-time
-# constant in every loop: the code LLVM sees is that of one function.
-# ---------------------------------------------------------------------------------------------
+# Layout: the B samples of a block are the innermost axis, the component axis folded into it:
+# the Taylor array V (K, T, 6) of the reference is, for one block, a row V[k 6B + c B + b].  With
+# B a compile-time constant every address in an inner loop differs from the others of its array
+# by a constant, so LLVM checks the few arrays of a loop for overlap once and vectorizes it.
+# Cauchy products take their terms two at a time (m, m + 1): half the accumulator traffic.
+# The steps are inlined into the driver (numba ``inline="always"``), so that B stays a
+# compile-time constant in every loop: LLVM sees the code of one function.
 
-_step = njit(inline="always", **_JIT)
-
-
-# --- Taylor arithmetic (taylor.py) ------------------------------------------------------------
+_step = njit(inline="always", **_JIT)  # the steps: Taylor arithmetic, outboard, inboard sweep
 
 
 @_step
@@ -81,8 +67,7 @@ def _expi(x, xdot, zr, zi, length, B, acc):
     """taylor.expi: z = exp(i x) as (zr, zi) to ``length`` coefficients, from xdot = dx/dt:
     z[m] = i/m sum_{l<m} xdot[l] z[m-1-l].  ``acc`` (2B): the sums."""
     for b in range(B):
-        zr[_u(b)] = math.cos(x[_u(b)])
-        zi[_u(b)] = math.sin(x[_u(b)])
+        zr[_u(b)], zi[_u(b)] = math.cos(x[_u(b)]), math.sin(x[_u(b)])
     for m in range(1, length):
         for y in range(2 * B):
             acc[_u(y)] = 0.0
@@ -98,10 +83,8 @@ def _expi(x, xdot, zr, zi, length, B, acc):
                 a = xdot[_u(ql + b)]
                 acc[_u(b)] -= a * zi[_u(b)]
                 acc[_u(B + b)] += a * zr[_u(b)]
-        o = m * B
         for b in range(B):
-            zr[_u(o + b)] = acc[_u(b)] / m
-            zi[_u(o + b)] = acc[_u(B + b)] / m
+            zr[_u(m * B + b)], zi[_u(m * B + b)] = acc[_u(b)] / m, acc[_u(B + b)] / m
 
 
 @_step
@@ -110,13 +93,11 @@ def _tanh(x, y, w, length, B):
     n y[n] = sum_{k<n} (k + 1) x[k + 1] w[n-1-k], w = 1 - y^2 (w[0] = 1 / cosh^2 x[0])."""
     for b in range(B):
         c = math.cosh(x[_u(b)])
-        y[_u(b)] = math.tanh(x[_u(b)])
-        w[_u(b)] = 1.0 / (c * c)
+        y[_u(b)], w[_u(b)] = math.tanh(x[_u(b)]), 1.0 / (c * c)
     for n in range(1, length):
         o = n * B
         for b in range(B):
-            y[_u(o + b)] = 0.0
-            w[_u(o + b)] = 0.0
+            y[_u(o + b)], w[_u(o + b)] = 0.0, 0.0
         for k in range(n):
             kk = k + 1.0
             for b in range(B):
@@ -130,9 +111,8 @@ def _tanh(x, y, w, length, B):
 
 @_step
 def _cubic_inverse(u, a, c, x, s, acc, length, B):
-    """taylor.cubic_inverse: x with a x + c x^3 = u (a > 0, c > 0) to ``length`` coefficients:
-    x[0] by NEWTON_STEPS Newton steps from taylor.cubic_root's start, then
-    x[n] = (u[n] - c r[n]) / (a + 3 c x[0]^2) with s = x^2; ``acc`` (2B): p and r."""
+    """taylor.cubic_inverse: x with a x + c x^3 = u to ``length`` coefficients: x[0] by Newton
+    (taylor.cubic_root), x[n] = (u[n] - c r[n]) / (a + 3 c x[0]^2); s = x^2; acc: p and r."""
     for b in range(B):
         size = abs(u[_u(b)])
         z = min(size / a, np.cbrt(size / c))
@@ -153,16 +133,11 @@ def _cubic_inverse(u, a, c, x, s, acc, length, B):
             s[_u(o + b)] = acc[_u(b)] + 2.0 * x[_u(b)] * x[_u(o + b)]
 
 
-# --- the outboard sweep (kinematics.py, spatial.py) --------------------------------------------
-
-
 @_step
 def _base(gravity, V, g, length, B):
     """kinematics.outboard's base: at rest (V = 0), accelerated by -g (``gravity``, g[0])."""
-    for y in range(length * 6 * B):
-        V[_u(y)] = 0.0
-    for y in range(length * 3 * B):
-        g[_u(y)] = 0.0
+    V[: length * 6 * B] = 0.0
+    g[: length * 3 * B] = 0.0
     for c in range(3):
         for b in range(B):
             g[_u(c * B + b)] = gravity[c]
@@ -170,9 +145,8 @@ def _base(gravity, V, g, length, B):
 
 @_step
 def _fixed_motion(E, r, perm, V, g, w9, length, B):
-    """spatial.fixed_motion of the parent's V, and E on the parent's gravity vector g, into
-    w9[k 9B + c B + b]: [E w; E (v - r x w); E g].  ``perm``: E as a signed permutation (row c
-    picks column perm[c]), or perm[0] = -1 for a general rotation."""
+    """spatial.fixed_motion of the parent's V, E on its g alongside: w9 = [E w; E (v - r x w); E g].
+    ``perm``: E as a signed permutation (row c picks column perm[c]), or -1 for a general one."""
     C3, C6, C9 = 3 * B, 6 * B, 9 * B
     if perm[0] >= 0:  # E a signed permutation (exact 0 and +-1): skipping its zeros is exact
         for c in range(3):
@@ -189,73 +163,68 @@ def _fixed_motion(E, r, perm, V, g, w9, length, B):
                     w9[_u(ow + C6 + b)] = sg * g[_u(og + P * B + b)]
     else:
         r0, r1, r2 = r[0], r[1], r[2]
-        e00, e01, e02 = E[0, 0], E[0, 1], E[0, 2]
-        e10, e11, e12 = E[1, 0], E[1, 1], E[1, 2]
-        e20, e21, e22 = E[2, 0], E[2, 1], E[2, 2]
-        for k in range(length):
-            o, og, ow = k * C6, k * C3, k * C9
-            for b in range(B):
-                w0, w1, w2 = V[_u(o + b)], V[_u(o + B + b)], V[_u(o + 2 * B + b)]
-                v0 = V[_u(o + 3 * B + b)] - (r1 * w2 - r2 * w1)
-                v1 = V[_u(o + 4 * B + b)] - (r2 * w0 - r0 * w2)
-                v2 = V[_u(o + 5 * B + b)] - (r0 * w1 - r1 * w0)
-                g0, g1, g2 = g[_u(og + b)], g[_u(og + B + b)], g[_u(og + 2 * B + b)]
-                w9[_u(ow + b)] = w0 * e00 + w1 * e01 + w2 * e02
-                w9[_u(ow + B + b)] = w0 * e10 + w1 * e11 + w2 * e12
-                w9[_u(ow + 2 * B + b)] = w0 * e20 + w1 * e21 + w2 * e22
-                w9[_u(ow + 3 * B + b)] = v0 * e00 + v1 * e01 + v2 * e02
-                w9[_u(ow + 4 * B + b)] = v0 * e10 + v1 * e11 + v2 * e12
-                w9[_u(ow + 5 * B + b)] = v0 * e20 + v1 * e21 + v2 * e22
-                w9[_u(ow + 6 * B + b)] = g0 * e00 + g1 * e01 + g2 * e02
-                w9[_u(ow + 7 * B + b)] = g0 * e10 + g1 * e11 + g2 * e12
-                w9[_u(ow + 8 * B + b)] = g0 * e20 + g1 * e21 + g2 * e22
+        for c in range(3):  # row c of E
+            e0, e1, e2 = E[c, 0], E[c, 1], E[c, 2]
+            for k in range(length):
+                o, og, ow = k * C6, k * C3, k * C9 + c * B
+                for b in range(B):
+                    w0, w1, w2 = V[_u(o + b)], V[_u(o + B + b)], V[_u(o + 2 * B + b)]
+                    w9[_u(ow + b)] = w0 * e0 + w1 * e1 + w2 * e2
+                    w9[_u(ow + C3 + b)] = ((V[_u(o + 3 * B + b)] - (r1 * w2 - r2 * w1)) * e0
+                                            + (V[_u(o + 4 * B + b)] - (r2 * w0 - r0 * w2)) * e1
+                                            + (V[_u(o + 5 * B + b)] - (r0 * w1 - r1 * w0)) * e2)
+                    w9[_u(ow + C6 + b)] = g[_u(og + b)] * e0 + g[_u(og + B + b)] * e1 + g[_u(og + 2 * B + b)] * e2
 
 
 @_step
-def _rotz(zr, zi, sign, w, w0, w_step, out, o0, o_step, count, length, B):
-    """spatial._rotz: the x + i y part of ``count`` consecutive 3-vectors of w (coefficient k
-    from w[w0 + k w_step]) times the Taylor array z = (zr, zi) (sign 1) or its conjugate
-    (sign -1), a Cauchy product, the z parts copied, into out[o0 + k o_step], k < length."""
-    C3 = 3 * B
-    for k in range(length):
-        o, ow = o0 + k * o_step, w0 + k * w_step
-        for v in range(count):
-            for b in range(B):
-                out[_u(o + v * C3 + b)] = 0.0
-                out[_u(o + v * C3 + B + b)] = 0.0
-                out[_u(o + v * C3 + 2 * B + b)] = w[_u(ow + v * C3 + 2 * B + b)]
-        for m in range(0, k, 2):  # terms m and m + 1
-            zm, ol = m * B, ow - m * w_step
-            for b in range(B):
-                c, sn, cc, ss = zr[_u(zm + b)], sign * zi[_u(zm + b)], zr[_u(zm + B + b)], sign * zi[_u(zm + B + b)]
-                for v in range(count):
-                    x, y = w[_u(ol + v * C3 + b)], w[_u(ol + v * C3 + B + b)]
-                    X, Y = w[_u(ol - w_step + v * C3 + b)], w[_u(ol - w_step + v * C3 + B + b)]
-                    out[_u(o + v * C3 + b)] += (c * x - sn * y) + (cc * X - ss * Y)
-                    out[_u(o + v * C3 + B + b)] += (c * y + sn * x) + (cc * Y + ss * X)
-        if k % 2 == 0:  # the last term, m = k
-            zm = k * B
-            for b in range(B):
-                c, sn = zr[_u(zm + b)], sign * zi[_u(zm + b)]
-                for v in range(count):
-                    x, y = w[_u(w0 + v * C3 + b)], w[_u(w0 + v * C3 + B + b)]
-                    out[_u(o + v * C3 + b)] += c * x - sn * y
-                    out[_u(o + v * C3 + B + b)] += c * y + sn * x
+def _turn(c, s, cc, ss, w, o, p, B, b):
+    """Two terms z[m] (x + i y)[k-m] + z[m+1] (x + i y)[k-m-1] of spatial._rotz's Cauchy product,
+    z[m] = c + i s, the x, y of one 3-vector of w at o and p."""
+    x, y, X, Y = w[_u(o + b)], w[_u(o + B + b)], w[_u(p + b)], w[_u(p + B + b)]
+    return (c * x - s * y) + (cc * X - ss * Y), (c * y + s * x) + (cc * Y + ss * X)
+
+
+@_step
+def _turn1(c, s, w, o, B, b):
+    """The last term of such a product (m = k, w at its coefficient 0)."""
+    x, y = w[_u(o + b)], w[_u(o + B + b)]
+    return c * x - s * y, c * y + s * x
 
 
 @_step
 def _rotz_motion(zr, zi, w9, qdot, V, g, length, B):
-    """spatial.rotz_motion of the three vectors of w9 (``_fixed_motion``) into link i's V and
-    g (x + i y times exp(-i q_i)), plus H_i qdot_i (eq. 12)."""
+    """spatial.rotz_motion of the three vectors of w9 (``_fixed_motion``) into link i's V and g:
+    x + i y times exp(-i q_i), a Cauchy product, z unchanged; plus H_i qdot_i (eq. 12)."""
     C3, C6, C9 = 3 * B, 6 * B, 9 * B
-    _rotz(zr, zi, -1.0, w9, 0, C9, V, 0, C6, 2, length, B)
-    _rotz(zr, zi, -1.0, w9, C6, C9, g, 0, C3, 1, length, B)
     for k in range(length):
+        o, og, ow = k * C6, k * C3, k * C9
         for b in range(B):
-            V[_u(k * C6 + 2 * B + b)] += qdot[_u(k * B + b)]
-
-
-# --- the inboard sweep (inverse.py, spatial.py) ------------------------------------------------
+            V[_u(o + b)], V[_u(o + B + b)], V[_u(o + 3 * B + b)], V[_u(o + 4 * B + b)] = 0.0, 0.0, 0.0, 0.0
+            g[_u(og + b)], g[_u(og + B + b)] = 0.0, 0.0
+            V[_u(o + 2 * B + b)] = w9[_u(ow + 2 * B + b)] + qdot[_u(k * B + b)]
+            V[_u(o + 5 * B + b)] = w9[_u(ow + 5 * B + b)]
+            g[_u(og + 2 * B + b)] = w9[_u(ow + 8 * B + b)]
+        for m in range(0, k, 2):  # terms m and m + 1
+            zm, ol = m * B, (k - m) * C9
+            for b in range(B):
+                c, sn, cc, ss = zr[_u(zm + b)], -zi[_u(zm + b)], zr[_u(zm + B + b)], -zi[_u(zm + B + b)]
+                for e in (0, 3):
+                    re, im = _turn(c, sn, cc, ss, w9, ol + e * B, ol - C9 + e * B, B, b)
+                    V[_u(o + e * B + b)] += re
+                    V[_u(o + (e + 1) * B + b)] += im
+                re, im = _turn(c, sn, cc, ss, w9, ol + 6 * B, ol - C9 + 6 * B, B, b)
+                g[_u(og + b)] += re
+                g[_u(og + B + b)] += im
+        if k % 2 == 0:  # the last term, m = k
+            for b in range(B):
+                c, sn = zr[_u(k * B + b)], -zi[_u(k * B + b)]
+                for e in (0, 3):
+                    re, im = _turn1(c, sn, w9, e * B, B, b)
+                    V[_u(o + e * B + b)] += re
+                    V[_u(o + (e + 1) * B + b)] += im
+                re, im = _turn1(c, sn, w9, 6 * B, B, b)
+                g[_u(og + b)] += re
+                g[_u(og + B + b)] += im
 
 
 @_step
@@ -322,17 +291,15 @@ def _crf(V, h, out, length, B):
 
 @_step
 def _add(f, a, b, length):
-    """f = f + a + b over the first ``length`` entries."""
+    """f = f + a + b, the first ``length`` entries."""
     for y in range(length):
         f[_u(y)] = f[_u(y)] + a[_u(y)] + b[_u(y)]
 
 
 @_step
 def _rotor_torque(axis, inertia, V, theta, theta_len, f, length, B, thd, thdd, wn, tmp):
-    """inverse._rotor_torque added to f: d/dt (I n theta_dot) in carrier coordinates (eq. 22),
-    I ((w x n) theta_dot + n theta_ddot); the gyroscopic term with every coefficient of
-    theta_dot (theta_len - 1), the axial one with those of theta_ddot (theta_len - 2), the rest
-    zero.  ``thd``, ``thdd``, ``wn``, ``tmp``: work arrays."""
+    """inverse._rotor_torque added to f: I ((w x n) theta_dot + n theta_ddot) (eq. 22), each term
+    with every coefficient of its factor of theta, the rest zero; thd, thdd, wn, tmp: work."""
     C3, C6 = 3 * B, 6 * B
     n0, n1, n2 = axis[0], axis[1], axis[2]
     _derivative(theta, thd, theta_len - 1, B)
@@ -341,8 +308,7 @@ def _rotor_torque(axis, inertia, V, theta, theta_len, f, length, B, thd, thdd, w
         o, ow = m * C6, m * C3
         for b in range(B):
             w0, w1, w2 = V[_u(o + b)], V[_u(o + B + b)], V[_u(o + 2 * B + b)]
-            wn[_u(ow + b)] = w1 * n2 - w2 * n1
-            wn[_u(ow + B + b)] = w2 * n0 - w0 * n2
+            wn[_u(ow + b)], wn[_u(ow + B + b)] = w1 * n2 - w2 * n1, w2 * n0 - w0 * n2
             wn[_u(ow + 2 * B + b)] = w0 * n1 - w1 * n0
     for k in range(length):
         o = k * C6
@@ -391,9 +357,8 @@ def _spring_torque(f, damping, coulomb, stribeck, qdot, u, x, y, w, length, B):
 
 @_step
 def _motor_angle(reduction, stiffness, cubic, q, u, theta, d, s, acc, length, rigid, B):
-    """theta_i = N (q + d) (eq. 3) with u = K d + K3 d^3 (d = u / K for K3 = 0; else
-    ``_cubic_inverse`` into d, with ``s``, ``acc``), or N q for the rigid variant, to ``length``
-    coefficients."""
+    """theta_i = N (q + d) (eq. 3), u = K d + K3 d^3 (d = u / K for K3 = 0, else ``_cubic_inverse``
+    into d), or N q for the rigid variant, to ``length`` coefficients."""
     if rigid:
         for y in range(length * B):
             theta[_u(y)] = reduction * q[_u(y)]
@@ -408,23 +373,40 @@ def _motor_angle(reduction, stiffness, cubic, q, u, theta, d, s, acc, length, ri
 
 @_step
 def _rotz_force(zr, zi, f, out, length, B):
-    """spatial.rotz_force: out = R_z(q_i) f (x + i y times exp(i q_i)), k < length."""
-    _rotz(zr, zi, 1.0, f, 0, 6 * B, out, 0, 6 * B, 2, length, B)
+    """spatial.rotz_force: out = R_z(q_i) f (x + i y times exp(i q_i), a Cauchy product), k < length."""
+    C6 = 6 * B
+    for k in range(length):
+        o = k * C6
+        for b in range(B):
+            out[_u(o + b)], out[_u(o + B + b)], out[_u(o + 3 * B + b)], out[_u(o + 4 * B + b)] = 0.0, 0.0, 0.0, 0.0
+            out[_u(o + 2 * B + b)], out[_u(o + 5 * B + b)] = f[_u(o + 2 * B + b)], f[_u(o + 5 * B + b)]
+        for m in range(0, k, 2):  # terms m and m + 1
+            zm, ol = m * B, (k - m) * C6
+            for b in range(B):
+                c, sn, cc, ss = zr[_u(zm + b)], zi[_u(zm + b)], zr[_u(zm + B + b)], zi[_u(zm + B + b)]
+                for e in (0, 3):
+                    re, im = _turn(c, sn, cc, ss, f, ol + e * B, ol - C6 + e * B, B, b)
+                    out[_u(o + e * B + b)] += re
+                    out[_u(o + (e + 1) * B + b)] += im
+        if k % 2 == 0:  # the last term, m = k
+            for b in range(B):
+                for e in (0, 3):
+                    re, im = _turn1(zr[_u(k * B + b)], zi[_u(k * B + b)], f, e * B, B, b)
+                    out[_u(o + e * B + b)] += re
+                    out[_u(o + (e + 1) * B + b)] += im
 
 
 @_step
 def _fixed_force_transpose(E, r, perm, f, out, length, B):
     """spatial.fixed_force_transpose added to out: [E^T n + r x E^T f; E^T f], k < length."""
-    C6 = 6 * B
-    r0, r1, r2 = r[0], r[1], r[2]
+    C6, (r0, r1, r2) = 6 * B, (r[0], r[1], r[2])
     if perm[0] >= 0:  # E^T of a signed permutation: component d is s x_c for perm[c] = d
         Q0, Q1, Q2 = perm[3], perm[4], perm[5]
         s0, s1, s2 = E[Q0, 0], E[Q1, 1], E[Q2, 2]
         for k in range(length):
             o = k * C6
             for b in range(B):
-                l0 = s0 * f[_u(o + (3 + Q0) * B + b)]
-                l1 = s1 * f[_u(o + (3 + Q1) * B + b)]
+                l0, l1 = s0 * f[_u(o + (3 + Q0) * B + b)], s1 * f[_u(o + (3 + Q1) * B + b)]
                 l2 = s2 * f[_u(o + (3 + Q2) * B + b)]
                 out[_u(o + b)] += s0 * f[_u(o + Q0 * B + b)] + (r1 * l2 - r2 * l1)
                 out[_u(o + B + b)] += s1 * f[_u(o + Q1 * B + b)] + (r2 * l0 - r0 * l2)
@@ -433,16 +415,14 @@ def _fixed_force_transpose(E, r, perm, f, out, length, B):
                 out[_u(o + 4 * B + b)] += l1
                 out[_u(o + 5 * B + b)] += l2
     else:
-        e00, e01, e02 = E[0, 0], E[0, 1], E[0, 2]
-        e10, e11, e12 = E[1, 0], E[1, 1], E[1, 2]
+        e00, e01, e02, e10, e11, e12 = E[0, 0], E[0, 1], E[0, 2], E[1, 0], E[1, 1], E[1, 2]
         e20, e21, e22 = E[2, 0], E[2, 1], E[2, 2]
         for k in range(length):
             o = k * C6
             for b in range(B):
                 a0, a1, a2 = f[_u(o + b)], f[_u(o + B + b)], f[_u(o + 2 * B + b)]
                 b0, b1, b2 = f[_u(o + 3 * B + b)], f[_u(o + 4 * B + b)], f[_u(o + 5 * B + b)]
-                l0 = b0 * e00 + b1 * e10 + b2 * e20
-                l1 = b0 * e01 + b1 * e11 + b2 * e21
+                l0, l1 = b0 * e00 + b1 * e10 + b2 * e20, b0 * e01 + b1 * e11 + b2 * e21
                 l2 = b0 * e02 + b1 * e12 + b2 * e22
                 out[_u(o + b)] += (a0 * e00 + a1 * e10 + a2 * e20) + (r1 * l2 - r2 * l1)
                 out[_u(o + B + b)] += (a0 * e01 + a1 * e11 + a2 * e21) + (r2 * l0 - r0 * l2)
@@ -455,9 +435,8 @@ def _fixed_force_transpose(E, r, perm, f, out, length, B):
 @_step
 def _result(t0, nb, B, parent, axis, reduction, rotor_inertia, stiffness, cubic, viscous, coulomb, stribeck,
             rigid, V, theta, u, d, out):
-    """inverse._result: motor torques by eq. 32 plus the motor friction, tau = u/N + I (theta_ddot
-    + n . w_dot of the carrier) + b theta_dot + C tanh(theta_dot / v), and the Taylor
-    coefficients turned into derivatives, for the nb stored lanes."""
+    """inverse._result for the nb stored lanes: tau = u/N + I (theta_ddot + n . w_dot of the
+    carrier) (eq. 32) + b theta_dot + C tanh(theta_dot / v), and the derivatives."""
     C6 = 6 * B
     for j in range(parent.shape[0]):
         p = parent[j] + 1
@@ -466,37 +445,36 @@ def _result(t0, nb, B, parent, axis, reduction, rotor_inertia, stiffness, cubic,
         Vp, th, uj, dj = V[p], theta[j], u[j], d[j]
         for b in range(nb):
             w_dot = Vp[_u(C6 + b)] * n0 + Vp[_u(C6 + B + b)] * n1 + Vp[_u(C6 + 2 * B + b)] * n2
-            u0, th1 = uj[_u(b)], th[_u(B + b)]
-            friction = bj * th1 + (cj * math.tanh(th1 / vj) if cj != 0.0 else 0.0)
             t = t0 + b
-            out[0, t, j] = u0 / Nj + Ij * (2.0 * th[_u(2 * B + b)] + w_dot) + friction
+            out[0, t, j] = uj[_u(b)] / Nj + Ij * (2.0 * th[_u(2 * B + b)] + w_dot)
             out[1, t, j] = th[_u(b)]
-            out[2, t, j] = th1
+            out[2, t, j] = th[_u(B + b)]
             out[3, t, j] = th[_u(2 * B + b)] * 2.0
-            out[4, t, j] = u0
-            out[5, t, j] = 0.0 if rigid else (-u0 / Kj if cubic[j] == 0.0 else -dj[_u(b)])
-            out[6, t, j] = friction
+            out[4, t, j] = uj[_u(b)]
+            out[5, t, j] = 0.0 if rigid else (-uj[_u(b)] / Kj if cubic[j] == 0.0 else -dj[_u(b)])
+            out[6, t, j] = 0.0
+        if bj != 0.0 or cj != 0.0:  # the motor friction (drives.motor_friction)
+            for b in range(nb):
+                th1, t = th[_u(B + b)], t0 + b
+                out[6, t, j] = bj * th1 + (cj * math.tanh(th1 / vj) if cj != 0.0 else 0.0)
+                out[0, t, j] += out[6, t, j]
 
 
-# --- the driver: Algorithm 1 on one block -----------------------------------------------------
-
-
-@njit(**_JIT)
+@njit(**_JIT)  # the driver: Algorithm 1 on one block
 def _block(qd, t0, nb, B, model, work, out):
-    """Algorithm 1 for the samples t0 .. t0 + nb - 1 of ``qd`` (T, K+1, N); results into ``out``
-    (7, T, N): tau, theta, theta_dot, theta_ddot, u, deflection, motor_friction.  Every loop over the samples
-    runs over the B (a compile-time constant) lanes of the block; lanes past nb repeat the last
-    sample and are not stored.  ``model``: ``CompiledModel.arguments``; ``work``: ``_work``.
-    """
+    """Algorithm 1 for the samples t0 .. t0 + nb - 1 of ``qd`` (T, K+1, N) into ``out`` (7, T, N):
+    tau, theta, theta_dot, theta_ddot, u, deflection, motor_friction.  Loops over samples run
+    over the B lanes (B a compile-time constant); lanes past nb repeat the last sample and are
+    not stored.  ``model``: ``CompiledModel.arguments``; ``work``: ``_work``."""
     numba.literally(B)  # compiled per block length: B = 1 is scalar code, B = BLOCK vectorized
-    (order, rigid, parent, child_ptr, child_idx, th_len, f_len, E, r, M, axis, red, stiff, rin,
-     damp, grav, fact, perm, cubic, m_visc, m_coul, m_strb, j_coul, j_strb) = model
-    (q, qdot, zr, zi, V, Vg, w9, fin, f, h, cr, ft, th, u, wn, thd, thdd, acc, d, s2, x, y, w) = work
+    order, rigid, parent, child_ptr, child_idx, th_len, f_len, E, r, M, axis, drives, grav, fact, perm = model
+    red, stiff, rin, damp, cubic = drives[0], drives[1], drives[2], drives[3], drives[4]  # compiled.DRIVE_ROWS
+    m_visc, m_coul, m_strb, j_coul, j_strb = drives[5], drives[6], drives[7], drives[8], drives[9]
+    (q, qdot, zr, zi, V, Vg, w9, fin, f, h, cr, ft, th, u, wn, thd, thdd, acc, d) = work
     n, C6 = parent.shape[0], 6 * B
     for j in range(n):  # Taylor arrays of q and qdot
         _from_derivatives(qd, t0, nb, j, fact, q[j], order + 1, B)
         _derivative(q[j], qdot[j], order, B)
-
     # outboard sweep (kinematics.outboard): V_i = phi_{i,p} V_p + H_i qdot_i (eq. 12), -g alongside
     _base(grav, V[0], Vg[0], order, B)
     for i in range(n):
@@ -504,10 +482,10 @@ def _block(qd, t0, nb, B, model, work, out):
         _expi(q[i], qdot[i], zr[i], zi[i], order, B, acc)
         _fixed_motion(E[i], r[i], perm[i], V[p], Vg[p], w9, order, B)
         _rotz_motion(zr[i], zi[i], w9, qdot[i], V[i + 1], Vg[i + 1], order, B)
-
     # inboard sweep (inverse._inboard), tip to base
     for i in range(n):
-        fin[i, : f_len[i] * C6] = 0.0
+        for z in range(f_len[i] * C6):
+            fin[i, _u(z)] = 0.0
     for i in range(n - 1, -1, -1):
         s, L = i + 1, f_len[i]
         _inertia_force(M[i], V[s], Vg[s], h, f, L, B)  # f_i = M a  (eq. 14)
@@ -516,13 +494,12 @@ def _block(qd, t0, nb, B, model, work, out):
         for c in range(child_ptr[i], child_ptr[i + 1]):  # + the rotors carried (eq. 22)
             j = child_idx[c]
             _rotor_torque(axis[j], rin[j], V[s], th[j], th_len[j], f, L, B, thd, thdd, wn, cr)
-        _spring_torque(f, damp[i], j_coul[i], j_strb[i], qdot[i], u[i], x, y, w, L, B)  # eq. 15
-        _motor_angle(red[i], stiff[i], cubic[i], q[i], u[i], th[i], d[i], s2, acc, th_len[i], rigid, B)  # eq. 3
+        _spring_torque(f, damp[i], j_coul[i], j_strb[i], qdot[i], u[i], thd, thdd, wn, L, B)  # eq. 15
+        _motor_angle(red[i], stiff[i], cubic[i], q[i], u[i], th[i], d[i], thd, acc, th_len[i], rigid, B)  # eq. 3
         pi = parent[i]
         if pi >= 0:  # f_i to the parent, to the parent's order
             _rotz_force(zr[i], zi[i], f, ft, f_len[pi], B)
             _fixed_force_transpose(E[i], r[i], perm[i], ft, fin[pi], f_len[pi], B)
-
     _result(t0, nb, B, parent, axis, red, rin, stiff, cubic, m_visc, m_coul, m_strb, rigid, V, th, u, d, out)  # eq. 32
 
 
@@ -535,8 +512,7 @@ def _work(n, order, Lmax, TLmax, B):
             np.empty((n, Lmax * 6 * B)), np.empty(Lmax * 6 * B), np.empty((Lmax + 1) * 6 * B),
             np.empty(Lmax * 6 * B), np.empty(Lmax * 6 * B), np.empty((n, TLmax * B)),
             np.empty((n, Lmax * B)), np.empty(Lmax * 3 * B), np.empty(TLmax * B), np.empty(TLmax * B),
-            np.empty(2 * B), np.empty((n, TLmax * B)), np.empty(TLmax * B), np.empty(Lmax * B),
-            np.empty(Lmax * B), np.empty(Lmax * B))
+            np.empty(2 * B), np.empty((n, TLmax * B)))
 
 
 @njit(**_JIT)

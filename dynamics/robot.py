@@ -25,7 +25,7 @@ from .payload import Payload, make_payload
 from .structure import analyse
 from .values import number
 
-__all__ = ["ElasticRobot", "parse_description"]
+__all__ = ["ElasticRobot", "parse_description", "parse_friction"]
 
 _REQUIRED = ("name", "stiffness", "max_motor_torque", "max_motor_velocity")
 _DRIVE = ("reduction", "rotor_inertia")  # required unless the description's transmission gives them
@@ -67,7 +67,7 @@ def _vector3(where: str, key: str, value) -> np.ndarray:
     return np.asarray(xs, dtype=float)
 
 
-def _friction(where: str, key: str, value) -> dict:
+def parse_friction(where: str, key: str, value) -> dict:
     """A ``motor_friction`` or ``joint_friction`` mapping, validated: each value >= 0, the Stribeck
     velocity > 0; a Coulomb term needs its Stribeck velocity."""
     keys = _FRICTION[key]
@@ -137,7 +137,7 @@ def _parse_joint(path: Path, index: int, entry: dict) -> dict:
     joint["stiffness_cubic"] = (_non_negative(where, "stiffness_cubic", entry["stiffness_cubic"])
                                 if "stiffness_cubic" in entry else 0.0)
     for key in _FRICTION:
-        joint[key] = _friction(where, key, entry[key]) if key in entry else {}
+        joint[key] = parse_friction(where, key, entry[key]) if key in entry else {}
     return joint
 
 

@@ -124,6 +124,8 @@ class RotorPlant:
         zero = np.zeros(plant.num_velocities())
 
         def rhs(t: float, x: np.ndarray) -> np.ndarray:
+            if not np.isfinite(x).all():  # a trial step out of range (a hardening spring wound far
+                return np.full_like(x, np.nan)  # up): the integrator rejects it and shortens the step
             q, theta, v = x[:n], x[n:2 * n], x[2 * n:]
             self.set_state(q, theta, v[:n], v[n:])
             applied = np.concatenate(drive_forces(r, q, theta, v[:n], v[n:], tau(t)))

@@ -7,13 +7,24 @@
 #                        A6-A7), not KUKA data: estimate.
 #   rotor_inertia      = the URDF drake:rotor_inertia [kg m^2] (Drake's estimate for RoboDrive
 #                        ILM 85x23 / 70x18 / 50x08 rotors, README.upstream.md): estimate.
-#   stiffness          estimate. KUKA publishes no joint stiffness. Harmonic Drive CSF/CSG
-#                      catalogue, torsional stiffness table for ratio 50 ("Table 42", low-torque
-#                      K1): size 32 5.4e4 Nm/rad, size 20 1.3e4 Nm/rad (ratio-160 gears are
-#                      stiffer, so these are on the soft side). The joint torque sensor sits in
-#                      series; assumed about as stiff as the gear, so K = K1 / 2:
-#                      2.7e4 (A1-A5), 6.5e3 (A6-A7). Same order as the "roughly 1e4 Nm/rad" of
-#                      the DLR LWR family.
+#   stiffness, stiffness_cubic   estimate: a hardening spring u = K d + K3 d^3 fitted
+#                      (dynamics.drives.catalogue_spring, least squares over 0 .. max_joint_torque)
+#                      to the Harmonic Drive CSF/CSG catalogue's torsional stiffness in three
+#                      segments, ratio-50 table (ratio-160 gears are stiffer, so these are on the
+#                      soft side): size 32 T1 = 29 Nm, T2 = 108 Nm, K1 = 5.4e4, K2 = 8.8e4,
+#                      K3 = 1.1e5 Nm/rad; size 20 T1 = 7 Nm, T2 = 25 Nm, K1 = 1.3e4, K2 = 1.8e4,
+#                      K3 = 2.3e4 Nm/rad (K1 cited before; T1, T2, K2, K3 [R] recalled from that
+#                      table, not re-read for this file: verify before use). KUKA publishes no
+#                      joint stiffness. The joint torque sensor sits in series, assumed linear and
+#                      about as stiff as the gear (K1). The fit's torque error is at most 5.1 Nm
+#                      (A1-A2, 1.6 % of 320 Nm), 3.0 (A3-A4), 2.0 (A5), 0.45 Nm (A6-A7, 1.1 %);
+#                      the low-torque stiffness K is 2.85e4-3.17e4 (A1-A5), 6.89e3 (A6-A7), the
+#                      same order as the "roughly 1e4 Nm/rad" of the DLR LWR family.
+#   motor_friction     estimate [E]: no friction figures of the iiwa's drives are published
+#                      (KUKA none; the Harmonic Drive catalogue gives no-load running torque
+#                      graphs, not read for this file). Coulomb 10 % of max_motor_torque (the
+#                      10-30 % of a motor's rated torque typical of harmonic drives), viscous 5 %
+#                      of it at max_motor_velocity, Stribeck velocity 0.5 rad/s at the motor.
 #   max_joint_torque   KUKA "Sensitive robotics_LBR iiwa" brochure, technical data p. 30
 #                      (as quoted in README.upstream.md): 320/320/176/176/110/40/40 Nm
 #                      (= the URDF <limit effort>).
@@ -38,44 +49,58 @@ description: iiwa14.urdf
 gravity: [0.0, 0.0, -9.81]
 joints:
   - name: iiwa_joint_1     # CSG-32-160 (Drake estimate), ILM 85x23
-    stiffness: 2.7e+4
+    stiffness: 3.17e+4
     max_motor_torque: 2.0        # 320 / 160
     max_motor_velocity: 237.4    # 85 deg/s * 160
     max_joint_torque: 320
     max_deflection: 0.014
+    stiffness_cubic: 3.69e+7   # with stiffness: catalogue_spring fit, <= 5.1 Nm off
+    motor_friction: {viscous: 4.21e-4, coulomb: 2.00e-1, stribeck_velocity: 0.5}   # estimate [E]
   - name: iiwa_joint_2     # CSG-32-160 (Drake estimate), ILM 85x23
-    stiffness: 2.7e+4
+    stiffness: 3.17e+4
     max_motor_torque: 2.0        # 320 / 160
     max_motor_velocity: 237.4    # 85 deg/s * 160
     max_joint_torque: 320
     max_deflection: 0.014
+    stiffness_cubic: 3.69e+7   # with stiffness: catalogue_spring fit, <= 5.1 Nm off
+    motor_friction: {viscous: 4.21e-4, coulomb: 2.00e-1, stribeck_velocity: 0.5}   # estimate [E]
   - name: iiwa_joint_3     # CSG-32-160 (Drake estimate), ILM 70x18
-    stiffness: 2.7e+4
+    stiffness: 2.97e+4
     max_motor_torque: 1.1        # 176 / 160
     max_motor_velocity: 279.3    # 100 deg/s * 160
     max_joint_torque: 176
     max_deflection: 0.0078
+    stiffness_cubic: 1.37e+8   # with stiffness: catalogue_spring fit, <= 3 Nm off
+    motor_friction: {viscous: 1.97e-4, coulomb: 1.10e-1, stribeck_velocity: 0.5}   # estimate [E]
   - name: iiwa_joint_4     # CSG-32-160 (Drake estimate), ILM 70x18
-    stiffness: 2.7e+4
+    stiffness: 2.97e+4
     max_motor_torque: 1.1        # 176 / 160
     max_motor_velocity: 209.4    # 75 deg/s * 160
     max_joint_torque: 176
     max_deflection: 0.0078
+    stiffness_cubic: 1.37e+8   # with stiffness: catalogue_spring fit, <= 3 Nm off
+    motor_friction: {viscous: 2.63e-4, coulomb: 1.10e-1, stribeck_velocity: 0.5}   # estimate [E]
   - name: iiwa_joint_5     # CSG-32-100 (Drake estimate), ILM 70x18
-    stiffness: 2.7e+4
+    stiffness: 2.85e+4
     max_motor_torque: 1.1        # 110 / 100
     max_motor_velocity: 226.9    # 130 deg/s * 100
     max_joint_torque: 110
     max_deflection: 0.0049
+    stiffness_cubic: 2.86e+8   # with stiffness: catalogue_spring fit, <= 2 Nm off
+    motor_friction: {viscous: 2.42e-4, coulomb: 1.10e-1, stribeck_velocity: 0.5}   # estimate [E]
   - name: iiwa_joint_6     # CSG-20-160 (Drake estimate), ILM 50x08
-    stiffness: 6.5e+3
+    stiffness: 6.89e+3
     max_motor_torque: 0.25       # 40 / 160
     max_motor_velocity: 377.0    # 135 deg/s * 160
     max_joint_torque: 40
     max_deflection: 0.0074
+    stiffness_cubic: 2.78e+7   # with stiffness: catalogue_spring fit, <= 0.45 Nm off
+    motor_friction: {viscous: 3.32e-5, coulomb: 2.50e-2, stribeck_velocity: 0.5}   # estimate [E]
   - name: iiwa_joint_7     # CSG-20-160 (Drake estimate), ILM 50x08
-    stiffness: 6.5e+3
+    stiffness: 6.89e+3
     max_motor_torque: 0.25       # 40 / 160
     max_motor_velocity: 377.0    # 135 deg/s * 160
     max_joint_torque: 40
     max_deflection: 0.0074
+    stiffness_cubic: 2.78e+7   # with stiffness: catalogue_spring fit, <= 0.45 Nm off
+    motor_friction: {viscous: 3.32e-5, coulomb: 2.50e-2, stribeck_velocity: 0.5}   # estimate [E]

@@ -23,6 +23,9 @@
 #   max_motor_velocity estimate: UR3e user manual joint speeds (180 deg/s base/shoulder/elbow,
 #                      360 deg/s wrists; same joint_limits.yaml) * reduction [rad/s].
 #   max_deflection     estimate: 1.2 * max_joint_torque / stiffness [rad].
+#   motor_friction     estimate [E]: UR publishes no friction figures. As for iiwa14: Coulomb
+#                      10 % of max_motor_torque, viscous 5 % of it at max_motor_velocity,
+#                      Stribeck velocity 0.5 rad/s at the motor shaft.
 # Rotor axes coincide with the joint axes (rotor_axis omitted). The toolkit's convention lumps
 # each rotor's mass/inertia into its carrier link; the upstream <inertial> values are left as
 # they are. URDF joint range is +-pi on every joint (the real UR3e allows +-2 pi; upstream kept).
@@ -42,6 +45,7 @@ joints:
     max_motor_velocity: 317.3    # 180 deg/s * 101
     max_joint_torque: 56
     max_deflection: 0.0083
+    motor_friction: {viscous: 8.73e-5, coulomb: 5.54e-2, stribeck_velocity: 0.5}   # estimate [E]
   - name: ur_shoulder_lift_joint  # UR size-2 joint
     reduction: 101
     stiffness: 8.1e+3
@@ -50,6 +54,7 @@ joints:
     max_motor_velocity: 317.3    # 180 deg/s * 101
     max_joint_torque: 56
     max_deflection: 0.0083
+    motor_friction: {viscous: 8.73e-5, coulomb: 5.54e-2, stribeck_velocity: 0.5}   # estimate [E]
   - name: ur_elbow_joint          # UR size-1 joint
     reduction: 101
     stiffness: 3.4e+3
@@ -58,6 +63,7 @@ joints:
     max_motor_velocity: 317.3    # 180 deg/s * 101
     max_joint_torque: 28
     max_deflection: 0.0099
+    motor_friction: {viscous: 4.36e-5, coulomb: 2.77e-2, stribeck_velocity: 0.5}   # estimate [E]
   - name: ur_wrist_1_joint        # UR size-0 joint
     reduction: 101
     stiffness: 2.2e+3
@@ -66,6 +72,7 @@ joints:
     max_motor_velocity: 634.6    # 360 deg/s * 101
     max_joint_torque: 12
     max_deflection: 0.0065
+    motor_friction: {viscous: 9.38e-6, coulomb: 1.19e-2, stribeck_velocity: 0.5}   # estimate [E]
   - name: ur_wrist_2_joint        # UR size-0 joint
     reduction: 101
     stiffness: 2.2e+3
@@ -74,6 +81,7 @@ joints:
     max_motor_velocity: 634.6    # 360 deg/s * 101
     max_joint_torque: 12
     max_deflection: 0.0065
+    motor_friction: {viscous: 9.38e-6, coulomb: 1.19e-2, stribeck_velocity: 0.5}   # estimate [E]
   - name: ur_wrist_3_joint        # UR size-0 joint
     reduction: 101
     stiffness: 2.2e+3
@@ -82,3 +90,4 @@ joints:
     max_motor_velocity: 634.6    # 360 deg/s * 101
     max_joint_torque: 12
     max_deflection: 0.0065
+    motor_friction: {viscous: 9.38e-6, coulomb: 1.19e-2, stribeck_velocity: 0.5}   # estimate [E]

@@ -11,6 +11,10 @@ Catalogue (YAML; unknown keys are errors; see the README)::
         stiffness: 1.4e+4          # [Nm/rad] joint (gear + torque sensor)
         max_joint_torque: 229      # optional [Nm]: replaces the YAML's, kept when not given
         max_deflection: 0.02       # optional [rad]: as above
+        stiffness_cubic: 4.0e+7    # optional [Nm/rad^3]: the drive's hardening (default 0: the
+                                   # candidate's spring replaces the YAML's, cubic term included)
+        motor_friction: {viscous: 1.0e-4, coulomb: 0.15, stribeck_velocity: 0.5}  # optional:
+                                   # replaces the YAML's, kept when not given
         mass: 1.9                  # optional [kg]: the objective (and totals) only
         cost: 2400                 # optional: the objective
         source: "..."              # optional text: where the figures come from
@@ -36,7 +40,8 @@ __all__ = ["OBJECTIVES", "Candidate", "Catalogue"]
 
 _DRIVE_KEYS = ("reduction", "rotor_inertia", "max_motor_torque", "max_motor_velocity", "stiffness")
 _OPTIONAL_LIMITS = ("max_joint_torque", "max_deflection")
-_CANDIDATE_KEYS = ("name",) + _DRIVE_KEYS + _OPTIONAL_LIMITS + ("mass", "cost", "source")
+_CANDIDATE_KEYS = ("name",) + _DRIVE_KEYS + _OPTIONAL_LIMITS + ("stiffness_cubic", "motor_friction", "mass", "cost",
+                                                                 "source")
 _TOP_LEVEL = ("drives", "joints", "sources", "notes")
 OBJECTIVES = ("cost", "mass")
 
@@ -53,6 +58,8 @@ class Candidate:
     stiffness: float
     max_joint_torque: float | None = None
     max_deflection: float | None = None
+    stiffness_cubic: float = 0.0
+    motor_friction: tuple | None = None  # ((key, value), ...) of the robot YAML's mapping
     mass: float | None = None
     cost: float | None = None
     source: str = ""
@@ -61,6 +68,9 @@ class Candidate:
         """The joint-entry keys of the robot YAML this candidate replaces."""
         out = {k: getattr(self, k) for k in _DRIVE_KEYS}
         out.update({k: getattr(self, k) for k in _OPTIONAL_LIMITS if getattr(self, k) is not None})
+        out["stiffness_cubic"] = self.stiffness_cubic  # the spring is the candidate's, cubic term too
+        if self.motor_friction is not None:
+            out["motor_friction"] = dict(self.motor_friction)
         return out
 
     @classmethod
@@ -77,9 +87,13 @@ class Candidate:
             raise InputError(f"{where}: 'name' must be a non-empty string")
         where = f"{where} '{entry['name']}'"
         values: dict[str, Any] = {"name": entry["name"], "source": str(entry.get("source", ""))}
-        for key in _DRIVE_KEYS + _OPTIONAL_LIMITS + ("mass", "cost"):
+        for key in _DRIVE_KEYS + _OPTIONAL_LIMITS + ("stiffness_cubic", "mass", "cost"):
             if key in entry:
-                values[key] = _positive(where, key, entry[key], allow_zero=key == "cost")
+                values[key] = _positive(where, key, entry[key], allow_zero=key in ("cost", "stiffness_cubic"))
+        if "motor_friction" in entry:  # the robot YAML's rule (dynamics.robot; it loads Drake: on use)
+            from dynamics.robot import parse_friction
+
+            values["motor_friction"] = tuple(sorted(parse_friction(where, "motor_friction", entry["motor_friction"]).items()))
         return cls(**values)
 
 

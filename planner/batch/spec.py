@@ -48,9 +48,12 @@ def _freeze(drives: dict | Iterable) -> tuple:
 
 
 def _plain(value: Any) -> Any:
-    """A YAML-writable, hashable value: numbers as float, vectors as tuples, None kept."""
+    """A YAML-writable, hashable value: numbers as float, vectors as tuples, mappings (a
+    friction entry) as sorted (key, value) pairs, None kept."""
     if value is None or isinstance(value, (str, bool)):
         return value
+    if isinstance(value, dict):
+        return tuple(sorted((str(k), _plain(v)) for k, v in value.items()))
     if isinstance(value, (list, tuple)) or hasattr(value, "tolist"):
         value = value.tolist() if hasattr(value, "tolist") else value
         return tuple(_plain(v) for v in value) if isinstance(value, (list, tuple)) else float(value)
@@ -125,7 +128,8 @@ class RobotSpec:
                 if value is None:
                     entries[joint].pop(key, None)
                 else:
-                    entries[joint][key] = list(value) if isinstance(value, tuple) else value
+                    entries[joint][key] = (dict(value) if key.endswith("_friction") else list(value)
+                                           if isinstance(value, tuple) else value)
         return data
 
     def yaml_text(self, comment: str) -> str:

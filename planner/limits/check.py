@@ -216,9 +216,25 @@ def _check(robot: ElasticRobot, trajectory: Any, margin: float, rate: float,
                 violations=violations, rigid_peak=rigid_peaks.get((r.quantity, int(j)))))
     return LimitReport(
         robot=robot.name, joints=list(robot.joint_names), duration=float(trajectory.duration),
-        tail=tail, rate=float(rate), margin=float(margin), checks=checks, t=t,
+        tail=tail, rate=float(rate), margin=float(margin), checks=_friction_shares(robot, trajectory, checks), t=t,
         motion=grid.motion, elastic=grid.elastic, rigid=grid.rigid, samples=len(t) + extra,
         notes=[*notes, *grid_notes], uncertainty=uncertainty)
+
+
+def _friction_shares(robot: ElasticRobot, trajectory: Any, checks: list[LimitCheck]) -> list[LimitCheck]:
+    """The checks with the motor friction's share of each motor-torque peak, from the elastic
+    model evaluated again at the peak times (the same derivatives, so the same torques)."""
+    model = robot.model
+    motor = [k for k, c in enumerate(checks) if c.quantity == "motor_torque"]
+    if not motor or not (np.any(model.motor_viscous) or np.any(model.motor_coulomb)):
+        return checks
+    friction = evaluate(robot, trajectory.derivatives, np.array([checks[k].time for k in motor])).elastic.motor_friction
+    out = list(checks)
+    for row, k in enumerate(motor):
+        c = checks[k]
+        share = friction[row, robot.joint_names.index(c.joint)] / c.peak if c.peak else 0.0
+        out[k] = dataclasses.replace(c, friction_share=float(share))
+    return out
 
 
 def add_rigid_model(robot: ElasticRobot, trajectory: Any, report: LimitReport, *,

@@ -33,7 +33,9 @@ class LimitCheck:
     ``margin_percent`` = 100 (1 - rho_peak) is the headroom to the nominal limit;
     ``allowed_percent`` = 100 (1 - margin) (100 for positions); ``violations`` are the
     intervals [t0, t1] [s] where the allowed utilisation is exceeded; ``rigid_peak`` is the
-    rigid model's peak of the same quantity (None where the rigid model was not evaluated).
+    rigid model's peak of the same quantity (None where the rigid model was not evaluated);
+    ``friction_share`` is the motor friction's part of a motor-torque peak (tau_f / tau at the
+    peak; None for other quantities and robots without motor friction).
     """
 
     joint: str
@@ -46,6 +48,7 @@ class LimitCheck:
     allowed_percent: float
     violations: list[tuple[float, float]]
     rigid_peak: float | None
+    friction_share: float | None = None
 
     def __repr__(self) -> str:
         verdict = (f"{self.margin_percent:.1f} % headroom, feasible" if self.feasible else
@@ -63,8 +66,11 @@ class LimitCheck:
         return not self.violations
 
     def to_dict(self) -> dict[str, Any]:
-        """The JSON entry: every field but ``allowed_percent``, violations as [t0, t1] lists."""
+        """The JSON entry: every field but ``allowed_percent`` (and ``friction_share`` where None),
+        violations as [t0, t1] lists."""
         data = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "allowed_percent"}
+        if self.friction_share is None:
+            del data["friction_share"]
         data["violations"] = [[t0, t1] for t0, t1 in self.violations]
         return data
 
@@ -243,13 +249,15 @@ class LimitReport:
                 + (f" (violation: above {100 * (1 - self.margin):.3g} % of a motor/spring limit)"
                    if self.margin else ""))
         bands = {(b.joint, b.quantity): b for b in self.bands or []}
+        friction = any(c.friction_share is not None for c in self.checks)
         columns = ("joint", "quantity", "peak", "at [s]", "limit", "headroom", "rigid peak",
-                   "violations") + (("band [% of limit]",) if bands else ())
+                   "violations") + (("friction",) if friction else ()) + (("band [% of limit]",) if bands else ())
         rows = [columns] + [
             (c.joint, QUANTITIES[c.quantity][1], f"{c.peak:.5g} {c.unit}", f"{c.time:.4f}",
              f"{c.limit:.5g}", f"{c.margin_percent:.1f} %",
              "-" if c.rigid_peak is None else f"{c.rigid_peak:.5g}",
              _format_intervals(c.violations) if c.violations else "-")
+            + (("-" if c.friction_share is None else f"{100 * c.friction_share:.1f} %",) if friction else ())
             + ((f"{100 * bands[(c.joint, c.quantity)].lo:.2f}..{100 * bands[(c.joint, c.quantity)].hi:.2f}",)
                if bands else ())
             for c in self.checks]

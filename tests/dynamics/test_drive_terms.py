@@ -15,6 +15,7 @@ one at the largest deflection (slope 4 K there), the motor friction is 10 % (Cou
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 
@@ -248,12 +249,17 @@ def test_required_order_equals_the_full_order_with_every_term(cases, arm):
 def test_the_terms_make_the_simulated_robot_follow(cases, arm, drive, which):
     """The rotor plant with the terms (drives.drive_forces), driven by the motor torques
     computed with them (at each time the integrator asks for), follows the desired motion to
-    1e-9 rad over 2 s; the torques computed without the terms miss it by > 1e-7 rad."""
+    1e-9 rad over 2 s; from the same start, the torques computed without the terms miss it by
+    > 1e-7 rad within 0.1 s (later they drive it far off, where a hardening spring stops the
+    integrator)."""
     robot, plain, motion = with_terms(cases, arm, drive, which)
     error = simulate_tracking_error(robot, lambda qd: dynamics.inverse_dynamics(robot, qd), motion=motion, exact=True)
     assert error <= 1e-9, (arm, drive, which, error)
-    ignored = simulate_tracking_error(robot, lambda qd: dynamics.inverse_dynamics(plain, qd), motion=motion,
-                                      duration=0.5, rtol=1e-8)
+
+    def without_terms(qd):  # the right start (theta, theta_dot at t = 0), the torques without the terms
+        return dataclasses.replace(dynamics.inverse_dynamics(robot, qd), tau=dynamics.inverse_dynamics(plain, qd).tau)
+
+    ignored = simulate_tracking_error(robot, without_terms, motion=motion, duration=0.1, rtol=1e-8)
     assert ignored > 1e-7, (arm, drive, which, ignored)
 
 
@@ -261,8 +267,6 @@ def test_the_terms_make_the_simulated_robot_follow(cases, arm, drive, which):
 def test_one_derivative_fewer_is_not_enough_with_every_term(tmp_path):
     """The orders are not lowered by the terms: with every term on, the strongly coupled arm of
     test_dynamics with one derivative fewer for theta_2 leaves the path by > 1e-6 rad."""
-    import dataclasses
-
     from tests.dynamics.test_dynamics import heavy_rotor_arm
 
     plain = dynamics.ElasticRobot.from_file(heavy_rotor_arm(tmp_path))

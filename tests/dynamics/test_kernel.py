@@ -23,7 +23,7 @@ import dynamics
 import models
 from dynamics import compiled, kernel, verification
 
-OUTPUTS = ("tau", "theta", "theta_dot", "theta_ddot", "u", "deflection")
+OUTPUTS = ("tau", "theta", "theta_dot", "theta_ddot", "u", "deflection", "motor_friction")
 SOFT = verification.SOFT_DRIVE
 TOL = 1e-12
 # one sample; a partial block (singles); a padded block; several blocks (threads) + singles
@@ -171,6 +171,36 @@ def test_damping(robots):
         assert_equal_to_reference(damped, qd, name, rigid=True)
         plain = dynamics.inverse_dynamics(model, qd)
         assert np.max(np.abs(dynamics.inverse_dynamics(damped, qd).u - plain.u)) > 1e-3  # it acts
+
+
+def with_drive_terms(model, qd):
+    """The model with every term of drives.py, sized from its frictionless solution of qd (the
+    cubic term as large as the linear one at the largest deflection, friction ~10 % of tau)."""
+    res = dynamics.inverse_dynamics(model, qd)
+    d, u, tau, w = (np.abs(x).max(axis=0) for x in (res.deflection, res.u, res.tau, res.theta_dot))
+    n = model.num_joints
+    return dataclasses.replace(model, stiffness_cubic=model.stiffness / d**2, motor_viscous=0.05 * tau / w,
+                               motor_coulomb=0.1 * tau, motor_stribeck=np.full(n, 0.5), joint_coulomb=0.05 * u,
+                               joint_stribeck=np.full(n, 0.2))
+
+
+def test_drive_terms(robots):
+    """Motor friction, hardening springs, link-side friction (drives.py): both implementations
+    alike, elastic and rigid, blocks and single samples, untruncated orders, FeedForward."""
+    for name in ("lbr2", "iiwa14", "tree", "soft_lbr2", "soft_random5", "random4"):
+        model = robots[name].model
+        n = model.num_joints
+        for samples in SAMPLES:
+            qd = random_states(n, 2 * n + 2, samples, seed=samples)
+            terms = with_drive_terms(model, qd[:, : model.required_order + 1])
+            assert_equal_to_reference(terms, qd, (name, samples))
+            assert_equal_to_reference(terms, qd, (name, samples), rigid=True)
+        assert_equal_to_reference(terms, qd, (name, "full"), joint_orders=np.full(n, 2 * n))
+        ff = dynamics.FeedForward(terms)
+        batch = dynamics.inverse_dynamics(terms, qd)
+        for out in OUTPUTS:
+            assert np.all(column_errors(getattr(ff(qd[3]), out)[None], getattr(batch, out)[3][None]) <= TOL)
+        assert np.max(np.abs(batch.tau - dynamics.inverse_dynamics(model, qd).tau)) > 1e-3  # they act
 
 
 def test_soft_drives_on_smooth_motions(robots):

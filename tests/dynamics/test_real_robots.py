@@ -17,6 +17,7 @@ import yaml
 import dynamics
 import models
 import planner
+from dynamics.drives import joint_friction
 from dynamics.rotor_plant import RotorPlant
 from dynamics.verification import (drake_inverse_dynamics, drake_plant, random_states, rel_err, rotor_plant_errors,
                                    simulate_tracking_error)
@@ -66,8 +67,9 @@ def test_transmissions_are_the_drives(name):
 
 @pytest.mark.parametrize("name", sorted(TRANSMISSIONS))
 def test_no_plant_carries_reflected_inertia(name, tmp_path):
-    """The rigid variant's u minus the rotor terms = Drake's inverse dynamics of the description
-    with its <transmission> blocks removed (1e-10); Drake's plant of the unchanged description
+    """The rigid variant's u minus the rotor terms and the link-side friction of the YAML (panda's)
+    = Drake's inverse dynamics of the description with its <transmission> blocks removed
+    (1e-10); Drake's plant of the unchanged description
     differs from it by exactly the reflected inertia N^2 I qddot; the rotor plant's joint block of
     the mass matrix = the mass matrix of the transmission-free description."""
     robot = models.load(name)
@@ -79,7 +81,7 @@ def test_no_plant_carries_reflected_inertia(name, tmp_path):
     S, C = dynamics.couplings(robot.model, qd[:, 0], qd[:, 1])
     rotor_terms = np.einsum("tij,tj->ti", S, res.theta_ddot) + np.einsum("tij,tj->ti", C, res.theta_dot)
     reference = drake_inverse_dynamics(clean, robot.joint_names, qd)
-    assert rel_err(res.u - rotor_terms, reference) <= 1e-10
+    assert rel_err(res.u - rotor_terms - joint_friction(robot.model, qd[:, 1]), reference) <= 1e-10
     assert rel_err(robot.rigid_joint_torque(qd[:, 0], qd[:, 1], qd[:, 2]), reference) <= 1e-12
     N, I = (np.array(x) for x in TRANSMISSIONS[name])
     reflected = drake_inverse_dynamics(raw, robot.joint_names, qd) - reference
@@ -92,14 +94,22 @@ def test_no_plant_carries_reflected_inertia(name, tmp_path):
 
 
 @pytest.mark.parametrize("name", ["iiwa14", "panda", "ur3e"])
-def test_elastic_model_drives_the_rotor_plant(name):
-    """Rotor-plant balance at random states (1e-10) and the forward simulation of the rotor
-    plant driven by the elastic torques (<= 1e-7 rad over 1 s; measured ~1e-13)."""
+def test_elastic_model_balances_the_rotor_plant(name):
+    """Rotor-plant balance at random states (1e-10), with the drives' friction and springs."""
     robot = models.load(name)
     qd = random_states(robot, robot.required_order, 4, seed=2)
     assert max(rotor_plant_errors(robot, qd, dynamics.inverse_dynamics(robot, qd))) <= 1e-10
-    error = simulate_tracking_error(robot, lambda qd: dynamics.inverse_dynamics(robot, qd), duration=1.0)
-    assert error <= 1e-7, error
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["iiwa14", "panda", "ur3e"])
+def test_elastic_model_drives_the_rotor_plant(name):
+    """The forward simulation of the rotor plant driven by the elastic torques (computed at each
+    time the integrator asks for: the motor friction's tanh turns within a grid step) follows
+    to <= 1e-9 rad over 1 s."""
+    robot = models.load(name)
+    error = simulate_tracking_error(robot, lambda qd: dynamics.inverse_dynamics(robot, qd), duration=1.0, exact=True)
+    assert error <= 1e-9, error
 
 
 def test_iiwa_damping_is_used_by_drake_and_the_elastic_model(tmp_path):

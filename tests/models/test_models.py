@@ -24,7 +24,8 @@ CHAINS = [name for name in BUNDLED if name != "torso2arms"]  # torso2arms is a t
 RANDOM = [(1, 0, True), (2, 1, True), (5, 2, True), (4, 3, False), (12, 4, True)]  # N, seed, general axes
 REQUIRED = ("name", "stiffness", "max_motor_torque", "max_motor_velocity")
 DRIVE = ("reduction", "rotor_inertia")  # required unless the description's transmission gives them
-OPTIONAL = DRIVE + ("rotor_axis", "max_joint_torque", "max_deflection", "damping")
+OPTIONAL = DRIVE + ("rotor_axis", "max_joint_torque", "max_deflection", "damping", "stiffness_cubic", "motor_friction",
+                    "joint_friction")
 STEP = {"lbr2": 2.0, "planar2": 1.0, "arm3": 1.0}  # [rad] filtered step on every joint of the arms
 # made for the paper's experiment (the real robots have their own tests, tests/test_real_robots.py)
 ROTOR_MASS = 0.05  # [kg] what a rotor model takes out of the carrier body
@@ -103,7 +104,8 @@ def test_yaml_schema(name):
                                   rf"(?:(?!</transmission>).)*</transmission>", text, flags=re.S)
                 assert block and tag in block.group(0), (joint["name"], key)
         for key in set(joint) - {"name", "rotor_axis"}:
-            assert _is_number(joint[key]) and joint[key] > 0, (joint["name"], key, joint[key])
+            values = joint[key].values() if key.endswith("_friction") else [joint[key]]
+            assert all(_is_number(x) and x > 0 for x in values), (joint["name"], key, joint[key])
         if "rotor_axis" in joint:
             assert len(joint["rotor_axis"]) == 3 and all(map(_is_number, joint["rotor_axis"]))
             assert np.linalg.norm(joint["rotor_axis"]) == pytest.approx(1.0, abs=1e-9)

@@ -242,3 +242,40 @@ def test_progress_only_when_asked(capsys):
     result = planner.plan(planar2, np.array([1.0, 1.0]), progress=True)
     lines = capsys.readouterr().err.splitlines()
     assert len(lines) == result.evaluations + 1 and "feasible" in lines[0]
+
+
+@pytest.mark.slow
+def test_motor_friction_slows_the_iiwa_plan_and_is_reported(tmp_path):
+    """iiwa14 with its YAML's motor friction (estimates, 10 % of the motor torque limit in
+    Coulomb friction) plans the fastest Ruckig move of 0.5 rad on every joint (bound by a motor
+    torque; its filtered steps are bound by motor velocity) slower than the same robot without it;
+    the report gives friction's share of each motor-torque peak, which is the friction law of
+    drives.py at the peak's motor velocity over the peak torque."""
+    from dynamics.drives import motor_friction
+
+    robot = models.load("iiwa14")
+    path = copy_model(tmp_path, "iiwa14")
+    data = yaml.safe_load(path.read_text())
+    for joint in data["joints"]:
+        del joint["motor_friction"]
+    path.write_text(yaml.safe_dump(data))
+    frictionless = dynamics.ElasticRobot.from_file(path)
+    goal = np.full(7, 0.5)
+    with_friction = planner.plan(robot, goal, method="ruckig")
+    without = planner.plan(frictionless, goal, method="ruckig")
+    assert with_friction.duration > without.duration * 1.01, (with_friction.duration, without.duration)
+    assert all(c.friction_share is None for c in without.report.checks)
+    for c in with_friction.report.checks:
+        if c.quantity != "motor_torque":
+            assert c.friction_share is None
+            continue
+        j = robot.joint_names.index(c.joint)
+        at = dynamics.inverse_dynamics(robot, with_friction.trajectory.derivatives(np.array([c.time]), 10))
+        assert at.tau[0, j] == pytest.approx(c.peak, rel=1e-12)
+        assert c.friction_share == pytest.approx(motor_friction(robot.model, at.theta_dot)[0, j] / c.peak, rel=1e-12)
+    assert "friction" in with_friction.report.table()
+    shares = [c.friction_share for c in with_friction.report.checks if c.quantity == "motor_torque"]
+    assert max(shares) > 0.05, shares
+    json_checks = with_friction.report.to_dict()["checks"]
+    assert any("friction_share" in c for c in json_checks) and not any(
+        "friction_share" in c for c in without.report.to_dict()["checks"])
