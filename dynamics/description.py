@@ -20,6 +20,11 @@ Everything a description says about the joints is used in one way, in every plan
   bodies merge into the parent link); every other kind (prismatic, planar, ball, universal,
   screw, a floating joint) is refused.  A root link the description leaves unattached is welded
   to the world; one it explicitly attaches with a ``floating`` joint is refused.
+- **Link physics**: every ``<inertial>`` must be physical -- a finite mass >= 0 and a rotational
+  inertia that is positive semidefinite and satisfies the triangle inequality -- or it is refused
+  naming the link and the value (Drake would warn and substitute values of its own, and a verdict
+  would be given for another robot than the one described). Drake parses strictly: any warning of
+  its parser is an error.
 - **Geometry** is never loaded: the plant has no SceneGraph, so visual and collision meshes,
   ``package://`` URIs included, are not resolved and cannot stop a model from loading.
 - **Payloads** (``payload.py``) are rigid bodies welded to a frame of the description.
@@ -40,6 +45,7 @@ from pydrake.multibody.tree import FrameIndex, RigidBodyFrame, RotationalInertia
 
 from .errors import InputError
 from .payload import Payload
+from .values import excerpt, inertia_problem, number
 
 __all__ = ["Description", "load_description", "frame_names", "SUPPORTED_JOINTS"]
 
@@ -104,6 +110,68 @@ def _check_text(description: Path, text: str) -> None:
                     f"or remove it (viscous <dynamics damping> is modelled)")
 
 
+_INERTIA_KEYS = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+
+
+def _inertials(text: str, urdf: bool):
+    """(link name, mass text, {ixx: text, ...}) of every link's ``<inertial>`` (URDF attributes,
+    SDF elements); None where the inertial does not give it."""
+    for m in re.finditer(r"<link\b([^>]*?)(?:/>|>(.*?)</link>)", text, flags=re.S):
+        name, body = _attribute(m.group(1), "name") or "?", m.group(2) or ""
+        inertial = re.search(r"<inertial\b[^>]*>(.*?)</inertial>", body, flags=re.S)
+        if inertial is None:
+            continue
+        inner = inertial.group(1)
+        if urdf:
+            mass = re.search(r"<mass\b[^>]*>", inner)
+            inertia = re.search(r"<inertia\b[^>]*>", inner)
+            yield (name, _attribute(mass.group(0), "value") if mass else None,
+                   {k: _attribute(inertia.group(0), k) for k in _INERTIA_KEYS} if inertia else None)
+        else:
+            mass = re.search(r"<mass>\s*([^<]*?)\s*</mass>", inner)
+            inertia = re.search(r"<inertia>(.*?)</inertia>", inner, flags=re.S)
+            values = None
+            if inertia:
+                values = {k: (v.group(1) if (v := re.search(rf"<{k}>\s*([^<]*?)\s*</{k}>", inertia.group(1)))
+                              else None) for k in _INERTIA_KEYS}
+            yield name, mass.group(1) if mass else None, values
+
+
+def _check_link_physics(description: Path, text: str) -> None:
+    """Every link's inertial is physical (mass finite >= 0; rotational inertia finite, positive
+    semidefinite, triangle inequality), else InputError naming the link and the value."""
+    for name, mass, inertia in _inertials(text, description.suffix.lower() == ".urdf"):
+        if mass is not None and (number(mass) is None or number(mass) < 0):
+            raise InputError(f"{description}: link '{name}' has mass {mass[:40]} kg; a link's mass must "
+                             f"be a finite number >= 0 (Drake would put a value of its own in its place)")
+        if inertia is None:
+            continue
+        given = {k: (0.0 if v is None and k in ("ixy", "ixz", "iyz") else number(v)) for k, v in inertia.items()}
+        bad = [k for k, v in given.items() if v is None]
+        if bad:
+            raise InputError(f"{description}: link '{name}': inertia {bad[0]} = {excerpt(inertia[bad[0]])} "
+                             f"must be a finite number [kg m^2]")
+        xx, xy, xz, yy, yz, zz = (given[k] for k in _INERTIA_KEYS)
+        J = np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+        problem = inertia_problem(J)
+        if problem is None and mass is not None and number(mass) == 0 and np.any(J != 0):
+            problem = "is not zero, but the link's mass is 0 (a massless link has no inertia)"
+        if problem:
+            listing = ", ".join(f"{k}={inertia[k][:24]}" for k in _INERTIA_KEYS if inertia[k] is not None)
+            raise InputError(f"{description}: link '{name}': its inertia ({listing}) {problem}; Drake "
+                             f"would put a value of its own in its place")
+
+
+def _drake_message(err: Exception) -> str:
+    """Drake's message in one line: its first line and, where that ends mid-sentence (a matrix
+    follows), the last one, at most 300 characters."""
+    lines = [line.strip() for line in str(err).splitlines() if line.strip()]
+    text = lines[0] if lines else type(err).__name__
+    if len(lines) > 1 and not text.endswith("."):
+        text += " ... " + lines[-1]
+    return text if len(text) <= 300 else text[:297] + "..."
+
+
 def _root_bodies(plant: MultibodyPlant, instances) -> list:
     children = {plant.get_joint(j).child_body().index() for j in plant.GetJointIndices()}
     return [plant.get_body(b) for inst in instances for b in plant.GetBodyIndices(inst)
@@ -143,11 +211,14 @@ def load_description(description: Path, gravity: np.ndarray, *, damping: dict[st
     except (OSError, UnicodeDecodeError) as err:
         raise InputError(f"robot description '{description}' cannot be read: {err}") from None
     _check_text(description, text)
+    _check_link_physics(description, text)
     plant = MultibodyPlant(time_step=0.0)  # no SceneGraph: geometry (and its URIs) is never loaded
+    parser = Parser(plant)
+    parser.SetStrictParsing()  # a warning (a value Drake would replace by its own) is an error
     try:
-        instances = Parser(plant).AddModels(str(description))
+        instances = parser.AddModels(str(description))
     except Exception as err:  # Drake raises RuntimeError with a long message
-        raise InputError(f"{description}: Drake cannot parse it: {str(err).splitlines()[0]}") from None
+        raise InputError(f"{description}: Drake cannot parse it: {_drake_message(err)}") from None
     out = Description(plant)
     for index in plant.GetJointIndices():
         joint = plant.get_joint(index)

@@ -14,7 +14,6 @@ from pathlib import Path
 from typing import Sequence
 
 import numpy as np
-import yaml
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import MultibodyForces_
 
@@ -23,7 +22,7 @@ from .errors import InputError
 from .model import ChainModel, extract_chain
 from .payload import Payload, make_payload
 from .structure import analyse
-from .values import number
+from .values import excerpt, number, read_yaml
 
 __all__ = ["ElasticRobot", "parse_description"]
 
@@ -35,47 +34,63 @@ _PAYLOAD_KEYS = ("mass", "com", "inertia", "frame")
 _TRANSMISSION = {"reduction": "drake:gear_ratio", "rotor_inertia": "drake:rotor_inertia"}
 
 
+#: the range [low, high] of every drive value in its SI unit (reduction [-], stiffness
+#: [Nm/rad], rotor_inertia [kg m^2], the limits [Nm, rad/s, rad], damping [Nm s/rad]): far beyond
+#: any drive on either side, and well inside double precision (a stiffness of 1e-300 Nm/rad gave
+#: motor torques of 1e300 % of their limit)
+DRIVE_RANGE = (1e-12, 1e12)
+#: the largest |gravity| [m/s^2] (100 g)
+MAX_GRAVITY = 1e3
+
+
 def _positive(where: str, key: str, value) -> float:
     x = number(value)
+    low, high = DRIVE_RANGE
     if x is None or x <= 0:
-        raise InputError(f"{where}: '{key}' must be a positive number, got {value!r}")
+        raise InputError(f"{where}: '{key}' must be a positive number, got {excerpt(value)}")
+    if not low <= x <= high:
+        raise InputError(f"{where}: '{key}' = {x:g} is outside [{low:g}, {high:g}] (in SI units), the "
+                         f"range of any real drive; is the unit wrong?")
     return x
 
 
 def _non_negative(where: str, key: str, value) -> float:
     x = number(value)
     if x is None or x < 0:
-        raise InputError(f"{where}: '{key}' must be a number >= 0, got {value!r}")
+        raise InputError(f"{where}: '{key}' must be a number >= 0, got {excerpt(value)}")
+    if x > DRIVE_RANGE[1]:
+        raise InputError(f"{where}: '{key}' = {x:g} is beyond {DRIVE_RANGE[1]:g} (in SI units), the "
+                         f"range of any real drive; is the unit wrong?")
     return x
 
 
 def _vector3(where: str, key: str, value) -> np.ndarray:
     xs = [number(x) for x in value] if isinstance(value, (list, tuple)) and len(value) == 3 else [None]
     if None in xs:
-        raise InputError(f"{where}: '{key}' must be a list of 3 finite numbers, got {value!r}")
+        raise InputError(f"{where}: '{key}' must be a list of 3 finite numbers, got {excerpt(value)}")
     return np.asarray(xs, dtype=float)
 
 
+def _gravity(where: str, value) -> np.ndarray:
+    g = _vector3(where, "gravity", value)
+    if math.hypot(*g) > MAX_GRAVITY:
+        raise InputError(f"{where}: 'gravity' {excerpt(value)} has magnitude {math.hypot(*g):.4g} "
+                         f"m/s^2, more than the {MAX_GRAVITY:g} (100 g) accepted; give it in m/s^2")
+    return g
+
+
 def _read_yaml(path: Path) -> dict:
-    if not path.is_file():  # a FIFO or a device could block or never end: not read
-        if path.exists():
-            raise InputError(f"robot file '{path}' is not a regular file; give a file on disk")
-        raise FileNotFoundError(f"robot file '{path}' not found")
-    try:
-        data = yaml.safe_load(path.read_text())
-    except (OSError, UnicodeDecodeError) as err:
-        raise OSError(f"robot file '{path}' cannot be read: {err}") from None
-    except yaml.YAMLError as err:
-        raise InputError(f"{path}: not valid YAML: {str(err).splitlines()[0]}") from None
+    data = read_yaml(path, "robot file")  # bounded: size, nesting, aliases
     if not isinstance(data, dict):
         raise InputError(f"{path}: expected a mapping with keys {', '.join(_TOP_LEVEL)}")
     unknown = set(data) - set(_TOP_LEVEL)
     if unknown:
-        raise InputError(f"{path}: unknown key(s) {sorted(unknown)}; expected {', '.join(_TOP_LEVEL)}")
+        raise InputError(f"{path}: unknown key(s) {excerpt(sorted(map(str, unknown)))}; expected "
+                         f"{', '.join(_TOP_LEVEL)}")
     if not isinstance(data.get("description"), str):
         raise InputError(f"{path}: 'description' must name the URDF or SDF file")
     if "name" in data and not (isinstance(data["name"], str) and data["name"].strip()):
-        raise InputError(f"{path}: 'name' must be a non-empty string, got {data['name']!r}")
+        raise InputError(f"{path}: 'name' must be a non-empty string, got {excerpt(data['name'])}")
     joints = data.get("joints")
     if not isinstance(joints, list) or not joints or not all(isinstance(j, dict) for j in joints):
         raise InputError(f"{path}: 'joints' must be a non-empty list of joint entries")
@@ -83,13 +98,13 @@ def _read_yaml(path: Path) -> dict:
 
 
 def _parse_joint(path: Path, index: int, entry: dict) -> dict:
-    where = f"{path}: joint {index + 1}" + (f" '{entry['name']}'" if "name" in entry else "")
+    where = f"{path}: joint {index + 1}" + (f" {excerpt(entry['name'])}" if "name" in entry else "")
     missing = [k for k in _REQUIRED if k not in entry]
     if missing:
         raise InputError(f"{where}: missing {', '.join(missing)}")
     unknown = set(entry) - set(_REQUIRED) - set(_OPTIONAL)
     if unknown:
-        raise InputError(f"{where}: unknown key(s) {sorted(unknown)}; expected "
+        raise InputError(f"{where}: unknown key(s) {excerpt(sorted(map(str, unknown)))}; expected "
                          f"{', '.join(_REQUIRED + _OPTIONAL)}")
     if not isinstance(entry["name"], str):
         raise InputError(f"{where}: 'name' must be a string")
@@ -109,10 +124,11 @@ def _parse_joint(path: Path, index: int, entry: dict) -> dict:
 def _parse_payload(path: Path, entry) -> Payload:
     where = f"{path}: payload"
     if not isinstance(entry, dict):
-        raise InputError(f"{where} must be a mapping with keys {', '.join(_PAYLOAD_KEYS)}, got {entry!r}")
+        raise InputError(f"{where} must be a mapping with keys {', '.join(_PAYLOAD_KEYS)}, got {excerpt(entry)}")
     unknown = set(entry) - set(_PAYLOAD_KEYS)
     if unknown:
-        raise InputError(f"{where}: unknown key(s) {sorted(unknown)}; expected {', '.join(_PAYLOAD_KEYS)}")
+        raise InputError(f"{where}: unknown key(s) {excerpt(sorted(map(str, unknown)))}; expected "
+                         f"{', '.join(_PAYLOAD_KEYS)}")
     if "mass" not in entry:
         raise InputError(f"{where}: missing mass")
     return make_payload(str(path), entry["mass"], entry.get("com", (0.0, 0.0, 0.0)), entry.get("inertia"),
@@ -135,7 +151,7 @@ def _resolve_drive(source: Path, description: Path, joint: dict, read: Descripti
                 raise InputError(f"{joint['where']}: missing {key} (the YAML does not give it and "
                                  f"{description.name} has no transmission {_TRANSMISSION[key]} for this joint)")
         elif math.isnan(given):
-            joint[key] = described
+            joint[key] = _positive(f"{joint['where']} ({_TRANSMISSION[key]} in {description.name})", key, described)
         elif not _agree(given, described):
             raise InputError(f"{joint['where']}: {key} {given:g} in {source.name} differs from "
                              f"{_TRANSMISSION[key]} {described:g} in {description.name}; give it in one place "
@@ -230,7 +246,7 @@ class ElasticRobot:
         """Load a robot from its drivetrain YAML (which names the URDF/SDF)."""
         path = Path(path)
         data = _read_yaml(path)
-        gravity = _vector3(str(path), "gravity", data.get("gravity", [0.0, 0.0, -9.81]))
+        gravity = _gravity(str(path), data.get("gravity", [0.0, 0.0, -9.81]))
         joints = [_parse_joint(path, i, e) for i, e in enumerate(data["joints"])]
         payloads = (_parse_payload(path, data["payload"]),) if "payload" in data else ()
         return cls(path, (path.parent / data["description"]).resolve(), gravity, joints,
@@ -269,8 +285,9 @@ class ElasticRobot:
                         for b in plant.GetBodiesWeldedTo(plant.GetJointByName(n).parent_body())}
             tips = [b.name() for b in bodies if b.index() not in carriers]
             if len(tips) != 1:
-                raise InputError(f"{self.source}: the robot has {len(tips)} tip links ({', '.join(tips)}); "
-                                 f"name the payload's frame")
+                raise InputError(f"{self.source}: the robot has {len(tips)} tip links ({', '.join(tips)}): "
+                                 f"name the frame that carries the payload (its 'frame' in the YAML, "
+                                 f"frame= in Python, --payload-frame on the command line)")
             return dataclasses.replace(payload, frame=tips[0])
         frames = frame_names(plant)
         if payload.frame not in frames:

@@ -1,10 +1,43 @@
-"""Reading numbers from robot files and arguments (shared by ``robot.py`` and ``payload.py``)."""
+"""Reading robot files and the values in them (shared by ``robot.py``, ``payload.py``,
+``description.py`` and the planner's drive catalogue): YAML within bounds, numbers, physical
+rotational inertias, and short quotes of values for messages.
+
+A YAML file is read within bounds before anything is built from it: at most
+``MAX_YAML_BYTES``, nested at most ``MAX_YAML_DEPTH`` levels (PyYAML composes recursively: 20,000
+levels were a RecursionError), and at most ``MAX_YAML_NODES`` values once its aliases are
+expanded (an alias is a reference, but every consumer of the data -- a loop, a message --
+expands it: nine aliases per level make a 1.3 KB file 4.3 MB of text in a repr). Messages quote
+values through :func:`excerpt`, which never expands more than a few items.
+"""
 
 from __future__ import annotations
 
 import math
+import os
+import reprlib
+from pathlib import Path
+from typing import Any
 
-__all__ = ["number"]
+import numpy as np
+import yaml
+
+from .errors import InputError
+
+__all__ = ["MAX_YAML_BYTES", "MAX_YAML_DEPTH", "MAX_YAML_NODES", "excerpt", "inertia_problem", "number",
+           "read_yaml"]
+
+#: the largest YAML file read [bytes] (a robot of 1,000 joints is about 200 KB)
+MAX_YAML_BYTES = 4 * 1024**2
+#: the deepest nesting of mappings and lists (a robot file needs 4)
+MAX_YAML_DEPTH = 64
+#: the most values (scalars, lists, mappings) a YAML document may hold with its aliases expanded
+MAX_YAML_NODES = 200_000
+#: the longest quote of a value in a message [characters]
+EXCERPT = 80
+
+_REPR = reprlib.Repr()
+_REPR.maxlevel, _REPR.maxlist, _REPR.maxtuple, _REPR.maxdict = 2, 4, 4, 4
+_REPR.maxstring, _REPR.maxother, _REPR.maxlong = 40, 40, 40
 
 
 def number(value) -> float | None:
@@ -13,6 +46,122 @@ def number(value) -> float | None:
         return None
     try:
         x = float(value)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         return None
     return x if math.isfinite(x) else None
+
+
+def excerpt(value: Any, limit: int = EXCERPT) -> str:
+    """A short repr of ``value`` for a message: at most a few items of each list or mapping,
+    two levels deep, ``limit`` characters (the rest as '...'), without building the full repr."""
+    text = _REPR.repr(value)
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
+def inertia_problem(J: np.ndarray) -> str | None:
+    """Why a rotational inertia J (3, 3) [kg m^2] is not physical, as a phrase ("must be positive
+    semidefinite (...)"), or None: J must be finite, symmetric, positive semidefinite, and its
+    principal moments must satisfy the triangle inequality (the two smaller add up to at least
+    the largest), each to 1e-9 of the largest entry."""
+    J = np.asarray(J, dtype=float)
+    if not np.all(np.isfinite(J)):
+        return "must be finite"
+    scale = max(float(np.max(np.abs(J))), 1e-300)
+    if np.max(np.abs(J - J.T)) > 1e-9 * scale:
+        return f"must be symmetric, got {excerpt(J.tolist())}"
+    moments = np.linalg.eigvalsh((J + J.T) / 2)
+    listing = ", ".join(f"{m:.6g}" for m in moments)
+    tol = 1e-9 * scale
+    if moments[0] < -tol:
+        return f"must be positive semidefinite: its principal moments {listing} kg m^2 include a negative one"
+    if moments[0] + moments[1] < moments[2] - tol:
+        return (f"violates the triangle inequality (principal moments {listing} kg m^2: the two "
+                f"smaller must add up to at least the largest)")
+    return None
+
+
+class _BoundedLoader(yaml.SafeLoader):
+    """PyYAML's safe loader, composing at most MAX_YAML_DEPTH levels deep."""
+
+    def __init__(self, stream: str, where: str) -> None:
+        super().__init__(stream)
+        self.where, self.depth = where, 0
+
+    def compose_node(self, parent, index):  # noqa: ANN001 -- PyYAML's signature
+        self.depth += 1
+        if self.depth > MAX_YAML_DEPTH:
+            mark = self.peek_event().start_mark
+            raise InputError(f"{self.where}: nested more than {MAX_YAML_DEPTH} levels deep (line "
+                             f"{mark.line + 1}); a robot file needs a few")
+        try:
+            return super().compose_node(parent, index)
+        finally:
+            self.depth -= 1
+
+
+def _expanded(root: yaml.Node, where: str) -> None:
+    """Refuse a document whose aliases expand it beyond MAX_YAML_NODES values (or without end:
+    an alias inside its own anchor). Counted per node once (memoised), so the count itself
+    stays small."""
+    sizes: dict[int, int] = {}
+    open_nodes: set[int] = set()
+
+    def size(node: yaml.Node) -> int:
+        key = id(node)
+        if key in sizes:
+            return sizes[key]
+        if key in open_nodes:
+            raise InputError(f"{where}: an alias refers to a value that contains it (line "
+                             f"{node.start_mark.line + 1}): the data would never end")
+        open_nodes.add(key)
+        children = (node.value if isinstance(node, yaml.SequenceNode) else
+                    [n for pair in node.value for n in pair] if isinstance(node, yaml.MappingNode) else [])
+        total = 1
+        for child in children:
+            total += size(child)
+            if total > MAX_YAML_NODES:
+                raise InputError(f"{where}: its aliases expand it to more than {MAX_YAML_NODES:,} "
+                                 f"values (line {node.start_mark.line + 1}); a robot file has a few "
+                                 f"hundred")
+        open_nodes.discard(key)
+        sizes[key] = total
+        return total
+
+    size(root)
+
+
+def read_yaml(path: str | os.PathLike, what: str) -> Any:
+    """The data of the YAML file ``path`` (``what`` names it: "robot file", "catalogue file"),
+    read within the bounds of the module docstring. A missing file is FileNotFoundError; a file
+    that is not a regular one (a FIFO, a device: it could block or never end), too large, not
+    UTF-8 text, not YAML or beyond the bounds is an InputError naming it."""
+    path = Path(path)
+    if not path.is_file():
+        if path.exists():
+            raise InputError(f"{what} '{path}' is not a regular file; give a file on disk")
+        raise FileNotFoundError(f"{what} '{path}' not found")
+    size = path.stat().st_size
+    if size > MAX_YAML_BYTES:
+        raise InputError(f"{what} '{path}' has {size:,} bytes, more than the {MAX_YAML_BYTES:,} a "
+                         f"YAML file may have")
+    try:
+        with path.open("rb") as stream:  # read at most the budget, whatever the size said
+            raw = stream.read(MAX_YAML_BYTES + 1)
+        text = raw.decode("utf-8-sig")
+    except OSError as err:
+        raise OSError(f"{what} '{path}' cannot be read: {err.strerror or err}") from None
+    except UnicodeDecodeError:
+        raise InputError(f"{what} '{path}' is not UTF-8 text") from None
+    if len(raw) > MAX_YAML_BYTES:
+        raise InputError(f"{what} '{path}' has more than the {MAX_YAML_BYTES:,} bytes a YAML file may have")
+    loader = _BoundedLoader(text, str(path))
+    try:
+        root = loader.get_single_node()
+        if root is None:
+            return None
+        _expanded(root, str(path))
+        return loader.construct_document(root)
+    except yaml.YAMLError as err:
+        raise InputError(f"{path}: not valid YAML: {str(err).splitlines()[0][:200]}") from None
+    finally:
+        loader.dispose()

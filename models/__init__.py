@@ -10,8 +10,6 @@ import os
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from dynamics.errors import InputError
-
 from .random_arm import random_arm
 from .random_tree import random_tree
 
@@ -41,8 +39,9 @@ def path(name: str) -> Path:
 
 def locate(robot: str | os.PathLike) -> Path:
     """The robot YAML file that ``robot`` names: a bundled model's name, or a path to a robot
-    YAML file (ending in .yaml or .yml, or existing; returned as given). ``InputError`` for
-    neither (the message lists the bundled models)."""
+    YAML file (ending in .yaml or .yml, or existing; returned as given). For neither,
+    ``dynamics.errors.UnknownNameError`` (an InputError) listing the bundled models, with the
+    closest one suggested ("did you mean 'iiwa14'?")."""
     text = os.fspath(robot)
     bundled = names()
     if text in bundled:
@@ -50,8 +49,10 @@ def locate(robot: str | os.PathLike) -> Path:
     candidate = Path(text)
     if candidate.suffix.lower() in (".yaml", ".yml") or candidate.exists():
         return candidate
-    raise InputError(f"unknown robot '{text}': neither a bundled model ({', '.join(bundled)}) "
-                     f"nor a YAML file")
+    from dynamics.errors import unknown_name  # imports nothing heavy
+
+    raise unknown_name("robot", text, bundled, "neither a robot YAML file (.yaml, .yml) nor a bundled "
+                       "robot:")
 
 
 def load(name: str) -> ElasticRobot:

@@ -96,9 +96,11 @@ def one_line(err: BaseException) -> str:
 
 def input_message(err: BaseException, what: str) -> str:
     """The message of bad input ``err`` met while reading ``what`` (the robot, a file, a
-    request): a missing key is named as missing in ``what``."""
+    request): a missing key is named as missing in ``what`` (an unknown name, also a KeyError,
+    says so itself)."""
     message = one_line(err)
-    return f"missing {message} in {what}" if isinstance(err, KeyError) else message
+    return f"missing {message} in {what}" if isinstance(err, KeyError) and not isinstance(err, InputError) \
+        else message
 
 
 class Terminated(BaseException):

@@ -29,7 +29,7 @@ from dynamics.errors import InputError, UnknownNameError, unknown_name
 if TYPE_CHECKING:
     from dynamics.robot import ElasticRobot
 
-__all__ = ["InputError", "MAX_DERIVATIVE", "MAX_INPUT_BYTES", "MAX_LOG_SAMPLES", "MAX_POSITION", "MAX_SAMPLES",
+__all__ = ["InputError", "MAX_DERIVATIVE", "MAX_INPUT_BYTES", "MAX_LOG_SAMPLES", "MAX_NPZ_MEMBERS", "MAX_POSITION", "MAX_SAMPLES",
            "MAX_SAMPLE_STEP", "MAX_TIME", "POSITION_ROUNDING", "TIME_PRECISION",
            "UnknownNameError", "integer", "is_number", "joint_positions", "joint_vector",
            "margin_fraction", "max_rate", "non_negative_time", "number", "parse_number",
@@ -45,6 +45,8 @@ MAX_LOG_SAMPLES = 2 * MAX_SAMPLES
 #: the array sizes its headers declare): 2 GiB, 268 M float64 values, e.g. 3.6 M samples of
 #: 12 joints with q and 5 derivatives. The CSV reader needs about 6 times the file's size.
 MAX_INPUT_BYTES = 2 * 1024**3
+#: the most members an NPZ archive may have (an export has nine)
+MAX_NPZ_MEMBERS = 10_000
 #: the largest |joint position| [rad] accepted anywhere (about 16,000 turns): beyond it a value
 #: is a unit error (degrees, encoder counts) or corrupt, and double precision leaves less than
 #: 1e-11 rad for the motion
@@ -310,35 +312,43 @@ def _array_bytes(shape: tuple[int, ...], dtype: np.dtype) -> int:
 
 def require_array_budget(path: str | os.PathLike) -> None:
     """Read the headers of an NPZ archive's (or an NPY file's) arrays, without loading them:
-    arrays of Python objects are refused, and so are declared sizes whose sum exceeds
-    MAX_INPUT_BYTES (a huge header, a compressed bomb), naming the array and its size."""
+    every member must be an NPY array (numpy reads any member that starts like one as an
+    array, whatever its name, and hands out the others as raw bytes); arrays of Python objects
+    are refused, and so are declared sizes whose sum exceeds MAX_INPUT_BYTES (a huge header, a
+    compressed bomb), naming the array and its size."""
     total, members = 0, []
     try:
         if zipfile.is_zipfile(path):
             with zipfile.ZipFile(path) as archive:
-                for info in archive.infolist():
+                infos = archive.infolist()
+                if len(infos) > MAX_NPZ_MEMBERS:
+                    raise InputError(f"{path}: an NPZ archive of {len(infos):,} members, more than the "
+                                     f"{MAX_NPZ_MEMBERS:,} an input file may have")
+                for info in infos:
                     key = info.filename[:-4] if info.filename.endswith(".npy") else info.filename
-                    if not info.filename.endswith(".npy"):  # np.load would read it as bytes
-                        members.append((key, None, None, info.file_size))
-                        continue
                     with archive.open(info) as stream:
-                        shape, dtype = _declared(stream, f"{path}: array '{key}'")
+                        if stream.read(len(np.lib.format.MAGIC_PREFIX)) != np.lib.format.MAGIC_PREFIX:
+                            raise InputError(f"{path}: member '{key[:80]}' is not an NPY array (raw bytes); "
+                                             f"an NPZ input holds arrays only (np.savez)")
+                    with archive.open(info) as stream:
+                        shape, dtype = _declared(stream, f"{path}: array '{key[:80]}'")
                     members.append((key, shape, dtype, _array_bytes(shape, dtype)))
         else:
             with open(path, "rb") as stream:
                 shape, dtype = _declared(stream, str(path))
             members.append(("the array", shape, dtype, _array_bytes(shape, dtype)))
-    except (OSError, zipfile.BadZipFile, zipfile.LargeZipFile, EOFError, ValueError) as err:
+    except (OSError, zipfile.BadZipFile, zipfile.LargeZipFile, EOFError, ValueError, NotImplementedError) as err:
+        if isinstance(err, InputError):
+            raise
         raise InputError(f"{path}: not a readable NPZ/NPY file ({err})") from None
     for key, shape, dtype, size in members:
-        if dtype is not None and dtype.hasobject:
-            raise InputError(f"{path}: array '{key}' holds Python objects; arrays must be numbers "
+        if dtype.hasobject:
+            raise InputError(f"{path}: array '{key[:80]}' holds Python objects; arrays must be numbers "
                              f"(joint_names: strings)")
         total += size
         if total > MAX_INPUT_BYTES:
-            declared = f"shape {shape} of {dtype}, " if shape is not None else ""
-            raise InputError(f"{path}: array '{key}' declares {declared}{_size(size)}; the arrays "
-                             f"of an input file may hold at most {_size(MAX_INPUT_BYTES)} "
+            raise InputError(f"{path}: array '{key[:80]}' declares shape {shape} of {dtype}, {_size(size)}; "
+                             f"the arrays of an input file may hold at most {_size(MAX_INPUT_BYTES)} "
                              f"(MAX_INPUT_BYTES): not loaded")
 
 

@@ -24,7 +24,7 @@ from ._commandline import one_line
 from ._validate import (MAX_SAMPLES, joint_positions, max_rate, parse_vector, range_violation,
                         require_sample_budget)
 from .batch.commands import add_batch_parser, add_size_parser
-from .io.outputs import Outputs, check_outputs, file_inputs, refuse_inputs
+from .io.outputs import Output, Outputs, file_inputs
 
 
 def _require_in_range(robot: ElasticRobot, option: str, q: np.ndarray) -> None:
@@ -164,9 +164,12 @@ def _common(parser: argparse.ArgumentParser) -> None:
             "limits, margins and violations", "--plot motion.png", metavar="OUT.png")
     _option(parser, "--html", "write one self-contained page that plays the motion in 3D beside its "
             "limit plots (offline)", "--html motion.html", metavar="OUT.html")
-    _option(parser, "--payload", "a payload of MASS kg at the tip link, centre of mass CX,CY,CZ [m] "
-            "in its frame (default 0,0,0)", "--payload 4 or --payload 2,0,0,0.08", type=_payload,
-            metavar="MASS[,CX,CY,CZ]")
+    _option(parser, "--payload", "a payload of MASS kg at the tip link (or --payload-frame), centre of "
+            "mass CX,CY,CZ [m] in its frame (default 0,0,0)", "--payload 4 or --payload 2,0,0,0.08",
+            type=_payload, metavar="MASS[,CX,CY,CZ]")
+    _option(parser, "--payload-frame", "the link or <frame> of the description that carries the "
+            "--payload (default: the tip link; a robot with several tips needs it)",
+            "--payload-frame l_forearm", default=None, metavar="FRAME")
 
 
 def _smoothing_options(parser: argparse.ArgumentParser) -> None:
@@ -435,23 +438,22 @@ def _write(staged: Outputs, what: str, path: str, writer: Callable[[Path], Any])
 def run(args: argparse.Namespace) -> int:
     """Carry out parsed arguments; returns the exit status (raises InputError on bad input).
 
-    The outputs are one transaction: validated before any work (check_outputs), each written
-    to a staged file beside its target, all renamed into place only once every one is
-    complete; a run that fails leaves no output and every existing file as it was."""
+    The outputs are one transaction (``planner.io.outputs.Outputs``): validated before any
+    work, each written to a staged file beside its target, all renamed into place only once
+    every one is complete; a run that fails leaves no output and every existing file as it was."""
     if getattr(args, "handler", None) is not None:  # batch, size: planner.batch.commands
         return args.handler(args)
-    outputs = (("--export", args.export, (".csv", ".npz")), ("--plot", args.plot, (".png",)),
-               ("--html", args.html, (".html", ".htm")))
     with _input("the output paths"):  # all of them, before any work
-        check_outputs(outputs, _inputs(args))
+        staged = Outputs([Output("--export", args.export, (".csv", ".npz")), Output("--plot", args.plot, (".png",)),
+                          Output("--html", args.html, (".html", ".htm"))], _inputs(args))
     lib = _library()
     with _input(f"robot {args.robot}"):
         robot = load_robot(args.robot, lib)
         if args.payload:
-            robot = robot.with_payload(args.payload[0], com=args.payload[1])
-    for option, name, _ in outputs:
-        if name:
-            refuse_inputs(name, file_inputs(robot), option)
+            robot = robot.with_payload(args.payload[0], com=args.payload[1], frame=args.payload_frame)
+        elif args.payload_frame is not None:
+            raise InputError("--payload-frame needs --payload")
+    staged.refuse(file_inputs(robot))
     try:
         trajectory, report, extra = (_check if args.command == "check" else _plan)(args, robot, lib)
     except InfeasibleError as err:
@@ -459,7 +461,7 @@ def run(args: argparse.Namespace) -> int:
     except SearchError as err:  # the tolerance cannot be reached
         raise InputError(one_line(err)) from err
     written = []
-    with Outputs() as staged:
+    with staged:
         if args.export:  # reuses the report's arrays where it can
             _write(staged, "--export", args.export, lambda path: lib.export_feedforward(
                 path, robot, trajectory, rate=args.rate, tail=report.tail, report=report))

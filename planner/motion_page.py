@@ -13,6 +13,8 @@ from __future__ import annotations
 import html
 import json
 import logging
+import os
+import re
 import tempfile
 import urllib.parse
 import xml.etree.ElementTree as ET
@@ -317,30 +319,110 @@ def _tinted_links(plant, scene_graph, joint_names: list[str]) -> list[dict]:
 # descriptions whose meshes do not all resolve
 
 
-def _drawable_copy(description: Path, scratch: Path) -> tuple[Path, list[str]]:
-    """A copy of the URDF/SDF in ``scratch`` that Drake can parse with geometry: collision
-    geometry dropped (not drawn), visuals whose files do not resolve dropped (with a note),
-    every other file reference made absolute. Returns its path and the notes."""
-    packages = PackageMap()  # what the parser knows: package://drake/...
-    packages.Remove("drake_models")
+class _Files:
+    """Where the files of a description may come from: its own folder tree and the roots of
+    the packages its ``package://`` URIs name (resolved symbolic links and ``..`` included).
+    Nothing outside them is read: every file a visual names, and every file a mesh names in
+    turn (a glTF's buffers and images, an OBJ's material libraries and their textures), would
+    be inlined into the page."""
 
-    def resolve(uri: str) -> Path | None:
+    def __init__(self, description: Path, text: str, roots: tuple[Path, ...] = ()):
+        self.packages = PackageMap()  # what the parser knows: package://drake/...
+        self.packages.Remove("drake_models")  # fetched from the network on demand
+        self.roots = list(roots) or [Path(os.path.realpath(description.parent))]
+        for name in sorted(set(re.findall(r"package://([^/\s\"'<>]+)/", text))):
+            if self.packages.Contains(name):
+                self.roots.append(Path(os.path.realpath(self.packages.GetPath(name))))
+        self.base = description.parent
+
+    def inside(self, path: Path) -> bool:
+        real = Path(os.path.realpath(path))
+        return any(real == root or root in real.parents for root in self.roots)
+
+    def resolve(self, uri: str) -> tuple[Path | None, str]:
+        """(the file, "") or (None, why not: the phrase of a note)."""
         uri = uri.strip()
         if "://" in uri:
             try:
-                found = packages.ResolveUrl(uri)
+                found = self.packages.ResolveUrl(uri)
             except RuntimeError:
-                return None
-            return Path(found) if found and Path(found).is_file() else None
-        found = description.parent / uri
-        return found.resolve() if found.is_file() else None
+                return None, "not found,"
+            found = Path(found) if found else None
+        else:
+            found = self.base / uri
+        if found is None or not found.is_file():
+            return None, "not found,"
+        if not self.inside(found):
+            return None, f"is outside the model's folders ({', '.join(map(str, self.roots))}): not read,"
+        return Path(os.path.realpath(found)), ""
 
+    def mesh_problem(self, mesh: Path) -> str | None:
+        """Why a mesh cannot be drawn (the phrase of a note): a file it names (relative to the
+        mesh) is missing or outside the model's folders, or a glTF is not readable; None for a
+        complete mesh."""
+        try:
+            parts = _mesh_parts(mesh)
+        except (OSError, ValueError, AttributeError, TypeError, UnicodeDecodeError):
+            return "is not a readable glTF file (JSON with buffers and images);"
+        for uri, where, required in parts:
+            if uri.startswith("data:"):
+                continue
+            found = where / urllib.parse.unquote(uri)
+            if "://" in uri or (found.exists() and not self.inside(found)):
+                return f"names '{uri[:200]}', which is outside the model's folders (not read);"
+            if required and not found.is_file():
+                return f"names '{uri[:200]}', which is not found;"
+        return None
+
+
+def _mesh_parts(mesh: Path) -> list[tuple[str, Path, bool]]:
+    """The files a mesh names: (URI, the folder it is relative to, whether the mesh is not
+    drawn without it). glTF (.gltf, .glb): its buffers and images; OBJ: its material libraries
+    and the textures they name (Drake draws an OBJ without a missing library)."""
+    suffix = mesh.suffix.lower()
+    if suffix in (".gltf", ".glb"):
+        if suffix == ".glb":  # binary glTF: a 12-byte header, then the JSON chunk
+            with mesh.open("rb") as stream:
+                head = stream.read(20)
+                if len(head) < 20 or head[:4] != b"glTF":
+                    raise ValueError("not a binary glTF")
+                document = json.loads(stream.read(int.from_bytes(head[12:16], "little")))
+        else:
+            document = json.loads(mesh.read_text(encoding="utf-8"))
+        return [(item["uri"], mesh.parent, True) for key in ("buffers", "images")
+                for item in document.get(key, []) if isinstance(item.get("uri"), str)]
+    if suffix != ".obj":
+        return []
+    parts = []
+    for line in mesh.read_text(encoding="utf-8", errors="replace").splitlines():
+        if line.startswith("mtllib"):
+            for name in line.split()[1:]:
+                parts.append((name, mesh.parent, False))
+                library = mesh.parent / urllib.parse.unquote(name)
+                if library.is_file() and library.stat().st_size < 16 * 1024**2:
+                    parts += [(words[-1], library.parent, False)
+                              for words in (t.split() for t in library.read_text(
+                                  encoding="utf-8", errors="replace").splitlines())
+                              if len(words) > 1 and (words[0].startswith("map_") or words[0] in _MAPS)]
+    return parts
+
+
+_MAPS = ("bump", "disp", "decal", "refl", "norm")  # an MTL file's texture statements (with map_*)
+
+
+def _drawable_copy(description: Path, scratch: Path, roots: tuple[Path, ...] = ()) -> tuple[Path, list[str]]:
+    """A copy of the URDF/SDF in ``scratch`` that Drake can parse with geometry: collision
+    geometry dropped (not drawn), visuals whose files do not resolve inside the model's folders
+    (:class:`_Files`; ``roots``: those of the model that includes this one) dropped (with a
+    note), every other file reference made absolute, included models copied so too. Returns
+    its path and the notes."""
     try:
         for prefix, namespace in (n for _, n in ET.iterparse(description, events=["start-ns"])):
             ET.register_namespace(prefix, namespace)
         tree = ET.parse(description)
     except ET.ParseError as err:
         raise ValueError(f"{description}: not valid XML: {err}") from None
+    files = _Files(description, description.read_text(encoding="utf-8", errors="replace"), roots)
     parents = {child: parent for parent in tree.iter() for child in parent}
     notes = []
     for element in list(tree.iter()):
@@ -349,9 +431,9 @@ def _drawable_copy(description: Path, scratch: Path) -> tuple[Path, list[str]]:
     for visual in [e for e in tree.iter() if e.tag == "visual"]:
         link = parents[visual].get("name", "?")
         for texture in [e for e in visual.iter() if e.tag == "texture" and "filename" in e.attrib]:
-            found = resolve(texture.get("filename"))  # URDF: a missing texture is left out
+            found, why = files.resolve(texture.get("filename"))  # URDF: a missing texture is left out
             if found is None:
-                notes.append(f"link '{link}': texture '{texture.get('filename')}' not found, not drawn")
+                notes.append(f"link '{link}': texture '{texture.get('filename')}' {why.rstrip(',')}; not drawn")
                 material = parents[texture]
                 material.remove(texture)
                 if not len(material):  # a material without colour or texture is refused
@@ -362,8 +444,8 @@ def _drawable_copy(description: Path, scratch: Path) -> tuple[Path, list[str]]:
         meshes += [(uri, None) for mesh in visual.iter("mesh") for uri in mesh.iter("uri")]  # SDF
         for element, attribute in meshes:
             uri = (element.get(attribute) if attribute else element.text or "").strip()
-            found = resolve(uri)
-            problem = "not found," if found is None else _gltf_problem(found)
+            found, why = files.resolve(uri)
+            problem = why if found is None else files.mesh_problem(found)
             if problem:  # a missing mesh or part of one: the whole visual is left out
                 notes.append(f"link '{link}': mesh '{uri}' {problem} that visual is not drawn")
                 parents[visual].remove(visual)
@@ -372,30 +454,18 @@ def _drawable_copy(description: Path, scratch: Path) -> tuple[Path, list[str]]:
                 element.set(attribute, str(found))
             else:
                 element.text = str(found)
-    for include in [e for e in tree.iter() if e.tag == "include"]:  # SDF: nested models
+    for k, include in enumerate(e for e in tree.iter() if e.tag == "include"):  # SDF: nested models
         for uri in include.iter("uri"):
-            found = resolve(uri.text or "")
-            if found is not None:
-                uri.text = str(found)
+            found, why = files.resolve(uri.text or "")
+            if found is None:  # its links carry joints: the page cannot leave it out
+                raise InputError(f"{description}: included model '{(uri.text or '').strip()}' {why.rstrip(',')}; "
+                                 f"the motion page draws models from the description's own folders only")
+            (scratch / f"include_{k}").mkdir()
+            copy, more = _drawable_copy(found, scratch / f"include_{k}", tuple(files.roots))
+            uri.text, notes = str(copy), notes + more
     copy = scratch / description.name
     tree.write(copy, encoding="utf-8", xml_declaration=True)
     return copy, notes
-
-
-def _gltf_problem(mesh: Path) -> str | None:
-    """Why a glTF mesh cannot be drawn (the phrase of a note): not readable as glTF, or a file
-    it names (its ``buffers`` and ``images``, relative to the mesh) does not exist; None for
-    a complete glTF and for other formats."""
-    if mesh.suffix.lower() != ".gltf":
-        return None
-    try:
-        document = json.loads(mesh.read_text(encoding="utf-8"))
-        parts = [item.get("uri") for key in ("buffers", "images") for item in document.get(key, [])]
-    except (OSError, ValueError, AttributeError, TypeError):  # not JSON, or not a glTF's layout
-        return "is not a readable glTF file (JSON with buffers and images);"
-    missing = [uri for uri in parts if isinstance(uri, str) and not uri.startswith("data:")
-               and not (mesh.parent / urllib.parse.unquote(uri)).is_file()]
-    return f"names '{missing[0]}', which is not found;" if missing else None
 
 
 @contextmanager

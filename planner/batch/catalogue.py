@@ -25,11 +25,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import yaml
-
+from dynamics.values import excerpt, read_yaml
 from dynamics.values import number as yaml_number
 
-from .._commandline import one_line
 from .._validate import InputError
 
 __all__ = ["OBJECTIVES", "Candidate", "Catalogue"]
@@ -67,15 +65,15 @@ class Candidate:
     def parse(cls, where: str, entry: Any) -> "Candidate":
         if not isinstance(entry, dict):
             raise InputError(f"{where}: a candidate must be a mapping with keys {', '.join(_CANDIDATE_KEYS)}")
-        unknown = sorted(set(entry) - set(_CANDIDATE_KEYS))
+        unknown = sorted(map(str, set(entry) - set(_CANDIDATE_KEYS)))
         if unknown:
-            raise InputError(f"{where}: unknown key(s) {unknown}; expected {', '.join(_CANDIDATE_KEYS)}")
+            raise InputError(f"{where}: unknown key(s) {excerpt(unknown)}; expected {', '.join(_CANDIDATE_KEYS)}")
         missing = [k for k in ("name",) + _DRIVE_KEYS if k not in entry]
         if missing:
             raise InputError(f"{where}: missing {', '.join(missing)}")
         if not isinstance(entry["name"], str) or not entry["name"].strip():
             raise InputError(f"{where}: 'name' must be a non-empty string")
-        where = f"{where} '{entry['name']}'"
+        where = f"{where} {excerpt(entry['name'])}"
         values: dict[str, Any] = {"name": entry["name"], "source": str(entry.get("source", ""))}
         for key in _DRIVE_KEYS + _OPTIONAL_LIMITS + ("mass", "cost"):
             if key in entry:
@@ -88,7 +86,7 @@ def _positive(where: str, key: str, value: Any, allow_zero: bool = False) -> flo
     x = yaml_number(value)
     if x is None or x < 0 or (x == 0 and not allow_zero):
         raise InputError(f"{where}: '{key}' must be a {'non-negative' if allow_zero else 'positive'} "
-                         f"number, got {value!r}")
+                         f"number, got {excerpt(value)}")
     return x
 
 
@@ -102,14 +100,10 @@ class Catalogue:
     @classmethod
     def from_file(cls, path: str | Path) -> "Catalogue":
         path = Path(path)
-        if not path.is_file():
-            raise InputError(f"catalogue file '{path}' not found")
         try:
-            data = yaml.safe_load(path.read_text(encoding="utf-8"))
-        except (OSError, UnicodeDecodeError) as err:
-            raise InputError(f"catalogue file '{path}' cannot be read: {err}") from None
-        except yaml.YAMLError as err:
-            raise InputError(f"{path}: not valid YAML: {one_line(err)}") from None
+            data = read_yaml(path, "catalogue file")  # bounded: size, nesting, aliases
+        except OSError as err:
+            raise InputError(str(err)) from None
         return cls.from_data(data, str(path))
 
     @classmethod
@@ -117,9 +111,9 @@ class Catalogue:
         if not isinstance(data, dict) or not isinstance(data.get("joints"), dict) or not data["joints"]:
             raise InputError(f"{path}: expected a mapping with 'joints' (joint name -> list of candidates) "
                              f"and optionally 'drives' (shared candidates)")
-        unknown = sorted(set(data) - set(_TOP_LEVEL))
+        unknown = sorted(map(str, set(data) - set(_TOP_LEVEL)))
         if unknown:
-            raise InputError(f"{path}: unknown key(s) {unknown}; expected {', '.join(_TOP_LEVEL)}")
+            raise InputError(f"{path}: unknown key(s) {excerpt(unknown)}; expected {', '.join(_TOP_LEVEL)}")
         shared: dict[str, Candidate] = {}
         drives = data.get("drives") or []
         if not isinstance(drives, list):
@@ -131,14 +125,14 @@ class Catalogue:
             shared[c.name] = c
         joints: dict[str, tuple[Candidate, ...]] = {}
         for joint, entries in data["joints"].items():
-            where = f"{path}: joint {joint}"
+            where = f"{path}: joint {excerpt(joint) if not isinstance(joint, str) else joint[:80]}"
             if not isinstance(entries, list) or not entries:
                 raise InputError(f"{where}: expected a non-empty list of drive names or candidates")
             cands = []
             for i, entry in enumerate(entries):
                 if isinstance(entry, str):
                     if entry not in shared:
-                        raise InputError(f"{where}: '{entry}' is not in 'drives'"
+                        raise InputError(f"{where}: {excerpt(entry)} is not in 'drives'"
                                          + (f" (drives: {', '.join(shared)})" if shared else " (there is no 'drives' list)"))
                     cands.append(shared[entry])
                 else:

@@ -136,51 +136,71 @@ def _engine() -> SimpleNamespace:
     """What the commands run on: the one place where they load the robot spec (models, the
     dynamics), the check, the executors (Dask on first use), the output and the sizing, so
     that building limit-check's parser does not wait for them."""
+    from ..io.outputs import Output, Outputs, file_inputs, is_staging
     from .executors import connect, in_order, local_cluster, run_tasks, tasks
-    from .output import CsvRows, JsonRows, Progress, TableRows, atomic_output
+    from .output import CsvRows, JsonRows, Progress, TableRows
     from .sizing import size_drives
     from .spec import RobotSpec, load_checked
 
     return SimpleNamespace(connect=connect, in_order=in_order, local_cluster=local_cluster,
                            run_tasks=run_tasks, tasks=tasks, CsvRows=CsvRows, JsonRows=JsonRows,
-                           Progress=Progress, TableRows=TableRows, atomic_output=atomic_output,
-                           size_drives=size_drives, RobotSpec=RobotSpec, load_checked=load_checked)
+                           Progress=Progress, TableRows=TableRows, size_drives=size_drives,
+                           RobotSpec=RobotSpec, load_checked=load_checked, Output=Output,
+                           Outputs=Outputs, file_inputs=file_inputs, is_staging=is_staging)
 
 
-def _expand(files: Sequence[str]) -> list[str]:
-    """The files; a directory stands for its *.csv and *.npz files, sorted."""
+#: what a directory entry must end in to be taken for an input (trajectory files, ROS 2 bags)
+INPUT_SUFFIXES = (".csv", ".npz", ".db3", ".mcap")
+
+
+def _expand(engine: SimpleNamespace, files: Sequence[str]) -> list[str]:
+    """The files; a directory stands for every entry of it that looks like an input, sorted: a
+    name ending in .csv, .npz, .db3 or .mcap (whatever it is: a FIFO, a device or a dangling
+    link gets its error row) or a ROS 2 bag folder; the staging files of an unfinished write
+    are not inputs."""
     out = []
     for f in files:
         p = Path(f)
         if p.is_dir() and not (p / "metadata.yaml").is_file():  # a bag folder is one file
-            found = sorted(str(c) for c in p.iterdir() if c.suffix.lower() in (".csv", ".npz") and c.is_file())
+            found = sorted(str(c) for c in p.iterdir() if not engine.is_staging(c.name) and (
+                c.suffix.lower() in INPUT_SUFFIXES or (c.is_dir() and (c / "metadata.yaml").is_file())))
             if not found:
-                raise InputError(f"directory {f} has no .csv or .npz files")
+                raise InputError(f"directory {f} has no trajectory files ({', '.join(INPUT_SUFFIXES)}) "
+                                 f"or ROS 2 bags")
             out.extend(found)
         else:
             out.append(f)
     return out
 
 
-def _robot(engine: SimpleNamespace, text: str) -> Any:
-    """The spec of --robot, loaded once here so that a bad robot is one error, not N rows."""
+def _robot(engine: SimpleNamespace, text: str) -> tuple[Any, Any]:
+    """The spec of --robot and its robot, loaded once here so that a bad robot is one error,
+    not N rows (and its files are known before any output is written)."""
     spec = engine.RobotSpec.of(text)
-    engine.load_checked(spec, f"robot {text}")
-    return spec
+    return spec, engine.load_checked(spec, f"robot {text}")
+
+
+@contextlib.contextmanager
+def _writing() -> Iterator[None]:
+    """An output file that cannot be written is bad input (its message names it)."""
+    try:
+        yield
+    except OSError as err:
+        raise InputError(str(err)) from None
 
 
 @contextlib.contextmanager
 def executor_from_args(args: argparse.Namespace, engine: SimpleNamespace | None = None) -> Iterator[Any]:
     """--scheduler ADDRESS -> Client; --workers 0 -> None (this process); --workers N (default
-    os.cpu_count()) -> a LocalCluster of N processes."""
+    the CPUs this process may use) -> a LocalCluster of N processes."""
     engine = engine or _engine()
-    if getattr(args, "scheduler", None):
+    if getattr(args, "scheduler", None) is not None:
         with engine.connect(args.scheduler, getattr(args, "timeout", 10.0)) as client:
             yield client
     elif args.workers == 0:
         yield None
     else:
-        with engine.local_cluster(args.workers or os.cpu_count() or 1) as client:
+        with engine.local_cluster(args.workers) as client:
             yield client
 
 
@@ -193,32 +213,34 @@ def exit_status(rows: Iterable[Any]) -> int:
 def batch_command(args: argparse.Namespace) -> int:
     """``limit-check batch``: returns the exit status (see BATCH_HELP)."""
     engine = _engine()
-    files = _expand(args.files)
-    spec = _robot(engine, args.robot)
-    with contextlib.ExitStack() as outputs:  # the files appear when everything is written
-        sinks = []
-        for option, path, sink in (("--csv", args.csv, engine.CsvRows), ("--json", args.json, engine.JsonRows)):
-            if path == "-":
-                sinks.append(sink(sys.stdout))
-            elif path:
-                sinks.append(sink(outputs.enter_context(engine.atomic_output(path, option))))
+    files = _expand(engine, args.files)
+    outputs = engine.Outputs([engine.Output("--csv", args.csv, stdout=True),
+                              engine.Output("--json", args.json, stdout=True)],
+                             [("trajectory file", f) for f in files])
+    spec, robot = _robot(engine, args.robot)
+    outputs.refuse(engine.file_inputs(robot))
+    rows = []
+    with executor_from_args(args, engine) as executor, outputs:
+        with _writing():
+            sinks = [sink(outputs.text(path, option)) for option, path, sink in (
+                ("--csv", args.csv, engine.CsvRows), ("--json", args.json, engine.JsonRows)) if path]
         if "-" not in (args.csv, args.json):
             sinks.append(engine.TableRows(sys.stdout, files))
         progress = engine.Progress(len(files), "batch", quiet=args.quiet)
-        rows = []
-        with executor_from_args(args, engine) as executor:
-            progress.restart()
-            arrived = ((i, o.row) for i, o in engine.run_tasks(
-                executor, engine.tasks(spec, files, executor, args.margin, args.rate, topic=args.topic)))
-            for _, row in engine.in_order(_counted(arrived, progress)):
-                progress.clear()
-                for sink in sinks:
-                    sink.row(row)
-                rows.append(row)
-                progress.update()
-        for sink in sinks:
-            sink.close()
-        progress.finish()
+        progress.restart()
+        arrived = ((i, o.row) for i, o in engine.run_tasks(
+            executor, engine.tasks(spec, files, executor, args.margin, args.rate, topic=args.topic)))
+        for _, row in engine.in_order(_counted(arrived, progress)):
+            progress.clear()
+            for sink in sinks:
+                sink.row(row)
+            rows.append(row)
+            progress.update()
+        with _writing():
+            for sink in sinks:
+                sink.close()
+            outputs.commit()  # the files appear when everything is written
+    progress.finish()
     return exit_status(rows)
 
 
@@ -235,30 +257,28 @@ def _stderr_line(text: str) -> None:
 def size_command(args: argparse.Namespace) -> int:
     """``limit-check size``: returns the exit status (see SIZE_HELP)."""
     engine = _engine()
-    motions = _expand(args.motions)
-    spec = _robot(engine, args.robot)
+    motions = _expand(engine, args.motions)
+    outputs = engine.Outputs([engine.Output("--json", args.json, stdout=True),
+                              engine.Output("--output", args.output, (".yaml", ".yml"))],
+                             [("trajectory file", f) for f in motions] + [("catalogue file", args.catalogue)])
+    spec, robot = _robot(engine, args.robot)
+    outputs.refuse(engine.file_inputs(robot))
     catalogue = Catalogue.from_file(args.catalogue)
-    with contextlib.ExitStack() as outputs:  # the files appear when everything is written
-        def target(option: str, path: str | None) -> Any:  # None: no file, or stdout
-            return outputs.enter_context(engine.atomic_output(path, option)) if path and path != "-" else None
-
-        json_file, robot_file = target("--json", args.json), target("--output", args.output)
-        with executor_from_args(args, engine) as executor:
-            if not args.quiet:
-                print(f"limit-check size: {len(motions)} motion(s), {sum(len(c) for c in catalogue.joints.values())} "
-                      f"candidate(s) for {len(catalogue.joints)} joint(s)", file=sys.stderr)
-            result = engine.size_drives(spec, motions, catalogue, executor, objective=args.objective,
-                                        margin=args.margin, rate=args.rate,
-                                        progress=None if args.quiet else _stderr_line)
-        if args.json == "-":
-            print(json.dumps(result.to_dict(), indent=2))
-        else:
+    with executor_from_args(args, engine) as executor:
+        if not args.quiet:
+            print(f"limit-check size: {len(motions)} motion(s), {sum(len(c) for c in catalogue.joints.values())} "
+                  f"candidate(s) for {len(catalogue.joints)} joint(s)", file=sys.stderr)
+        result = engine.size_drives(spec, motions, catalogue, executor, objective=args.objective,
+                                    margin=args.margin, rate=args.rate,
+                                    progress=None if args.quiet else _stderr_line)
+    with outputs, _writing():  # the files appear when everything is written
+        if args.json != "-":
             print(result.table())
-        if json_file is not None:
-            json.dump(result.to_dict(), json_file, indent=2)
-            json_file.write("\n")
-        if robot_file is not None:
-            robot_file.write(result.spec.yaml_text(
+        if args.json:
+            outputs.text(args.json, "--json").write(json.dumps(result.to_dict(), indent=2) + "\n")
+        if args.output:
+            outputs.text(args.output, "--output").write(result.spec.yaml_text(
                 f"{result.spec.name} with the drives chosen by limit-check size "
                 f"({'feasible' if result.feasible else 'INFEASIBLE'})"))
+        outputs.commit()
     return 0 if result.feasible else 1

@@ -25,12 +25,12 @@ from types import ModuleType
 from typing import Any, Iterable, Iterator, Sequence
 
 from .._commandline import one_line
-from .._validate import InputError, margin_fraction, positive_number
+from .._validate import InputError, integer, margin_fraction, positive_number
 from .rows import Outcome, Row, check_task, lost_row
 from .spec import RobotSpec, motion_payloads
 
-__all__ = ["RETRIES", "WORKER_CONFIG", "check_many", "connect", "in_order", "iter_check_many",
-           "local_cluster", "options", "run_tasks", "tasks"]
+__all__ = ["RETRIES", "WORKER_CONFIG", "available_cpus", "check_many", "connect", "in_order",
+           "iter_check_many", "local_cluster", "options", "run_tasks", "tasks"]
 
 #: Dask re-runs a task that raised this many times (a worker that dies is a separate matter:
 #: the scheduler re-runs its tasks elsewhere, up to ``distributed.scheduler.allowed-failures``)
@@ -173,13 +173,39 @@ def _quiet_logs() -> None:
         logging.getLogger(name).setLevel(logging.CRITICAL)
 
 
+def available_cpus() -> int:
+    """The CPUs this process may run on (its affinity mask, where the system has one)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
+
+
+def _workers(n_workers: int | None) -> int:
+    """The worker count of a local cluster: by default one per available CPU, and never more.
+    A check is CPU-bound in one thread and each worker process keeps its own robot (Drake
+    plant, compiled kernels, some 300 MB): more workers than CPUs only share the CPUs and add
+    memory (``--workers 10000`` would start ten thousand processes)."""
+    cpus = available_cpus()
+    if n_workers is None:
+        return cpus
+    n = integer("n_workers (--workers)", n_workers, 1)
+    if n > cpus:
+        raise InputError(f"{n} workers, but this process may use {cpus} CPU(s): each worker is a "
+                         f"single-threaded process with its own robot in memory, so more workers "
+                         f"than CPUs only share them; use at most {cpus} (or a cluster of your own, "
+                         f"--scheduler, for more)")
+    return n
+
+
 @contextlib.contextmanager
 def local_cluster(n_workers: int | None = None) -> Iterator[Any]:
-    """A Dask ``LocalCluster`` of ``n_workers`` (default os.cpu_count()) single-threaded
-    worker processes on 127.0.0.1, no dashboard, logs silenced; yields its Client."""
+    """A Dask ``LocalCluster`` of ``n_workers`` (default: one per available CPU, at most that:
+    :func:`available_cpus`) single-threaded worker processes on 127.0.0.1, no dashboard, logs
+    silenced; yields its Client."""
+    workers = _workers(n_workers)
     dask, distributed = _distributed()
     _quiet_logs()
-    workers = n_workers or os.cpu_count() or 1
     # for the cluster's whole life (a nanny restarting a killed worker reads it again)
     with dask.config.set(WORKER_CONFIG), \
             distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
@@ -189,14 +215,65 @@ def local_cluster(n_workers: int | None = None) -> Iterator[Any]:
         yield client
 
 
+def _identity(address: str, timeout: float) -> Any:
+    """What the server at ``address`` says it is (``{"type": "Scheduler", ...}``), asked within
+    ``timeout`` [s] per step (connect, handshake, question, answer), in a thread of its own (a
+    caller's event loop is left alone).
+    distributed's own connect waits for the handshake without a deadline (a server that accepts
+    and never answers hangs it) and reads another server's bytes as a message length (an HTTP
+    400 became a 3 EiB allocation): both end here, as InputError."""
+    import asyncio
+
+    comm_connect = _distributed()[1].comm.connect
+
+    async def ask() -> Any:  # distributed's own connect deadline (a refused port) comes first
+        comm = await asyncio.wait_for(comm_connect(address, timeout=timeout), timeout + 1.0)
+        try:
+            await asyncio.wait_for(comm.write({"op": "identity", "reply": True}), timeout)
+            return await asyncio.wait_for(comm.read(), timeout)
+        finally:
+            comm.abort()
+
+    pool = concurrent.futures.ThreadPoolExecutor(1, thread_name_prefix="limit-check-connect")
+    try:
+        return pool.submit(asyncio.run, ask()).result(3 * timeout + 5.0)
+    except (TimeoutError, concurrent.futures.TimeoutError):
+        raise InputError(f"the Dask scheduler at {address} did not answer within {timeout:g} s "
+                         f"(--timeout)") from None
+    except OSError as err:  # refused, unreachable, closed
+        raise InputError(f"cannot connect to the Dask scheduler at {address}: {one_line(err)[:200]}") from None
+    except Exception as err:  # noqa: BLE001 -- whatever a server that is not one sends back
+        raise InputError(f"{address} does not answer as a Dask scheduler ({type(err).__name__}: "
+                         f"{one_line(err)[:200]})") from None
+    finally:
+        pool.shutdown(wait=False)
+
+
 @contextlib.contextmanager
 def connect(address: str, timeout: float = 10.0) -> Iterator[Any]:
-    """A Client of the Dask scheduler at ``address`` (e.g. tcp://host:8786)."""
+    """A Client of the Dask scheduler at ``address`` (e.g. tcp://host:8786), with at least one
+    worker. ``timeout`` [s] bounds every step: reaching the server, its answer that it is a
+    Dask scheduler, the client's connection, the first worker. An empty address, a server that
+    is not a Dask scheduler, or one that does not answer in time is an InputError."""
+    if not isinstance(address, str) or not address.strip():
+        raise InputError(f"the Dask scheduler's address is empty ({address!r}): give it as "
+                         f"tcp://host:8786, or use a local cluster (--workers) instead")
+    timeout = positive_number("timeout", timeout, "s")
     _, distributed = _distributed()
     _quiet_logs()
+    info = _identity(address, timeout)
+    kind = info.get("type") if isinstance(info, dict) else type(info).__name__
+    if kind != "Scheduler":
+        raise InputError(f"{address} is not a Dask scheduler: it answers as {kind!r} (give the "
+                         f"scheduler's address, e.g. tcp://host:8786)")
     try:
         client = distributed.Client(address, timeout=timeout)
     except (OSError, TimeoutError, ValueError) as err:
         raise InputError(f"cannot connect to the Dask scheduler at {address}: {one_line(err)}") from None
     with client:
+        try:
+            client.wait_for_workers(1, timeout=timeout)
+        except (TimeoutError, OSError) as err:
+            raise InputError(f"the Dask cluster of {address} has no worker (none joined within "
+                             f"{timeout:g} s, --timeout): {one_line(err)}") from None
         yield client

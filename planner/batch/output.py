@@ -1,33 +1,19 @@
-"""The commands' output: rows as a table, CSV or JSON as they arrive; output files that appear
-only complete (:func:`atomic_output`); the progress line on stderr (:class:`Progress`)."""
+"""The commands' output: rows as a table, CSV or JSON as they arrive (on the streams of
+``planner.io.outputs.Outputs``, whose files appear only complete); the progress line on stderr
+(:class:`Progress`)."""
 
 from __future__ import annotations
 
-import contextlib
 import csv
 import json
 import sys
 import time
 from pathlib import Path
-from typing import Any, Iterator, Sequence, TextIO
+from typing import Any, Sequence, TextIO
 
-from .._validate import InputError
-from ..io.outputs import atomic_file
 from .rows import FIELDS, VERDICTS, Row
 
-__all__ = ["CsvRows", "JsonRows", "Progress", "TableRows", "atomic_output"]
-
-
-@contextlib.contextmanager
-def atomic_output(path: str | Path, option: str) -> Iterator[TextIO]:
-    """A text file at ``path`` that appears only complete (``planner.io.outputs.atomic_file``:
-    a staged file in its directory, renamed into place when the block ends, removed when it
-    raises). A path that cannot be written is bad input ("cannot write OPTION PATH: ...")."""
-    try:
-        with atomic_file(path, "w", what=option, encoding="utf-8", newline="") as file:
-            yield file
-    except OSError as err:
-        raise InputError(f"cannot write {option} {path}: {err}") from None
+__all__ = ["CsvRows", "JsonRows", "Progress", "TableRows"]
 
 
 def _cell(value: Any) -> str:

@@ -29,6 +29,7 @@ import yaml
 import dynamics
 import models
 from dynamics.payload import make_payload
+from dynamics.values import read_yaml
 
 from .._commandline import input_message
 from .._validate import InputError
@@ -109,9 +110,7 @@ class RobotSpec:
         """The robot YAML with the drive overrides applied and ``description`` made absolute
         (the file can be written anywhere)."""
         path = self.yaml_path
-        if not path.is_file():
-            raise FileNotFoundError(f"robot file '{path}' not found")
-        data = yaml.safe_load(path.read_text())
+        data = read_yaml(path, "robot file")  # bounded, as the robot reads it
         if not isinstance(data, dict) or not isinstance(data.get("joints"), list):
             raise ValueError(f"{path}: expected a robot YAML with a 'joints' list")
         if isinstance(data.get("description"), str):

@@ -20,6 +20,13 @@ single ``.db3`` / ``.mcap`` file; it is read with the ``rosbags`` package (no RO
   naming the messages.
 
 Values are binary floats: taken at full precision (as NPZ arrays).
+
+* **Bounds**: every storage file is a regular file within ``MAX_INPUT_BYTES``; an MCAP chunk is
+  decompressed only up to the size it declares, and only when that is at most
+  ``MAX_CHUNK_BYTES`` (rosbags inflates a chunk whole, whatever it declares: a 33 KB bag took
+  2 GiB); bags compressed per file or per message (``compression_mode`` in ``metadata.yaml``),
+  whose decompressed size is not known before they are decompressed, are refused; at most
+  ``MAX_MESSAGES`` messages are read.
 """
 
 from __future__ import annotations
@@ -33,11 +40,16 @@ from .. import _validate
 from .._validate import InputError
 from ..trajectories.sampled import derivative_name
 
-__all__ = ["DEFAULT_TOPIC", "JOINT_STATE", "is_bag", "read_bag"]
+__all__ = ["DEFAULT_TOPIC", "JOINT_STATE", "MAX_CHUNK_BYTES", "MAX_MESSAGES", "is_bag", "read_bag"]
 
 DEFAULT_TOPIC = "/joint_states"
 JOINT_STATE = "sensor_msgs/msg/JointState"
 SUFFIXES = (".db3", ".mcap")
+#: the largest decompressed MCAP chunk [bytes] (rosbag2 writes chunks of 768 KiB)
+MAX_CHUNK_BYTES = 64 * 1024**2
+#: the most messages read from one topic (twice the samples a log may have: drivers that
+#: publish parts of the arm in separate messages)
+MAX_MESSAGES = 2 * _validate.MAX_LOG_SAMPLES
 
 
 def is_bag(path: str | Path) -> bool:
@@ -46,17 +58,59 @@ def is_bag(path: str | Path) -> bool:
     return (path.is_dir() and (path / "metadata.yaml").is_file()) or path.suffix.lower() in SUFFIXES
 
 
+def _bounded(make: Any, name: str) -> Any:
+    """A chunk decompressor for rosbags (``(data, declared size) -> bytes``) that refuses a
+    declared size beyond MAX_CHUNK_BYTES and inflates at most one byte more than declared
+    (rosbags then reports the mismatch)."""
+    def decompress(data: bytes, size: int) -> bytes:
+        if size > MAX_CHUNK_BYTES:
+            raise InputError(f"an MCAP chunk ({name}) declares {size:,} bytes decompressed, more than "
+                             f"the {MAX_CHUNK_BYTES:,} a chunk may have (MAX_CHUNK_BYTES): not decompressed")
+        return make().decompress(data, max_length=size + 1)
+    return decompress
+
+
+def _bound_decompression() -> None:
+    """Put bounded decompressors in the place of rosbags' MCAP ones (which ignore the size)."""
+    from lz4.frame import LZ4FrameDecompressor
+    from rosbags.rosbag2 import storage_mcap
+
+    storage_mcap.DECOMPRESSORS.update(zstd=_bounded(storage_mcap.zstd.ZstdDecompressor, "zstd"),
+                                      lz4=_bounded(LZ4FrameDecompressor, "lz4"))
+
+
+def _require_uncompressed(path: Path) -> None:
+    """A bag folder's storage files within the input budget, and no per-file or per-message
+    compression (whose size is only known once it is decompressed)."""
+    from dynamics.values import read_yaml
+
+    for storage in path.iterdir():
+        if storage.suffix.lower() in SUFFIXES:
+            _validate.require_input_file(storage, "bag storage")
+    info = read_yaml(path / "metadata.yaml", "bag metadata file")
+    info = info.get("rosbag2_bagfile_information", {}) if isinstance(info, dict) else {}
+    mode = str(info.get("compression_mode", "") or "").lower() if isinstance(info, dict) else ""
+    if mode not in ("", "none"):
+        raise InputError(f"{path}: a bag compressed per {mode} ({info.get('compression_format')}) is not "
+                         f"read, since its decompressed size is only known once it is decompressed; "
+                         f"convert it to an uncompressed bag or an MCAP file (ros2 bag convert) first")
+
+
 def _open(path: Path) -> Any:
     from rosbags.rosbag2 import Reader
 
     if path.is_dir():
         if not (path / "metadata.yaml").is_file():
             raise InputError(f"{path}: a folder without metadata.yaml is not a ROS 2 bag")
+        _require_uncompressed(path)
     else:
         _validate.require_input_file(path, "bag")
+    _bound_decompression()
     try:
         reader = Reader(path)
         reader.open()
+    except InputError as err:
+        raise InputError(f"{path}: {err}") from None
     except Exception as err:  # noqa: BLE001 -- rosbags raises its own and sqlite/mcap errors
         raise InputError(f"{path}: not a readable ROS 2 bag ({type(err).__name__}: {err})") from None
     return reader
@@ -83,6 +137,9 @@ def _messages(path: Path, topic: str) -> tuple[list[tuple[int, int, list[str], A
     try:
         connections = _connections(path, reader, topic)
         for connection, record, raw in reader.messages(connections):
+            if len(out) == MAX_MESSAGES:
+                raise InputError(f"{path}: more than {MAX_MESSAGES:,} messages on {topic} (MAX_MESSAGES); "
+                                 f"check the bag in parts")
             try:
                 m = store.deserialize_cdr(raw, connection.msgtype)
             except Exception as err:  # noqa: BLE001
@@ -91,6 +148,10 @@ def _messages(path: Path, topic: str) -> tuple[list[tuple[int, int, list[str], A
             stamp = int(m.header.stamp.sec) * 1_000_000_000 + int(m.header.stamp.nanosec)
             out.append((stamp, int(record), list(m.name), np.asarray(m.position, float),
                         np.asarray(m.velocity, float)))
+    except InputError as err:
+        raise InputError(err if str(err).startswith(str(path)) else f"{path}: {err}") from None
+    except Exception as err:  # noqa: BLE001 -- rosbags' ReaderError (a damaged chunk), sqlite's
+        raise InputError(f"{path}: not a readable ROS 2 bag ({type(err).__name__}: {err})") from None
     finally:
         reader.close()
     if not out:

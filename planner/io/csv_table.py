@@ -6,6 +6,10 @@ the size of the text), and only a block that numpy refuses -- quoted cells, a ba
 short row -- goes through the ``csv`` module, which names the line and column of what is
 wrong. Blank lines and lines starting with '#' are skipped, a UTF-8 byte-order mark is fine.
 
+No line may be longer than MAX_LINE_CHARS (1 Mi characters, some 50,000 columns): the cells of a
+line are Python strings, about 19 times the line's size in memory (a 17 MB header row cost
+320 MB); a header row is read at most that far.
+
 The print precision (:mod:`planner.io.precision`) is read from the text of the first
 BLOCK_LINES rows and of every SAMPLE_EVERY-th row after them (the most digits any cell shows:
 with 100,000 rows the chance that every one of them ends in a dropped trailing zero is nil).
@@ -22,10 +26,16 @@ import numpy as np
 
 from .._validate import InputError, is_number
 
-__all__ = ["BLOCK_LINES", "SAMPLE_EVERY", "read_table"]
+__all__ = ["BLOCK_LINES", "MAX_LINE_CHARS", "SAMPLE_EVERY", "read_table"]
 
 BLOCK_LINES = 100_000
 SAMPLE_EVERY = 50
+MAX_LINE_CHARS = 1024**2
+
+
+def _long_line(path: Path, number: int) -> InputError:
+    return InputError(f"{path}: line {number} is longer than {MAX_LINE_CHARS:,} characters; a row of "
+                      f"a trajectory file is a few hundred (is it a CSV file, with line breaks?)")
 
 
 def _cells(line: str) -> list[str]:
@@ -74,8 +84,10 @@ def read_table(path: Path, check_header: Callable[[list[str]], None] | None = No
         handle = path.open(newline="", encoding="utf-8-sig")
         with handle:
             header, line_number = None, 0
-            for line in handle:
+            for line in iter(lambda: handle.readline(MAX_LINE_CHARS + 1), ""):  # at most the bound
                 line_number += 1
+                if len(line) > MAX_LINE_CHARS:
+                    raise _long_line(path, line_number)
                 if "\x00" in line:
                     raise InputError(f"{path}: not a text CSV file (it contains NUL bytes)")
                 cells = _cells(line) if line.strip() else []
@@ -89,6 +101,8 @@ def read_table(path: Path, check_header: Callable[[list[str]], None] | None = No
             blocks, samples, lines, first = [], [], [], line_number + 1
             for line in handle:
                 line_number += 1
+                if len(line) > MAX_LINE_CHARS:
+                    raise _long_line(path, line_number)
                 lines.append(line)
                 if len(lines) == BLOCK_LINES:
                     blocks.append(_block(path, lines, first, header))

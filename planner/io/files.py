@@ -51,7 +51,11 @@ from .precision import column_precision
 if TYPE_CHECKING:
     from dynamics.robot import ElasticRobot
 
-__all__ = ["load_trajectory", "read_joint_vectors"]
+__all__ = ["MAX_WAYPOINT_BYTES", "load_trajectory", "read_joint_vectors"]
+
+#: the largest CSV waypoint file [bytes] (about 40,000 waypoints of 7 joints): its cells are
+#: parsed as Python strings, some 19 times the file's size in memory
+MAX_WAYPOINT_BYTES = 4 * 1024**2
 
 
 def _order_of(prefix: str) -> int | None:
@@ -209,13 +213,11 @@ def _npz_arrays(path: Path) -> dict[str, np.ndarray]:
     arrays = {}
     with archive:
         for key in archive.files:
-            try:
+            try:  # the headers are read: Python objects are refused there
                 arrays[key] = archive[key]
-            except ValueError:
-                raise InputError(f"{path}: array '{key}' holds Python objects; arrays must be "
-                                 f"numbers (joint_names: strings)") from None
-            except (OSError, EOFError, zipfile.BadZipFile, zlib.error) as err:
-                raise InputError(f"{path}: array '{key}' cannot be read ({err})") from None
+            except (ValueError, OSError, EOFError, zipfile.BadZipFile, zlib.error) as err:
+                raise InputError(f"{path}: array '{key}' cannot be read, truncated or damaged "
+                                 f"({str(err)[:200]})") from None
     return arrays
 
 
@@ -337,7 +339,7 @@ def read_joint_vectors(path: str | Path, joints: int | Sequence[str]) -> np.ndar
     ``joints``: the robot's joint names (or just their number: then no names are known).
     """
     path = Path(path)
-    _require_file(path, "waypoint")
+    size = _validate.require_input_file(path, "waypoint")
     names = None if isinstance(joints, (int, np.integer)) else list(joints)
     n = len(names) if names is not None else int(joints)
     if path.suffix.lower() == ".npy":
@@ -350,6 +352,9 @@ def read_joint_vectors(path: str | Path, joints: int | Sequence[str]) -> np.ndar
             raise InputError(f"{path}: not a single NPY array")
         w = _numeric(path, "waypoints", w)
     else:
+        if size > MAX_WAYPOINT_BYTES:
+            raise InputError(f"{path}: a waypoint file of {size:,} bytes, more than the "
+                             f"{MAX_WAYPOINT_BYTES:,} accepted (MAX_WAYPOINT_BYTES); give fewer waypoints")
         rows = _read_text_rows(path)
         if not rows:
             raise InputError(f"{path}: no waypoints (empty file)")

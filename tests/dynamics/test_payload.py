@@ -123,7 +123,9 @@ def test_heavy_payload_makes_the_plan_slower():
 
 def test_a_tree_needs_the_payload_frame():
     robot = models.load("torso2arms")
-    with pytest.raises(ValueError, match=r"2 tip links \(l_forearm, r_forearm\); name the payload's frame"):
+    with pytest.raises(ValueError, match=r"2 tip links \(l_forearm, r_forearm\): name the frame that carries "
+                                         r"the payload \(its 'frame' in the YAML, frame= in Python, "
+                                         r"--payload-frame on the command line\)"):
         robot.with_payload(1.0)
     left = robot.with_payload(1.0, frame="l_hand")
     assert left.payloads[0].frame == "l_hand"
