@@ -162,14 +162,22 @@ def _check_link_physics(description: Path, text: str) -> None:
                              f"would put a value of its own in its place")
 
 
-def _drake_message(err: Exception) -> str:
-    """Drake's message in one line: its first line and, where that ends mid-sentence (a matrix
-    follows), the last one, at most 300 characters."""
+def _drake_message(err: Exception, text: str) -> str:
+    """Drake's message in one line: the link of the line it names (in ``text``, the file), its
+    first line and, where that ends mid-sentence (a matrix follows), the last one, at most 300
+    characters."""
     lines = [line.strip() for line in str(err).splitlines() if line.strip()]
-    text = lines[0] if lines else type(err).__name__
-    if len(lines) > 1 and not text.endswith("."):
-        text += " ... " + lines[-1]
-    return text if len(text) <= 300 else text[:297] + "..."
+    message = lines[0] if lines else type(err).__name__
+    if len(lines) > 1 and not message.endswith("."):
+        message += " ... " + lines[-1]
+    message = message if len(message) <= 300 else message[:297] + "..."
+    where = re.search(r":(\d+): (?:error|warning):", message)
+    if where:  # the link whose element starts last before that line
+        head = "\n".join(text.splitlines()[:int(where.group(1))])
+        links = re.findall(r"<link\b[^>]*\bname\s*=\s*[\"']([^\"']*)", head)
+        if links:
+            return f"link '{links[-1]}': {message}"
+    return message
 
 
 def _root_bodies(plant: MultibodyPlant, instances) -> list:
@@ -207,9 +215,10 @@ def load_description(description: Path, gravity: np.ndarray, *, damping: dict[st
     if description.suffix.lower() not in (".urdf", ".sdf"):
         raise InputError(f"robot description '{description}' must be a .urdf or .sdf file")
     try:
-        text = _without_comments(description.read_text())
+        raw = description.read_text()
     except (OSError, UnicodeDecodeError) as err:
         raise InputError(f"robot description '{description}' cannot be read: {err}") from None
+    text = _without_comments(raw)
     _check_text(description, text)
     _check_link_physics(description, text)
     plant = MultibodyPlant(time_step=0.0)  # no SceneGraph: geometry (and its URIs) is never loaded
@@ -218,7 +227,7 @@ def load_description(description: Path, gravity: np.ndarray, *, damping: dict[st
     try:
         instances = parser.AddModels(str(description))
     except Exception as err:  # Drake raises RuntimeError with a long message
-        raise InputError(f"{description}: Drake cannot parse it: {_drake_message(err)}") from None
+        raise InputError(f"{description}: Drake cannot parse it: {_drake_message(err, raw)}") from None
     out = Description(plant)
     for index in plant.GetJointIndices():
         joint = plant.get_joint(index)

@@ -146,7 +146,9 @@ def read_yaml(path: str | os.PathLike, what: str) -> Any:
                          f"YAML file may have")
     try:
         with path.open("rb") as stream:  # read at most the budget, whatever the size said
-            raw = stream.read(MAX_YAML_BYTES + 1)
+            raw = stream.read(size + 1)
+            if len(raw) > size:  # it grew meanwhile
+                raw += stream.read(MAX_YAML_BYTES + 1 - len(raw))
         text = raw.decode("utf-8-sig")
     except OSError as err:
         raise OSError(f"{what} '{path}' cannot be read: {err.strerror or err}") from None

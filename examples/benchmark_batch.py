@@ -61,7 +61,7 @@ def main() -> int:
     print(f"  serial, this process : {seconds:6.2f} s  {COUNT / seconds:5.2f} checks/s  "
           f"({cpu:.2f} CPU s per check)")
     serial = seconds
-    for workers in (1, 2):
+    for workers in sorted({1, min(2, batch.available_cpus())}):  # never more workers than CPUs
         with batch.local_cluster(workers) as client:
             planner.check_many("lbr2", files[:workers], executor=client)  # load the robot everywhere
             seconds, cpu, rows = timed(files, client)

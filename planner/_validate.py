@@ -265,6 +265,9 @@ def require_input_file(path: str | os.PathLike, kind: str) -> int:
     try:
         info = os.stat(path)
     except FileNotFoundError:
+        if os.path.islink(path):
+            raise FileNotFoundError(f"{kind} file '{path}' is a symbolic link to '{os.readlink(path)}', "
+                                    f"which does not exist") from None
         raise FileNotFoundError(f"{kind} file '{path}' not found") from None
     except OSError as err:
         raise OSError(f"{kind} file '{path}' cannot be read: {err.strerror or err}") from None

@@ -394,3 +394,26 @@ def test_html_page_is_written_and_refused_elsewhere(run, tmp_path):
                      ["--html", ".html"])
     assert_bad_input(run("plan", "--robot", "planar2", "--goal", "1,1", "--quiet", "--html", tmp_path / "no" / "m.html"),
                      ["m.html"])
+
+
+def test_an_unknown_robot_gets_the_closest_bundled_name(run):
+    """As models.load does: "did you mean 'iiwa14'?" (issue 24), for every command."""
+    for command in (("plan", "--goal", "1"), ("check", "x.csv"), ("batch", "x.csv")):
+        assert_bad_input(run(*command, "--robot", "iiwa"), ["unknown robot 'iiwa'", "did you mean 'iiwa14'?"])
+
+
+def test_a_payload_on_a_robot_with_two_tips_names_its_frame(run):
+    """torso2arms has two tip links: --payload asks for --payload-frame, which the command has
+    (issue 24: the message asked for a frame the command line could not name); the loaded plan
+    equals the Python API's with_payload(frame=...)."""
+    goal = ("--goal", "0.2,0.2,0.2,-0.2,0.2,-0.2,-0.2")
+    args = ("plan", "--robot", "torso2arms", *goal, "--json", "--quiet")
+    assert_bad_input(run(*args, "--payload", "2"), ["2 tip links (l_forearm, r_forearm)", "--payload-frame"])
+    result = run(*args, "--payload", "2", "--payload-frame", "l_hand")
+    assert result.returncode == 0, result.stderr
+    robot = models.load("torso2arms").with_payload(2.0, frame="l_hand")
+    assert json.loads(result.stdout)["duration"] == pytest.approx(
+        planner.plan(robot, goal=[0.2, 0.2, 0.2, -0.2, 0.2, -0.2, -0.2]).duration, rel=1e-12)
+    assert_bad_input(run(*args, "--payload-frame", "l_hand"), ["--payload-frame needs --payload"])
+    assert_bad_input(run(*args, "--payload", "2", "--payload-frame", "hand"),
+                     ["payload frame 'hand' is not a frame of torso2arms.urdf"])

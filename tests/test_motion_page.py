@@ -240,6 +240,82 @@ def test_a_gltf_whose_buffer_is_missing_is_skipped_with_a_note(tmp_path, damage)
     assert len(drawn(text)) == len(drawn(intact)) - len(skipped)
 
 
+SECRET = bytes(range(256)) * 3  # a local file no page may carry
+
+
+def _triangle_gltf(path: Path, buffer_uri: str, image_uri: str | None = None) -> None:
+    """A glTF of one triangle whose buffer (and image) are the files these URIs name."""
+    document = {"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
+                "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}],
+                "buffers": [{"uri": buffer_uri, "byteLength": 36}],
+                "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 36}],
+                "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3",
+                               "min": [0, 0, 0], "max": [0.1, 0.1, 0]}]}
+    if image_uri is not None:
+        document["images"] = [{"uri": image_uri}]
+    path.write_text(json.dumps(document))
+
+
+def _outside_buffer(model: Path, secret: Path) -> tuple[str, str]:
+    _triangle_gltf(model / "meshes" / "tri.gltf", str(secret))
+    return "meshes/tri.gltf", f"names '{secret}', which is outside the model's folders (not read);"
+
+
+def _escaping_image(model: Path, secret: Path) -> tuple[str, str]:
+    _triangle_gltf(model / "meshes" / "tri.gltf", "tri.bin", "../../secret.bin")
+    return "meshes/tri.gltf", "names '../../secret.bin', which is outside the model's folders (not read);"
+
+
+def _outside_material(model: Path, secret: Path) -> tuple[str, str]:
+    (model / "meshes" / "tri.obj").write_text("mtllib ../../secret.bin\nv 0 0 0\nv 0.1 0 0\nv 0 0.1 0\nf 1 2 3\n")
+    return "meshes/tri.obj", "names '../../secret.bin', which is outside the model's folders (not read);"
+
+
+def _outside_mesh(model: Path, secret: Path) -> tuple[str, str]:
+    outside = secret.with_name("outside.obj")
+    outside.write_bytes(b"v 0 0 0\nv 0.1 0 0\nv 0 0.1 0\nf 1 2 3\n# " + SECRET.hex().encode() + b"\n")
+    return str(outside), f"is outside the model's folders ({model}): not read,"
+
+
+def _linked_mesh(model: Path, secret: Path) -> tuple[str, str]:
+    outside = secret.with_name("outside.gltf")
+    _triangle_gltf(outside, "model/meshes/tri.bin")
+    (model / "meshes" / "link.gltf").symlink_to(outside)
+    return "meshes/link.gltf", f"is outside the model's folders ({model}): not read,"
+
+
+@pytest.mark.parametrize("damage", [_outside_buffer, _escaping_image, _outside_material, _outside_mesh,
+                                    _linked_mesh])
+def test_files_outside_the_models_folders_never_enter_the_page(report, tmp_path, damage):
+    """A glTF buffer or image, an OBJ's material library or the mesh itself outside the model's
+    folder tree (an absolute path, ../.., a symbolic link) was inlined into the page (base64):
+    such a visual is left out with a note and no byte of the file is in the page; the same
+    mesh with its files inside is drawn."""
+    secret = tmp_path / "secret.bin"
+    secret.write_bytes(SECRET)
+    model = tmp_path / "model"
+    shutil.copytree(Path(models.path(ROBOT)).parent, model)
+    (model / "meshes").mkdir()
+    (model / "meshes" / "tri.bin").write_bytes(struct.pack("<9f", 0, 0, 0, 0.1, 0, 0, 0, 0.1, 0))
+    mesh, why = damage(model, secret)
+    urdf = model / "lbr2.urdf"
+    visual = f'<visual><geometry><mesh filename="{mesh}"/></geometry></visual>'
+    urdf.write_text(urdf.read_text().replace('<link name="link1">', f'<link name="link1">{visual}', 1))
+    text = write_motion_page(tmp_path / "page.html", dynamics.ElasticRobot.from_file(model / "lbr2.yaml"),
+                             report).read_text()
+    notes = [n for n in embedded_data(text)["notes"] if n not in report.notes]
+    assert notes == [f"link 'link1': mesh '{mesh}' {why} that visual is not drawn"], notes
+    for start in range(3):
+        assert base64.b64encode(SECRET[start:start + 96]).decode() not in text
+    assert SECRET.hex()[:64] not in text
+    _triangle_gltf(model / "meshes" / "tri.gltf", "tri.bin")  # inside: drawn
+    urdf.write_text(urdf.read_text().replace(f'filename="{mesh}"', 'filename="meshes/tri.gltf"'))
+    text = write_motion_page(tmp_path / "inside.html", dynamics.ElasticRobot.from_file(model / "lbr2.yaml"),
+                             report).read_text()
+    assert [n for n in embedded_data(text)["notes"] if n not in report.notes] == []
+    assert base64.b64encode((model / "meshes" / "tri.bin").read_bytes()).decode() in text
+
+
 MESH_ROBOTS = ("iiwa14", "panda", "ur3e")  # glTF meshes
 
 

@@ -16,14 +16,15 @@ from .._lazy import lazy_namespace
 
 if TYPE_CHECKING:
     from .catalogue import OBJECTIVES, Candidate, Catalogue
-    from .executors import RETRIES, WORKER_CONFIG, check_many, connect, in_order, iter_check_many, local_cluster
+    from .executors import (RETRIES, WORKER_CONFIG, available_cpus, check_many, connect, in_order,
+                            iter_check_many, local_cluster)
     from .rows import DRIVE_QUANTITIES, FIELDS, VERDICTS, Row, check_task
     from .sizing import JointChoice, SizingResult, Trial, size_drives
     from .spec import RobotSpec, load_robot
 
 _EXPORTS = {
     "OBJECTIVES": "catalogue", "Candidate": "catalogue", "Catalogue": "catalogue",
-    "RETRIES": "executors", "WORKER_CONFIG": "executors", "check_many": "executors",
+    "RETRIES": "executors", "WORKER_CONFIG": "executors", "available_cpus": "executors", "check_many": "executors",
     "connect": "executors", "in_order": "executors", "iter_check_many": "executors",
     "local_cluster": "executors",
     "DRIVE_QUANTITIES": "rows", "FIELDS": "rows", "VERDICTS": "rows", "Row": "rows", "check_task": "rows",

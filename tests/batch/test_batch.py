@@ -52,7 +52,7 @@ def serial_rows(library):
 
 @pytest.fixture(scope="module")
 def client():
-    with batch.local_cluster(2) as c:
+    with batch.local_cluster(min(2, batch.available_cpus())) as c:  # no more workers than CPUs
         yield c
 
 
