@@ -22,7 +22,7 @@ from .errors import InputError
 from .model import ChainModel, extract_chain
 from .payload import Payload, make_payload
 from .structure import analyse
-from .values import excerpt, number, read_yaml
+from .values import drive_value, excerpt, number, read_yaml
 
 __all__ = ["ElasticRobot", "parse_description"]
 
@@ -34,34 +34,16 @@ _PAYLOAD_KEYS = ("mass", "com", "inertia", "frame")
 _TRANSMISSION = {"reduction": "drake:gear_ratio", "rotor_inertia": "drake:rotor_inertia"}
 
 
-#: the range [low, high] of every drive value in its SI unit (reduction [-], stiffness
-#: [Nm/rad], rotor_inertia [kg m^2], the limits [Nm, rad/s, rad], damping [Nm s/rad]): far beyond
-#: any drive on either side, and well inside double precision (a stiffness of 1e-300 Nm/rad gave
-#: motor torques of 1e300 % of their limit)
-DRIVE_RANGE = (1e-12, 1e12)
 #: the largest |gravity| [m/s^2] (100 g)
 MAX_GRAVITY = 1e3
 
 
 def _positive(where: str, key: str, value) -> float:
-    x = number(value)
-    low, high = DRIVE_RANGE
-    if x is None or x <= 0:
-        raise InputError(f"{where}: '{key}' must be a positive number, got {excerpt(value)}")
-    if not low <= x <= high:
-        raise InputError(f"{where}: '{key}' = {x:g} is outside [{low:g}, {high:g}] (in SI units), the "
-                         f"range of any real drive; is the unit wrong?")
-    return x
+    return drive_value(where, key, value)  # within DRIVE_RANGE
 
 
 def _non_negative(where: str, key: str, value) -> float:
-    x = number(value)
-    if x is None or x < 0:
-        raise InputError(f"{where}: '{key}' must be a number >= 0, got {excerpt(value)}")
-    if x > DRIVE_RANGE[1]:
-        raise InputError(f"{where}: '{key}' = {x:g} is beyond {DRIVE_RANGE[1]:g} (in SI units), the "
-                         f"range of any real drive; is the unit wrong?")
-    return x
+    return drive_value(where, key, value, zero=True)
 
 
 def _vector3(where: str, key: str, value) -> np.ndarray:

@@ -23,8 +23,8 @@ import yaml
 
 from .errors import InputError
 
-__all__ = ["MAX_YAML_BYTES", "MAX_YAML_DEPTH", "MAX_YAML_NODES", "excerpt", "inertia_problem", "number",
-           "read_yaml"]
+__all__ = ["DRIVE_RANGE", "MAX_YAML_BYTES", "MAX_YAML_DEPTH", "MAX_YAML_NODES", "drive_value", "excerpt",
+           "inertia_problem", "number", "read_yaml"]
 
 #: the largest YAML file read [bytes] (a robot of 1,000 joints is about 200 KB)
 MAX_YAML_BYTES = 4 * 1024**2
@@ -34,6 +34,11 @@ MAX_YAML_DEPTH = 64
 MAX_YAML_NODES = 200_000
 #: the longest quote of a value in a message [characters]
 EXCERPT = 80
+#: the range [low, high] of every drive value in its SI unit (reduction [-], stiffness
+#: [Nm/rad], rotor_inertia [kg m^2], the limits [Nm, rad/s, rad], damping [Nm s/rad], a drive's
+#: mass [kg]): far beyond any drive on either side, and well inside double precision (a
+#: stiffness of 1e-300 Nm/rad gave motor torques of 1e300 % of their limit)
+DRIVE_RANGE = (1e-12, 1e12)
 
 _REPR = reprlib.Repr()
 _REPR.maxlevel, _REPR.maxlist, _REPR.maxtuple, _REPR.maxdict = 2, 4, 4, 4
@@ -49,6 +54,22 @@ def number(value) -> float | None:
     except (TypeError, ValueError, OverflowError):
         return None
     return x if math.isfinite(x) else None
+
+
+def drive_value(where: str, key: str, value: Any, *, zero: bool = False) -> float:
+    """A drive's value ``key`` (robot YAML, drive catalogue): a number (:func:`number`) in
+    DRIVE_RANGE, or where ``zero`` allows it in [0, DRIVE_RANGE[1]]; else InputError naming
+    ``where``, key and value."""
+    x = number(value)
+    low, high = DRIVE_RANGE
+    if x is None or x < 0 or (x == 0 and not zero):
+        raise InputError(f"{where}: '{key}' must be a {'number >= 0' if zero else 'positive number'}, "
+                         f"got {excerpt(value)}")
+    if x > high or (x < low and not zero):
+        limits = f"beyond {high:g}" if zero else f"outside [{low:g}, {high:g}]"
+        raise InputError(f"{where}: '{key}' = {x:g} is {limits} (in SI units), the range of any real "
+                         f"drive; is the unit wrong?")
+    return x
 
 
 def excerpt(value: Any, limit: int = EXCERPT) -> str:

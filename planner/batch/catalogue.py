@@ -25,8 +25,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from dynamics.values import excerpt, read_yaml
-from dynamics.values import number as yaml_number
+from dynamics.values import drive_value, excerpt, read_yaml
 
 from .._validate import InputError
 
@@ -77,17 +76,8 @@ class Candidate:
         values: dict[str, Any] = {"name": entry["name"], "source": str(entry.get("source", ""))}
         for key in _DRIVE_KEYS + _OPTIONAL_LIMITS + ("mass", "cost"):
             if key in entry:
-                values[key] = _positive(where, key, entry[key], allow_zero=key == "cost")
+                values[key] = drive_value(where, key, entry[key], zero=key == "cost")  # as the robot reads it
         return cls(**values)
-
-
-def _positive(where: str, key: str, value: Any, allow_zero: bool = False) -> float:
-    """A catalogue number (as the robot YAML reads numbers), > 0 (``allow_zero``: >= 0)."""
-    x = yaml_number(value)
-    if x is None or x < 0 or (x == 0 and not allow_zero):
-        raise InputError(f"{where}: '{key}' must be a {'non-negative' if allow_zero else 'positive'} "
-                         f"number, got {excerpt(value)}")
-    return x
 
 
 @dataclass(frozen=True)

@@ -164,3 +164,14 @@ def test_the_catalogue_is_read_within_the_same_bounds(tmp_path, capsys):
     assert cli.main(["size", "--robot", "lbr2", "--motions", str(tmp_path / "m.csv"), "--catalogue",
                      str(tmp_path / "drives.yaml"), "--workers", "0", "--quiet"]) == 2
     assert "its aliases expand it to more than" in capsys.readouterr().err
+
+
+def test_catalogue_drives_are_held_to_the_same_range():
+    """A candidate drive is a robot YAML's joint entry: the same range, refused when read."""
+    from planner.batch import Catalogue
+
+    drive = {"name": "soft", "reduction": 100, "rotor_inertia": 1e-5, "max_motor_torque": 1,
+             "max_motor_velocity": 100, "stiffness": 1e-300}
+    with pytest.raises(dynamics.InputError, match=r"joint a1\[0\] 'soft': 'stiffness' = 1e-300 is outside "
+                                                  r"\[1e-12, 1e\+12\]"):
+        Catalogue.from_data({"joints": {"a1": [drive]}})
