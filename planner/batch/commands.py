@@ -12,7 +12,6 @@ import argparse
 import contextlib
 import json
 import math
-import os
 import sys
 from pathlib import Path
 from types import SimpleNamespace
@@ -26,11 +25,12 @@ __all__ = ["BATCH_HELP", "SIZE_HELP", "add_batch_parser", "add_engine_options", 
            "batch_command", "executor_from_args", "exit_status", "size_command"]
 
 BATCH_HELP = """\
-Check many trajectory files (CSV or NPZ, as for `limit-check check`; a directory stands
-for its *.csv and *.npz files, sorted) against the limits of one robot, each on its own:
+Check many trajectory files (CSV, NPZ or ROS 2 bags, as for `limit-check check`; a
+directory stands for every entry that looks like one -- *.csv, *.npz, *.db3, *.mcap, bag
+folders -- sorted) against the limits of one robot, each on its own:
 one summary row per file, in input order, printed as the results arrive, with a progress
 line on stderr. The checks run on a local Dask cluster of --workers processes on this
-machine (default: one per CPU; --workers 0 checks in this process), or on the Dask
+machine (default and at most: one per CPU; --workers 0 checks in this process), or on the Dask
 cluster whose scheduler --scheduler names (its workers need this package installed and
 the robot and trajectory files at the same paths).
 
@@ -39,7 +39,9 @@ e.g. "a2 motor torque"), headroom_percent (its headroom to the nominal limit), d
 [s], error (the message `limit-check check` gives for the file; "internal error: ..." for
 a bug). A bad file gives an error row and never stops the others. --csv OUT writes these
 columns, --json OUT a JSON array of objects with these keys (OUT "-" is stdout, instead of
-the table); files are written complete or not at all.
+the table); both files appear complete at the end, or neither. An output that is one of
+the inputs (a trajectory file, the robot YAML or its URDF, also through links) or the other
+output is refused before any work.
 
 exit status: 0 every file feasible, 1 some violated or undecided (none in error), 2 some
 error row, or bad input (an option or the robot: one line "limit-check: error: ..."),
@@ -86,12 +88,13 @@ def add_engine_options(parser: argparse.ArgumentParser) -> None:
     """--robot, --margin, --rate, --workers | --scheduler, --timeout, --quiet (batch and size)."""
     options.add_common(parser, "check grid rate in {range} (default 1000; never below 1000 for the check)")
     engine = parser.add_mutually_exclusive_group()
-    options.add(engine, "--workers", f"worker processes of the local Dask cluster (default: one per "
-                f"CPU, here {os.cpu_count() or 1}); 0 checks in this process", "--workers 4",
+    options.add(engine, "--workers", "worker processes of the local Dask cluster, at most one per CPU "
+                "this process may use (the default); 0 checks in this process", "--workers 4",
                 type=_workers, default=None, metavar="N")
     options.add(engine, "--scheduler", "use the Dask cluster of this scheduler instead",
                 "tcp://host:8786", metavar="ADDRESS")
-    options.add(parser, "--timeout", "seconds to wait for the --scheduler to answer (default 10)",
+    options.add(parser, "--timeout", "seconds each step of reaching the --scheduler may take: the "
+                "connection, its answer that it is a Dask scheduler, its first worker (default 10)",
                 "--timeout 30", type=_seconds, default=10.0, metavar="S")
     parser.add_argument("--quiet", action="store_true", help="no progress line on stderr")
 
