@@ -25,7 +25,7 @@ from .payload import Payload, make_payload
 from .structure import analyse
 from .values import number
 
-__all__ = ["ElasticRobot", "parse_description"]
+__all__ = ["ElasticRobot", "parse_description", "tip_links"]
 
 _REQUIRED = ("name", "stiffness", "max_motor_torque", "max_motor_velocity")
 _DRIVE = ("reduction", "rotor_inertia")  # required unless the description's transmission gives them
@@ -156,6 +156,15 @@ def parse_description(description: Path, gravity: np.ndarray) -> MultibodyPlant:
     return load_description(Path(description), np.asarray(gravity, dtype=float)).plant
 
 
+def tip_links(plant: MultibodyPlant, joint_names: Sequence[str]) -> list[str]:
+    """The tip links of the joints ``joint_names`` of ``plant``: each the child link of a joint
+    that carries no further joint (a chain has one, a tree one per branch), in joint order."""
+    bodies = [plant.GetJointByName(n).child_body() for n in joint_names]
+    carriers = {b.index() for n in joint_names
+                for b in plant.GetBodiesWeldedTo(plant.GetJointByName(n).parent_body())}
+    return [b.name() for b in bodies if b.index() not in carriers]
+
+
 class ElasticRobot:
     """A robot with rigid links, linear joint springs and motor rotors on the carrier links.
 
@@ -264,10 +273,7 @@ class ElasticRobot:
     def _place(self, plant: MultibodyPlant, payload: Payload) -> Payload:
         """The payload with its frame checked, or the default tip frame filled in."""
         if payload.frame is None:
-            bodies = [plant.GetJointByName(n).child_body() for n in self.joint_names]
-            carriers = {b.index() for n in self.joint_names
-                        for b in plant.GetBodiesWeldedTo(plant.GetJointByName(n).parent_body())}
-            tips = [b.name() for b in bodies if b.index() not in carriers]
+            tips = tip_links(plant, self.joint_names)
             if len(tips) != 1:
                 raise InputError(f"{self.source}: the robot has {len(tips)} tip links ({', '.join(tips)}); "
                                  f"name the payload's frame")

@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import math
+import re
 import signal
 import threading
 from typing import Any, Callable
@@ -21,7 +22,7 @@ from typing import Any, Callable
 from ._validate import InputError, parse_number
 
 __all__ = ["RATE_RANGE", "add", "add_common", "input_message", "integer", "margin",
-           "number", "one_line", "ranged", "rate", "Terminated", "termination_raises"]
+           "negative_values", "number", "numbers", "one_line", "ranged", "rate", "Terminated", "termination_raises"]
 
 RATE_RANGE = (10.0, 100_000.0)  # [Hz] accepted by --rate (the check grid itself is >= 1 kHz)
 
@@ -35,6 +36,26 @@ def number(text: str) -> float:
     if not math.isfinite(value):
         raise argparse.ArgumentTypeError(f"must be a finite number, got {text!r}")
     return value
+
+
+def numbers(text: str) -> tuple[float, ...]:
+    """An argparse type: comma-separated finite numbers."""
+    return tuple(number(x) for x in text.split(","))
+
+
+_NEGATIVE_VALUES = re.compile(r"-(\d|\.\d|inf|nan)", re.IGNORECASE)
+
+
+def negative_values(argv: list[str], flags: tuple[str, ...]) -> list[str]:
+    """``argv`` with each value of one of ``flags`` that starts with a minus sign (``--goal
+    -1,0.5``) joined to its flag (``--goal=-1,0.5``): argparse would read it as an option."""
+    out: list[str] = []
+    for k, arg in enumerate(argv):
+        if out and out[-1] in flags and k and argv[k - 1] == out[-1] and _NEGATIVE_VALUES.match(arg):
+            out[-1] = f"{out[-1]}={arg}"
+        else:
+            out.append(arg)
+    return out
 
 
 def integer(text: str) -> int:

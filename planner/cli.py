@@ -21,17 +21,9 @@ from dynamics.errors import InfeasibleError, InputError, SearchError
 from . import _commandline as options
 from ._commandline import add as _option
 from ._commandline import one_line
-from ._validate import (MAX_SAMPLES, joint_positions, max_rate, parse_vector, range_violation,
-                        require_sample_budget)
+from ._validate import MAX_SAMPLES, max_rate, parse_vector, require_sample_budget
 from .batch.commands import add_batch_parser, add_size_parser
 from .io.outputs import Outputs, check_outputs, file_inputs, refuse_inputs
-
-
-def _require_in_range(robot: ElasticRobot, option: str, q: np.ndarray) -> None:
-    """A start or goal outside the joint range is bad input (exit 2), with a degrees hint."""
-    message = range_violation(robot, option, q)
-    if message:
-        raise InputError(message)
 
 if TYPE_CHECKING:
     from dynamics.robot import ElasticRobot
@@ -66,7 +58,10 @@ written, no temporary file stays ("limit-check: terminated by SIGTERM" on stderr
    "trajectory": {"file": str, "samples": int, "interpolation": str} | null,
    "plan": {"method": str, "duration": float, "evaluations": int,
             "parameters": {...}, "history": [{"duration", "utilization",
-            "feasible", "worst"}, ...]} | null,
+            "feasible", "worst"}, ...], "alternatives": [{"method", "duration"
+            (null: none feasible), "exact": bool (false: its plan is longer than
+            duration), "evaluations", "note"}, ...], "poses": [{"name", "frame",
+            "position", "rotation", "q", "position_error", "angle_error"}, ...]} | null,
    "error": str | null}
 --export writes the feed-forward at t = k / rate exactly (k = 0, 1, ... up to the end of
 the motion and its tail; the end itself only when it lies on that grid), to exactly the
@@ -112,18 +107,22 @@ examples:
 """
 
 PLAN_HELP = """\
-Joint vectors are comma-separated radians, one per joint, e.g. --goal 2,2,2,2,2,2,2
-(write --goal=-1,0.5 when the first value is negative). The search brackets and refines the
-family's time scale until the feasible duration is within --tolerance of the shortest.
+Joint vectors are comma-separated radians, one per joint, e.g. --goal 2,2,2,2,2,2,2 or
+--goal -1,0.5; --pose x,y,z[,roll,pitch,yaw] [m, rad] asks for a pose of --frame instead
+(Drake's inverse kinematics, the solution nearest --start). The search brackets and refines
+a family's time scale until the feasible duration is within --tolerance of the shortest;
+without --method every family that applies is searched and the shortest plan wins:
   filtered_step  the step through a critically damped filter of --order; its duration
   ruckig         Ruckig (jerk-limited, smoothed); link-side velocity/acceleration/jerk
                  bounds from the drivetrain, all stretched by one time factor
-  toppra         TOPP-RA through --waypoints; velocity/acceleration bounds as above
+  toppra         TOPP-RA (also through --waypoints or --waypoint-poses); velocity and
+                 acceleration bounds as above
 --from FILE retimes a given motion (a log, an export, a bag) instead: the fastest feasible
 uniform time scaling of it, smoothed to the robot's order where needed (--no-smooth: as it is).
 
 examples:
   limit-check plan --robot lbr2 --goal 2,2,2,2,2,2,2
+  limit-check plan --robot iiwa14 --pose 0.5,0.2,0.6,0,3.1416,0
   limit-check plan --robot lbr2 --goal 1,1,0,1,0,0,0 --method ruckig --margin 0.1 --json
   limit-check plan --robot arm3 --method toppra --waypoints path.csv --export ff.npz
   limit-check plan --robot planar2 --goal 1,1 --tolerance 0.005 --max-duration 10 --rate 2000
@@ -131,7 +130,8 @@ examples:
 """
 
 
-VERDICT_STATUS = {"feasible": 0, "violated": 1, "undecided": 4}  # = planner.limits.report.VERDICTS
+VERDICT_STATUS = {"feasible": 0, "violated": 1, "undecided": 4}
+VECTOR_OPTIONS = ("--goal", "--start", "--pose")  # their values may start with a minus sign  # = planner.limits.report.VERDICTS
 
 
 class _Parser(argparse.ArgumentParser):
@@ -206,13 +206,19 @@ def build_parser() -> argparse.ArgumentParser:
     _common(plan)
     _option(plan, "--goal", "goal joint positions [rad]; optional with --waypoints (then the last "
             "waypoint is the goal)", "--goal 1,0.5", metavar="Q1,Q2,...")
-    _option(plan, "--start", "start joint positions [rad] (default zeros)", "--start=-0.5,0",
+    _option(plan, "--start", "start joint positions [rad] (default zeros)", "--start -0.5,0",
             metavar="Q1,Q2,...")
-    _option(plan, "--method", "trajectory family (default filtered_step)", "--method ruckig",
-            choices=("filtered_step", "ruckig", "toppra"), default=None)
+    _option(plan, "--pose", "goal pose of --frame in the world instead of --goal: position [m], "
+            "optionally roll, pitch, yaw [rad] (else any orientation)", "--pose 0.5,0,0.6,0,3.1416,0",
+            type=options.numbers, metavar="X,Y,Z[,R,P,Y]")
+    _option(plan, "--frame", "the frame of --pose and --waypoint-poses (default: the tip link)",
+            "--frame iiwa_link_ee", metavar="NAME")
+    _option(plan, "--method", "trajectory family (default: every family that applies, the "
+            "shortest plan wins)", "--method ruckig", choices=("filtered_step", "ruckig", "toppra"),
+            default=None)
     _option(plan, "--from", "retime this motion (a trajectory file or ROS 2 bag): its fastest "
             "feasible uniform time scaling, smoothed to the robot's order where needed; not with "
-            "--goal, --start, --method, --waypoints, --order", "--from log.csv", dest="source",
+            "--goal, --start, --pose, --method, --waypoints, --order", "--from log.csv", dest="source",
             metavar="FILE")
     plan.add_argument("--smooth", action=argparse.BooleanOptionalAction, default=None,
                       help="with --from: smooth the motion to the robot's required order + 1 where "
@@ -222,7 +228,10 @@ def build_parser() -> argparse.ArgumentParser:
     _topic(plan)
     _option(plan, "--waypoints", "CSV (one joint vector per row; a header row naming the joints "
             "maps the columns by name, without one by position) or NPY (M, N) of intermediate "
-            "positions [rad]; needs --method toppra", "--waypoints path.csv", metavar="FILE")
+            "positions [rad]; TOPP-RA only", "--waypoints path.csv", metavar="FILE")
+    _option(plan, "--waypoint-poses", "CSV (rows x,y,z[,roll,pitch,yaw] [m, rad], a header row "
+            "optional) or NPY of intermediate poses of --frame, solved in sequence from --start; "
+            "TOPP-RA only", "--waypoint-poses poses.csv", metavar="FILE")
     _option(plan, "--order", "filter order of filtered_step, above the robot's required derivative "
             "order (default 16)", "--order 20", type=options.integer, default=None)
     _option(plan, "--tolerance", "relative accuracy of the shortest duration, in (0, 1) (default "
@@ -246,6 +255,7 @@ class _Library:
         elif name == "ElasticRobot": from dynamics.robot import ElasticRobot as value
         elif name == "load_trajectory": from .io import load_trajectory as value
         elif name == "read_joint_vectors": from .io import read_joint_vectors as value
+        elif name == "read_poses": from .io import read_poses as value
         elif name == "export_feedforward": from .io import export_feedforward as value
         elif name == "check_limits": from .limits import check_limits as value
         elif name == "is_long": from .limits.logs import is_long as value
@@ -341,8 +351,9 @@ def _check(args: argparse.Namespace, robot: ElasticRobot, lib: _Library) -> tupl
 
 def _retime(args: argparse.Namespace, robot: ElasticRobot, lib: _Library) -> tuple[Any, Any, dict]:
     given = [option for option, value in (("--goal", args.goal), ("--start", args.start),
-             ("--method", args.method), ("--waypoints", args.waypoints), ("--order", args.order))
-             if value is not None]
+             ("--pose", args.pose), ("--frame", args.frame), ("--method", args.method),
+             ("--waypoints", args.waypoints), ("--waypoint-poses", args.waypoint_poses),
+             ("--order", args.order)) if value is not None]
     if given:
         raise InputError(f"--from retimes the motion of a file: {', '.join(given)} cannot be given with it")
     smooth = True if args.smooth is None else args.smooth
@@ -369,38 +380,23 @@ def _plan(args: argparse.Namespace, robot: ElasticRobot, lib: _Library) -> tuple
         return _retime(args, robot, lib)
     if args.smooth is not None or args.smooth_width is not None or args.topic is not None:
         raise InputError("--smooth, --no-smooth, --smooth-width and --topic apply to plan --from FILE only")
-    args.method = args.method or "filtered_step"
-    args.order = 16 if args.order is None else args.order
-    args.max_duration = 120.0 if args.max_duration is None else args.max_duration
-    goal = parse_vector("--goal", args.goal, robot) if args.goal else None
-    start = parse_vector("--start", args.start, robot) if args.start else None
-    for option, q in (("--goal", goal), ("--start", start)):
-        if q is not None:
-            _require_in_range(robot, option, joint_positions(option.lstrip("-"), q))
-    if goal is None and args.waypoints is None:
-        raise InputError("plan needs --goal (or --waypoints)")
-    if args.waypoints and args.method != "toppra":
-        raise InputError(f"--waypoints needs --method toppra, not {args.method}")
-    if args.method == "filtered_step" and args.order <= robot.required_order:
-        raise InputError(f"--order must be an integer >= {robot.required_order + 1}: robot "
-                         f"{robot.name} needs derivatives up to order {robot.required_order}, got "
-                         f"{args.order}")
+    max_duration = 120.0 if args.max_duration is None else args.max_duration
     # the search checks members up to --max-duration (+20 % tail) on a grid of --rate
-    _refuse_large(" or a smaller --max-duration", 1.2 * args.max_duration, max(args.rate, 1000.0),
+    _refuse_large(" or a smaller --max-duration", 1.2 * max_duration, max(args.rate, 1000.0),
                   "--max-duration plus the 20 % tail")
     with _input(f"waypoint file {args.waypoints}"):
         waypoints = lib.read_joint_vectors(args.waypoints, robot.joint_names) if args.waypoints else None
-    with _input("the plan request", (InputError,)):  # the library's validation of the options
-        result = lib.plan(robot, goal, start, method=args.method, waypoints=waypoints,
-                          margin=args.margin, order=args.order, rate=args.rate,
-                          tolerance=args.tolerance, max_duration=args.max_duration,
-                          progress=not args.quiet)
-    result.report.notes.append(
-        f"plan: {result.method}, shortest feasible duration {result.duration:.4f} s "
-        f"(to {100 * args.tolerance:g} %), {result.evaluations} inverse-dynamics evaluations"
-        if result.duration > 0 else
-        f"plan: the goal is the start: the robot holds still there (duration 0); checked at rest "
-        f"over the {result.report.tail:g} s tail (gravity), which --export writes")
+    with _input(f"waypoint pose file {args.waypoint_poses}"):
+        waypoint_poses = lib.read_poses(args.waypoint_poses) if args.waypoint_poses else None
+    vectors = {option: parse_vector(f"--{option}", text, robot) if text else None
+               for option, text in (("goal", args.goal), ("start", args.start))}
+    with _input("the plan request", (InputError,)):  # validated once, by the library
+        result = lib.plan(robot, vectors["goal"], vectors["start"], method=args.method,
+                          waypoints=waypoints, margin=args.margin, rate=args.rate,
+                          tolerance=args.tolerance, max_duration=max_duration,
+                          progress=not args.quiet, pose=args.pose, frame=args.frame,
+                          waypoint_poses=waypoint_poses, order=16 if args.order is None else args.order)
+    result.report.notes.extend(result.summary())
     return result.trajectory, result.report, {"trajectory": None, "plan": result.to_dict()}
 
 
@@ -420,7 +416,8 @@ def _infeasible(args: argparse.Namespace, robot: ElasticRobot, err: InfeasibleEr
 def _inputs(args: argparse.Namespace) -> dict[str, str]:
     """The run's input files known from its arguments (the robot's files follow its loading)."""
     found = {"trajectory file": getattr(args, "trajectory", None) or getattr(args, "source", None),
-             "waypoint file": getattr(args, "waypoints", None)}
+             "waypoint file": getattr(args, "waypoints", None),
+             "waypoint pose file": getattr(args, "waypoint_poses", None)}
     if Path(args.robot).suffix.lower() in (".yaml", ".yml") or Path(args.robot).exists():
         found["robot file"] = args.robot
     return {label: path for label, path in found.items() if path}
@@ -454,6 +451,8 @@ def run(args: argparse.Namespace) -> int:
             refuse_inputs(name, file_inputs(robot), option)
     try:
         trajectory, report, extra = (_check if args.command == "check" else _plan)(args, robot, lib)
+    except InputError:  # also a path point outside a joint range (an InfeasibleError too)
+        raise
     except InfeasibleError as err:
         return _infeasible(args, robot, err)
     except SearchError as err:  # the tolerance cannot be reached
@@ -497,7 +496,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     try:
         try:
-            args = build_parser().parse_args(argv)
+            args = build_parser().parse_args(options.negative_values(argv, VECTOR_OPTIONS))
         except SystemExit as done:  # --help
             return int(done.code or 0)
         with options.termination_raises():

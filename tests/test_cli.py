@@ -280,8 +280,11 @@ def test_plan_json_and_export(run, tmp_path):
     result = run("plan", "--robot", "planar2", "--goal", "1,1", "--json", "--export", out)
     assert result.returncode == 0, result.stderr
     data = json.loads(result.stdout)
-    assert data["feasible"] is True and data["plan"]["method"] == "filtered_step"
+    assert data["feasible"] is True and data["plan"]["method"] in ("filtered_step", "ruckig", "toppra")
     assert data["plan"]["evaluations"] >= 2 and data["duration"] == pytest.approx(data["plan"]["duration"])
+    others = data["plan"]["alternatives"]  # without --method: the other two families, compared
+    assert {a["method"] for a in others} | {data["plan"]["method"]} == {"filtered_step", "ruckig", "toppra"}
+    assert all(a["duration"] >= data["duration"] and a["evaluations"] >= 1 for a in others)
     assert "feasible" in result.stderr  # progress lines
     with np.load(out) as z:
         assert np.array_equal(z["t"], np.arange(len(z["t"])) / 1000.0)
@@ -299,8 +302,11 @@ def test_plan_with_waypoints_by_name(run, tmp_path):
     waypoints.write_text("x,y\n0.2,0.5\n")
     assert_bad_input(run("plan", "--robot", "planar2", "--method", "toppra", "--waypoints", waypoints),
                      ["header column 'x' names no joint", "j1, j2"])
-    assert_bad_input(run("plan", "--robot", "planar2", "--goal", "1,1", "--waypoints", waypoints),
-                     ["--waypoints needs --method toppra"])
+    waypoints.write_text("0.2,0.5\n")
+    assert_bad_input(run("plan", "--robot", "planar2", "--goal", "1,1", "--method", "ruckig", "--waypoints",
+                         waypoints), ["waypoints need method 'toppra'"])
+    result = run("plan", "--robot", "planar2", "--goal", "1,1", "--waypoints", waypoints, "--quiet", "--json")
+    assert result.returncode == 0 and json.loads(result.stdout)["plan"]["method"] == "toppra"  # the one family
 
 
 def test_plan_infeasible_goal(run):
@@ -354,8 +360,8 @@ def test_malformed_npz(run, tmp_path):
     (["check", "slow.csv", "--robot", "planar2", "--export", "nodir/x.csv"], ["--export", "nodir", "does not exist"]),
     (["plan", "--robot", "planar2", "--goal", "1,2,3"], ["--goal", "2 joints"]),
     (["plan", "--robot", "planar2", "--goal", "1,a"], ["--goal"]),
-    (["plan", "--robot", "planar2", "--goal", "1,1", "--order", "3"], ["--order", ">= 7"]),
-    (["plan", "--robot", "planar2"], ["--goal"]),
+    (["plan", "--robot", "planar2", "--goal", "1,1", "--order", "3"], ["order", ">= 7"]),
+    (["plan", "--robot", "planar2"], ["goal is required"]),
 ])
 def test_bad_arguments(run, files, args, words):
     args = [str(files / a) if a in ("slow.csv", "missing.csv", ".", "nodir/x.csv") else a for a in args]

@@ -84,8 +84,11 @@ def test_reprs_of_robots_and_results(planar2, plan):
     check = report.check("j1", "motor_torque")
     short(check, "LimitCheck(j1 motor_torque", f"peak {check.peak:.4g} Nm", f"{check.margin_percent:.1f} % headroom",
           "feasible")
-    short(plan, "Plan('filtered_step'", f"{plan.duration:.4g} s", f"{plan.evaluations} evaluations", "feasible",
-          f"binding {worst.joint} motor velocity")
+    short(plan, f"Plan({plan.method!r}", f"{plan.duration:.4g} s", f"{plan.evaluations} evaluations", "feasible",
+          f"binding {worst.joint} motor velocity", *(repr(a) for a in plan.alternatives))
+    short(plan.request, "PlanRequest('planar2', filtered_step | ruckig | toppra", "[0, 0] -> [1, 1] rad",
+          "margin 0.1")
+    short(plan.alternatives[0], plan.alternatives[0].method, " s")
     c = plan.history[0]
     short(c, f"{c.duration:.4g} s", "infeasible" if not c.feasible else "feasible", c.worst)
     ranges = admissible_ranges(planar2, 0.1)

@@ -9,11 +9,12 @@ from .._lazy import lazy_namespace
 
 if TYPE_CHECKING:
     from .export import FEEDFORWARD, OUTPUT_ONLY, export_feedforward, feedforward
-    from .files import load_trajectory, read_joint_vectors
+    from .files import load_trajectory, read_joint_vectors, read_poses
 
 _EXPORTS = {
     "FEEDFORWARD": "export", "OUTPUT_ONLY": "export", "export_feedforward": "export",
     "feedforward": "export", "load_trajectory": "files", "read_joint_vectors": "files",
+    "read_poses": "files",
 }
 _MODULES = ("export", "files")
 __all__ = sorted(_EXPORTS)

@@ -26,7 +26,9 @@ by the limit check (the interpolation uncertainty, :mod:`planner.limits.uncertai
           (:mod:`planner.io.bags`).
 
 Waypoints (:func:`read_joint_vectors`): CSV rows (a header row naming the joints maps the
-columns by name) or an NPY (M, N) array [rad].
+columns by name) or an NPY (M, N) array [rad]. Poses (:func:`read_poses`): CSV rows x, y, z
+[m] and optionally roll, pitch, yaw [rad] (a header row, if any, names them), or an NPY (M, 3)
+or (M, 6) array.
 """
 
 from __future__ import annotations
@@ -51,7 +53,7 @@ from .precision import column_precision
 if TYPE_CHECKING:
     from dynamics.robot import ElasticRobot
 
-__all__ = ["load_trajectory", "read_joint_vectors"]
+__all__ = ["POSE_COLUMNS", "load_trajectory", "read_joint_vectors", "read_poses"]
 
 
 def _order_of(prefix: str) -> int | None:
@@ -329,17 +331,10 @@ def _sampled(path: Path, robot: ElasticRobot, t, qd, labels, notes, precision) -
         raise InputError(f"{path}: {err}") from None
 
 
-def read_joint_vectors(path: str | Path, joints: int | Sequence[str]) -> np.ndarray:
-    """Waypoints (M, N) [rad] from a CSV or NPY file.
-
-    CSV: one joint vector per row; with a header row naming the joints (``<joint>`` or
-    ``q_<joint>``, any order) the columns are mapped by name, without one by position.
-    ``joints``: the robot's joint names (or just their number: then no names are known).
-    """
-    path = Path(path)
-    _require_file(path, "waypoint")
-    names = None if isinstance(joints, (int, np.integer)) else list(joints)
-    n = len(names) if names is not None else int(joints)
+def _rows_of_numbers(path: Path, kind: str) -> tuple[np.ndarray, list[str] | None]:
+    """The table (M, C) of a CSV or NPY file of ``kind`` ("waypoint", "pose"), and the CSV's
+    header row (None: the first row is numbers, or an NPY file)."""
+    _require_file(path, kind)
     if path.suffix.lower() == ".npy":
         _validate.require_array_budget(path)
         try:
@@ -348,19 +343,53 @@ def read_joint_vectors(path: str | Path, joints: int | Sequence[str]) -> np.ndar
             raise InputError(f"{path}: not a readable NPY file of numbers ({err})") from None
         if not isinstance(w, np.ndarray):
             raise InputError(f"{path}: not a single NPY array")
-        w = _numeric(path, "waypoints", w)
-    else:
-        rows = _read_text_rows(path)
-        if not rows:
-            raise InputError(f"{path}: no waypoints (empty file)")
-        if all(is_number(c) for c in rows[0][1]):
-            w = _numbers(path, rows, [f"{k + 1}" for k in range(len(rows[0][1]))])
-        else:
-            header, body = rows[0][1], rows[1:]
-            w = _numbers(path, body, header)
-            w = w[:, _waypoint_columns(path, header, names)]
+        return np.atleast_2d(_numeric(path, f"{kind}s", w)), None
+    rows = _read_text_rows(path)
+    if not rows:
+        raise InputError(f"{path}: no {kind}s (empty file)")
+    if all(is_number(c) for c in rows[0][1]):
+        return _numbers(path, rows, [f"{k + 1}" for k in range(len(rows[0][1]))]), None
+    header, body = rows[0][1], rows[1:]
+    return _numbers(path, body, header), header
+
+
+def read_joint_vectors(path: str | Path, joints: int | Sequence[str]) -> np.ndarray:
+    """Waypoints (M, N) [rad] from a CSV or NPY file.
+
+    CSV: one joint vector per row; with a header row naming the joints (``<joint>`` or
+    ``q_<joint>``, any order) the columns are mapped by name, without one by position.
+    ``joints``: the robot's joint names (or just their number: then no names are known).
+    """
+    path = Path(path)
+    names = None if isinstance(joints, (int, np.integer)) else list(joints)
+    n = len(names) if names is not None else int(joints)
+    w, header = _rows_of_numbers(path, "waypoint")
+    if header is not None:
+        w = w[:, _waypoint_columns(path, header, names)]
     return _validate.waypoints(np.atleast_2d(np.asarray(w, dtype=float)), n, minimum=1,
                                name=f"{path}: waypoints", joint_names=names)
+
+
+POSE_COLUMNS = ("x", "y", "z", "roll", "pitch", "yaw")
+
+
+def read_poses(path: str | Path) -> np.ndarray:
+    """Poses (M, 3) or (M, 6) from a CSV or NPY file: one per row, x, y, z [m] of the frame's
+    origin in the world, optionally roll, pitch, yaw [rad] (Drake's RollPitchYaw); a CSV header
+    row, if any, names these columns in this order."""
+    path = Path(path)
+    poses, header = _rows_of_numbers(path, "pose")
+    if header is not None and tuple(h.lower() for h in header) not in (POSE_COLUMNS[:3], POSE_COLUMNS):
+        raise InputError(f"{path}: header {','.join(header)}: pose columns are x,y,z or "
+                         f"x,y,z,roll,pitch,yaw (in that order)")
+    if poses.ndim != 2 or poses.shape[1] not in (3, 6) or not len(poses):
+        raise InputError(f"{path}: poses must be rows of x,y,z [m] or x,y,z,roll,pitch,yaw [m, rad], "
+                         f"got an array of shape {poses.shape}")
+    bad = np.argwhere(~np.isfinite(poses))
+    if bad.size:
+        m, c = (int(i) for i in bad[0])
+        raise InputError(f"{path}: pose {m + 1}, {POSE_COLUMNS[c]} = {poses[m, c]} is not finite")
+    return poses
 
 
 def _waypoint_columns(path: Path, header: list[str], names: list[str] | None) -> list[int]:

@@ -10,16 +10,20 @@ from .._lazy import lazy_namespace
 
 if TYPE_CHECKING:
     from .families import PLAN_SMOOTHING, Family, link_side_limits
-    from .request import METHODS, plan
+    from .poses import Pose, PoseSolution, pose_error, solve_pose, solve_poses
+    from .request import METHODS, OutsideRangeError, PlanRequest, plan, solve
     from .retime import retime
-    from .search import MAX_EVALUATIONS, Candidate, InfeasibleError, Plan, SearchError
+    from .search import MAX_EVALUATIONS, Alternative, Candidate, InfeasibleError, Plan, SearchError
 
 _EXPORTS = {
     "PLAN_SMOOTHING": "families", "Family": "families", "link_side_limits": "families",
-    "METHODS": "request", "plan": "request", "retime": "retime",
-    "MAX_EVALUATIONS": "search", "Candidate": "search", "InfeasibleError": "search", "Plan": "search",
+    "Pose": "poses", "PoseSolution": "poses", "pose_error": "poses", "solve_pose": "poses",
+    "solve_poses": "poses",
+    "METHODS": "request", "OutsideRangeError": "request", "PlanRequest": "request", "plan": "request",
+    "solve": "request", "retime": "retime",
+    "MAX_EVALUATIONS": "search", "Alternative": "search", "Candidate": "search", "InfeasibleError": "search", "Plan": "search",
     "SearchError": "search",
 }
-_MODULES = ("families", "request", "search")
+_MODULES = ("families", "poses", "request", "search")
 __all__ = sorted(_EXPORTS)
 __getattr__, __dir__ = lazy_namespace(__name__, globals(), _EXPORTS, _MODULES)

@@ -24,9 +24,7 @@ import numpy as np
 
 from ..trajectories.base import Trajectory
 from ..trajectories.filtered_step import filtered_step
-from ..trajectories.ruckig_profile import ruckig_trajectory
 from ..trajectories.scaling import TimeScaled
-from ..trajectories.toppra_path import toppra_trajectory
 
 if TYPE_CHECKING:
     from dynamics.robot import ElasticRobot
@@ -45,7 +43,8 @@ PLAN_SMOOTHING = 0.15
 @dataclass
 class Family:
     """``build``: x -> (trajectory, the parameters that define it); ``x0`` a first guess of the
-    slowness; ``method`` names the family ("filtered_step", "ruckig", "toppra")."""
+    slowness; ``method`` names the family ("filtered_step", "ruckig", "toppra"). A member's
+    duration is proportional to x (a settling time, or a time stretch of one unit member)."""
 
     method: str
     build: Callable[[float], tuple[Trajectory, dict[str, Any]]]
@@ -103,6 +102,8 @@ def ruckig_family(robot: ElasticRobot, start: np.ndarray, goal: np.ndarray,
                   base: dict[str, np.ndarray], smoothing_time: float | None) -> Family:
     """Ruckig motions under the stretched ``base`` limits, smoothed to required_order + 1 over
     ``smoothing_time`` x [s] (None: PLAN_SMOOTHING of the unit profile's duration)."""
+    from ..trajectories.ruckig_profile import ruckig_trajectory  # Ruckig loads with its family
+
     limits = scaled_limits(base, 1.0, _RUCKIG_LIMITS)
     if smoothing_time is None:  # a fixed fraction of the unit profile: the family is a time stretch
         profile = ruckig_trajectory(start, goal, smoothing_time=0, **limits)
@@ -121,6 +122,8 @@ def ruckig_family(robot: ElasticRobot, start: np.ndarray, goal: np.ndarray,
 def toppra_family(robot: ElasticRobot, path: np.ndarray, base: dict[str, np.ndarray]) -> Family:
     """TOPP-RA motions along ``path`` (M, N) [rad] under the stretched velocity and
     acceleration bounds, smoothed to required_order + 1."""
+    from ..trajectories.toppra_path import toppra_trajectory  # toppra loads with its family
+
     keys = ("max_velocity", "max_acceleration")
     unit = toppra_trajectory(path, smoothness=robot.required_order + 1, **scaled_limits(base, 1.0, keys))
 

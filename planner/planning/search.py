@@ -34,7 +34,7 @@ if TYPE_CHECKING:
     from dynamics.inverse import InverseDynamicsResult
     from dynamics.robot import ElasticRobot
 
-__all__ = ["MAX_EVALUATIONS", "Candidate", "InfeasibleError", "Plan", "SearchError", "explain",
+__all__ = ["MAX_EVALUATIONS", "Alternative", "Candidate", "InfeasibleError", "Plan", "SearchError", "explain",
            "search", "search_options"]
 
 MAX_EVALUATIONS = 60  # members of a family checked at most by one search
@@ -59,6 +59,32 @@ class Candidate:
                 f"worst {self.worst} at {100 * self.utilization:.1f} % of allowed)")
 
 
+@dataclass(frozen=True)
+class Alternative:
+    """Another family a plan was compared with (``Plan.alternatives``).
+
+    ``duration`` [s]: its shortest feasible duration when ``exact``; else a duration none of
+    its members beats: its member of that duration (the shortest plan found before it) exceeds
+    a limit, so its own plan would be longer; None when it has no feasible plan at all.
+    ``evaluations`` the members it checked, ``note`` why (its search's outcome or error).
+    """
+
+    method: str
+    duration: float | None
+    exact: bool
+    evaluations: int
+    note: str
+
+    def __repr__(self) -> str:
+        if self.duration is None:
+            return f"{self.method}: none"
+        return f"{self.method} {'' if self.exact else '> '}{self.duration:.4g} s"
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"method": self.method, "duration": self.duration, "exact": self.exact,
+                "evaluations": self.evaluations, "note": self.note}
+
+
 @dataclass
 class Plan:
     """The fastest feasible member of a family and the search that found it.
@@ -66,7 +92,10 @@ class Plan:
     ``trajectory`` the member, ``report`` its limit check (elastic and rigid model),
     ``parameters`` the family member's arguments, ``evaluations`` the members checked with
     the elastic inverse dynamics, ``samples`` the elastic samples over all of them,
-    ``history`` one :class:`Candidate` per member.
+    ``history`` one :class:`Candidate` per member; ``alternatives`` the other families it
+    was compared with (:class:`Alternative`; empty where one family was asked for),
+    ``request`` the validated request it answers (``planner.planning.PlanRequest``; None for
+    a retime), with the pose goals solved (``request.poses``).
     """
 
     method: str
@@ -76,6 +105,8 @@ class Plan:
     evaluations: int
     samples: int
     history: list[Candidate] = field(default_factory=list)
+    alternatives: tuple[Alternative, ...] = ()
+    request: Any = None
 
     @property
     def duration(self) -> float:
@@ -100,8 +131,31 @@ class Plan:
         worst = self.report.worst if self.report.checks else None
         binding = (f", binding {worst.joint} {QUANTITIES[worst.quantity][1]} ({worst.margin_percent:.1f} % "
                    f"headroom)" if worst else "")
+        others = f"; {', '.join(map(repr, self.alternatives))}" if self.alternatives else ""
         return (f"Plan({self.method!r}, {self.duration:.4g} s, {self.evaluations} evaluations, "
-                f"{'feasible' if self.feasible else 'INFEASIBLE'}{binding})")
+                f"{'feasible' if self.feasible else 'INFEASIBLE'}{binding}{others})")
+
+    def summary(self) -> list[str]:
+        """What the plan is, one line each: the family and its search, every alternative, every
+        pose goal solved (the notes ``limit-check plan`` prints)."""
+        if self.duration == 0:
+            lines = [f"plan: the goal is the start: the robot holds still there (duration 0); checked "
+                     f"at rest over the {self.report.tail:g} s tail (gravity), which an export writes"]
+        else:
+            tolerance = getattr(self.request, "tolerance", None)
+            lines = [f"plan: {self.method}"
+                     + (f" (the shortest of {1 + len(self.alternatives)} families)" if self.alternatives else "")
+                     + f", shortest feasible duration {self.duration:.4f} s"
+                     + (f" (to {100 * tolerance:g} %)" if tolerance else "")
+                     + f", {self.evaluations} inverse-dynamics evaluations"]
+        for other in self.alternatives:
+            lines.append(f"compared: {other!r} ({other.evaluations} evaluation"
+                         f"{'s' if other.evaluations != 1 else ''}): {other.note}")
+        for solved in getattr(self.request, "poses", ()):
+            lines.append(f"{solved.name}: frame {solved.frame} at {solved.pose!r}: q = "
+                         f"[{', '.join(f'{x:.6g}' for x in solved.q)}] rad by Drake's InverseKinematics "
+                         f"(error {solved.position_error:.2g} m, {solved.angle_error:.2g} rad)")
+        return lines
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -111,6 +165,8 @@ class Plan:
             "parameters": {k: np.asarray(v).tolist() for k, v in self.parameters.items()},
             "history": [{"duration": c.duration, "utilization": c.utilization,
                          "feasible": c.feasible, "worst": c.worst} for c in self.history],
+            "alternatives": [a.to_dict() for a in self.alternatives],
+            "poses": [p.to_dict() for p in getattr(self.request, "poses", ())],
         }
 
 
@@ -204,13 +260,18 @@ def search_options(margin: Any, rate: Any, tolerance: Any,
 
 def search(robot: ElasticRobot, family: Family, *, margin: float = 0.0, rate: float = 1000.0,
            tolerance: float = 0.01, max_duration: float = 120.0,
-           progress: bool = False) -> Plan:
+           progress: bool = False, history: list[Candidate] | None = None,
+           rigid: bool = True) -> Plan:
     """Shortest feasible member of ``family`` to within ``tolerance`` (relative duration),
     checked on a grid of ``rate`` [Hz] (at least 1 kHz) with ``margin``, at most
-    ``max_duration`` [s]."""
+    ``max_duration`` [s]. ``history``: the list each member's :class:`Candidate` is appended
+    to (default a new one), which keeps them also when the search raises. ``rigid``: the
+    rigid model is added to the plan's report (and to an InfeasibleError's); without it a
+    caller comparing families adds it to the one plan it keeps."""
     margin, rate, tolerance, max_duration = search_options(margin, rate, tolerance, max_duration)
     say = _Progress(progress, family.method)
-    history: list[Candidate] = []
+    history = [] if history is None else history
+    with_rigid = add_rigid_model if rigid else (lambda robot, trajectory, report: report)
     fastest = None  # (slowness, trajectory, parameters, report) of the fastest feasible member
     samples, misses, expected = 0, 0, None
     x = float(family.x0)
@@ -221,7 +282,7 @@ def search(robot: ElasticRobot, family: Family, *, margin: float = 0.0, rate: fl
         for check in report.violated:  # the path is the same for every x
             if check.quantity == "position":
                 raise InfeasibleError(f"no duration is feasible: {explain(report, check)}",
-                                      add_rigid_model(robot, trajectory, report))
+                                      with_rigid(robot, trajectory, report))
         # the joint range does not depend on x: rank by the time-scale dependent limits
         worst = max((c for c in report.checks if c.quantity != "position"),
                     key=lambda c: c.utilization)
@@ -240,7 +301,7 @@ def search(robot: ElasticRobot, family: Family, *, margin: float = 0.0, rate: fl
                 f"no {family.method} motion up to {max_duration:g} s satisfies the limits: at "
                 f"{cand.duration:.4g} s the {cand.worst} still reaches "
                 f"{100 * cand.utilization:.1f} % of its allowed value",
-                add_rigid_model(robot, trajectory, report))
+                with_rigid(robot, trajectory, report))
         del trajectory
         if lo is not None and hi is not None and hi.duration <= (1 + tolerance) * lo.duration:
             break
@@ -257,7 +318,7 @@ def search(robot: ElasticRobot, family: Family, *, margin: float = 0.0, rate: fl
                               f"after {len(history)} evaluations: {why} ({state}); "
                               f"use a larger tolerance (e.g. 0.01)")
     _, trajectory, parameters, report = fastest
-    report = add_rigid_model(robot, trajectory, report)  # the rigid model, once
+    report = with_rigid(robot, trajectory, report)  # the rigid model, once
     if hi.duration > max_duration * (1 + 1e-9):
         raise InfeasibleError(f"no {family.method} motion up to {max_duration:g} s satisfies the "
                               f"limits: the shortest feasible one takes {hi.duration:.4g} s", report)

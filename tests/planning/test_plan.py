@@ -39,8 +39,7 @@ def faster(robot, plan, factor):
         return planner.ruckig_trajectory(start, goal, v, a, p["max_jerk"] / factor**3,
                                          smoothness=robot.required_order + 1,
                                          smoothing_time=factor * p["smoothing_time"])
-    path = np.vstack([start, WAYPOINTS, goal])
-    return planner.toppra_trajectory(path, v, a, smoothness=robot.required_order + 1)
+    return planner.toppra_trajectory(plan.request.path, v, a, smoothness=robot.required_order + 1)
 
 
 @pytest.fixture(scope="module")
@@ -122,7 +121,7 @@ def test_too_heavy_payload_is_infeasible(tmp_path):
 def test_gives_up_beyond_max_duration():
     # this step needs about 1.3 s
     with pytest.raises(planner.InfeasibleError, match="up to 1 s") as err:
-        planner.plan(models.load("planar2"), np.array([1.0, 1.0]), max_duration=1.0)
+        planner.plan(models.load("planar2"), np.array([1.0, 1.0]), method="filtered_step", max_duration=1.0)
     assert err.value.report.duration == pytest.approx(1.0) and not err.value.report.feasible
 
 
@@ -144,7 +143,7 @@ ONES = [1.0, 1.0, 1.0]
     ({"goal": ONES, "start": [0.0, np.nan, 0.0]}, r"start\[1\] = nan is not finite"),
     ({"goal": ONES, "method": "spline"},
      "unknown method 'spline'; choose one of filtered_step, ruckig, toppra"),
-    ({"goal": ONES, "waypoints": [[0.5, 0.5, 0.5]]}, "waypoints need method 'toppra'"),
+    ({"goal": ONES, "method": "ruckig", "waypoints": [[0.5, 0.5, 0.5]]}, "waypoints need method 'toppra'"),
     ({"goal": ONES, "method": "toppra", "waypoints": [[0.5], [0.2, 0.3, 0.1]]},
      r"waypoints must be an \(M, 3\) array"),
     ({"goal": ONES, "method": "toppra", "waypoints": [0.5, 0.2, 0.1]},
@@ -168,7 +167,7 @@ ONES = [1.0, 1.0, 1.0]
     ({"goal": ONES, "method": "ruckig", "smoothing_time": 0},
      r"smoothing_time=0 leaves the Ruckig profile unsmoothed, only C2.*order 6"),
     ({"goal": ONES, "method": "ruckig", "smoothing_time": -1.0}, "smoothing_time must be a positive"),
-    ({"goal": ONES, "smoothing_time": 0.1}, "smoothing_time applies to method 'ruckig' only"),
+    ({"goal": ONES, "method": "toppra", "smoothing_time": 0.1}, "smoothing_time applies to method 'ruckig' only"),
     ({}, "goal is required"),
 ])
 def test_bad_input(deadline, kwargs, message):
@@ -224,8 +223,12 @@ def test_evaluations_are_counted(monkeypatch):
     calls = []
     check = planner.planning.search.check_limits
     monkeypatch.setattr(planner.planning.search, "check_limits", lambda *a, **k: calls.append(1) or check(*a, **k))
-    result = planner.plan(planar2, [1.0, 1.0])
+    result = planner.plan(planar2, [1.0, 1.0], method="ruckig")
     assert result.evaluations == len(calls) == len(result.history)
+    calls.clear()
+    result = planner.plan(planar2, [1.0, 1.0])  # three families compared
+    assert len(calls) == result.evaluations + sum(a.evaluations for a in result.alternatives)
+    assert result.evaluations == len(result.history)
 
 
 def test_low_rate_still_checks_at_one_kilohertz():
@@ -239,6 +242,10 @@ def test_progress_only_when_asked(capsys):
     planar2 = models.load("planar2")
     planner.plan(planar2, np.array([1.0, 1.0]))
     assert capsys.readouterr().err == ""
-    result = planner.plan(planar2, np.array([1.0, 1.0]), progress=True)
+    result = planner.plan(planar2, np.array([1.0, 1.0]), method="filtered_step", progress=True)
     lines = capsys.readouterr().err.splitlines()
     assert len(lines) == result.evaluations + 1 and "feasible" in lines[0]
+    result = planner.plan(planar2, np.array([1.0, 1.0]), progress=True)  # every family, named
+    lines = capsys.readouterr().err.splitlines()
+    assert len(lines) >= result.evaluations + sum(a.evaluations for a in result.alternatives)
+    assert {line.split("]")[0] for line in lines} == {f"limit-check plan [{m}" for m in planner.planning.METHODS}

@@ -12,7 +12,8 @@ import pytest
 import models
 import planner
 from planner.limits import evaluation
-from planner.planning import families, request, search
+from planner.planning import request, search
+from planner.trajectories import ruckig_profile, toppra_path
 from planner.trajectories.scaling import TimeScaled
 
 WAYPOINTS = [[0.3, 0.5], [0.7, 0.8]]
@@ -27,8 +28,9 @@ def planar2():
                                                      ("toppra", "toppra_trajectory", 1)])
 def test_members_are_stretched_not_rebuilt(planar2, monkeypatch, method, generator, runs):
     calls = []
-    original = getattr(families, generator)
-    monkeypatch.setattr(families, generator, lambda *a, **k: calls.append(1) or original(*a, **k))
+    module = ruckig_profile if method == "ruckig" else toppra_path  # imported by its family, lazily
+    original = getattr(module, generator)
+    monkeypatch.setattr(module, generator, lambda *a, **k: calls.append(1) or original(*a, **k))
     result = planner.plan(planar2, [1.0, 1.0], method=method,
                           waypoints=WAYPOINTS if method == "toppra" else None)
     # Ruckig: the profile (for its duration, which sets the smoothing time) and the unit member
@@ -58,11 +60,18 @@ def test_rigid_model_only_for_the_plans_member(planar2, monkeypatch):
 
     monkeypatch.setattr(evaluation, "inverse_dynamics", counting)
     added = []
-    monkeypatch.setattr(search, "add_rigid_model", allowing(
-        lambda *a, **k: added.append(1) or planner.limits.add_rigid_model(*a, **k)))
+    for module in (search, request):  # one family's plan, or the plan kept of those compared
+        monkeypatch.setattr(module, "add_rigid_model", allowing(
+            lambda *a, **k: added.append(1) or planner.limits.add_rigid_model(*a, **k)))
     monkeypatch.setattr(request, "check_at_rest", allowing(planner.limits.check_at_rest))
-    result = planner.plan(planar2, [1.0, 1.0])
+    result = planner.plan(planar2, [1.0, 1.0], method="toppra")
     assert result.evaluations >= 3 and rigid_outside == [] and added == [1]
+    added.clear()
+    # three families compared: the rigid model for the plan's member, and for the first family's
+    # (searched without a bound: its report would be the one an InfeasibleError gives) if it lost
+    result = planner.plan(planar2, [1.0, 1.0])
+    first_lost = result.alternatives[0].exact  # searched in full, yet slower
+    assert len(result.alternatives) == 2 and rigid_outside == [] and added == [1] * (1 + first_lost)
     assert result.report.rigid is not None
 
 
@@ -75,7 +84,7 @@ def test_plan_report_is_the_full_check_of_its_trajectory(planar2):
 
 def test_infeasible_reports_carry_the_rigid_model(deadline):
     with pytest.raises(planner.InfeasibleError) as err:
-        planner.plan(models.load("planar2"), np.array([1.0, 1.0]), max_duration=1.0)
+        planner.plan(models.load("planar2"), np.array([1.0, 1.0]), method="filtered_step", max_duration=1.0)
     assert err.value.report.rigid is not None
     assert all(c.rigid_peak is not None for c in err.value.report.checks)
 
