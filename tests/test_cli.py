@@ -400,3 +400,74 @@ def test_html_page_is_written_and_refused_elsewhere(run, tmp_path):
                      ["--html", ".html"])
     assert_bad_input(run("plan", "--robot", "planar2", "--goal", "1,1", "--quiet", "--html", tmp_path / "no" / "m.html"),
                      ["m.html"])
+
+
+# ---------------------------------------------------------------------------------------
+# a Drake user's goals (issue 23): the best family by default, poses, negative values
+
+
+def test_plan_without_a_method_names_every_family(run):
+    result = run("plan", "--robot", "planar2", "--goal", "1,1", "--quiet")
+    assert result.returncode == 0, result.stderr
+    chosen = planner.plan(models.load("planar2"), [1.0, 1.0])  # the library's own comparison
+    assert f"plan: {chosen.method} (the shortest of 3 families)" in result.stdout
+    for other in chosen.alternatives:
+        assert f"compared: {other!r}" in result.stdout
+
+
+def test_negative_values_as_written(run):
+    """--goal -1,0.5 is a value, not an option (argparse alone reads it as one)."""
+    result = run("plan", "--robot", "planar2", "--goal", "-1,0.5", "--start", "-0.2,0", "--method", "ruckig",
+                 "--json", "--quiet")
+    assert result.returncode == 0, result.stderr
+    expected = planner.plan(models.load("planar2"), [-1.0, 0.5], [-0.2, 0.0], method="ruckig")
+    assert json.loads(result.stdout)["duration"] == pytest.approx(expected.duration, rel=1e-12)
+    assert_bad_input(run("plan", "--robot", "planar2", "--goal", "-1,x"), ["--goal"])
+
+
+def test_plan_a_pose(run, tmp_path):
+    out = tmp_path / "pose.npz"
+    result = run("plan", "--robot", "iiwa14", "--pose", "0.45,-0.2,0.55,0.3,2.8,-0.4", "--json", "--quiet",
+                 "--export", out)
+    assert result.returncode == 0, result.stderr
+    data = json.loads(result.stdout)
+    (solved,) = data["plan"]["poses"]
+    assert solved["frame"] == "iiwa_link_7" and solved["name"] == "goal pose"
+    assert solved["position"] == [0.45, -0.2, 0.55] and solved["position_error"] <= 1e-10
+    with np.load(out) as z:  # the export ends at rest at the solved configuration
+        np.testing.assert_allclose(z["q"][-1], solved["q"], atol=1e-9)
+    robot = models.load("iiwa14")
+    same = planner.plan(robot, pose=(0.45, -0.2, 0.55, 0.3, 2.8, -0.4))
+    assert data["duration"] == pytest.approx(same.duration, rel=1e-12)
+    other = run("plan", "--robot", "iiwa14", "--pose", "-0.45,0.2,0.55", "--frame", "iiwa_link_ee", "--quiet")
+    assert other.returncode == 0 and "goal pose: frame iiwa_link_ee at Pose([-0.45, 0.2, 0.55] m" in other.stdout
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--pose", "2,0,0.5"], ["out of reach", "mm"]),
+    (["--pose", "2,0,0.5,0,0,0"], ["out of reach", "mm", "deg"]),
+    (["--pose", "0.5,0,0.5,0"], ["pose must be", "x,y,z,roll,pitch,yaw"]),
+    (["--pose", "0.5,0,x"], ["--pose", "must be a number"]),
+    (["--pose", "0.5,0,0.5", "--frame", "hand"], ["unknown frame 'hand'", "iiwa_link_ee"]),
+    (["--pose", "0.5,0,0.5", "--goal", "0,0,0,0,0,0,0"], ["a goal or a pose, not both"]),
+    (["--goal", "0,0,0,0,0,0,1", "--frame", "iiwa_link_7"], ["a frame applies to a pose"]),
+    (["--from", "log.csv", "--pose", "0.5,0,0.5"], ["--from", "--pose"]),
+])
+def test_bad_pose_options(run, args, words):
+    assert_bad_input(run("plan", "--robot", "iiwa14", "--quiet", *args), words)
+
+
+def test_waypoint_poses_file(run, tmp_path):
+    poses = tmp_path / "poses.csv"
+    poses.write_text("x,y,z,roll,pitch,yaw\n0.5,0.0,0.6,0,3.1416,0\n0.5,0.1,0.6,0,3.1416,0\n")
+    result = run("plan", "--robot", "iiwa14", "--waypoint-poses", poses, "--json", "--quiet")
+    assert result.returncode == 0, result.stderr
+    data = json.loads(result.stdout)
+    assert data["plan"]["method"] == "toppra" and data["plan"]["alternatives"] == []
+    assert [p["name"] for p in data["plan"]["poses"]] == ["waypoint pose 1", "waypoint pose 2"]
+    for content, words in [("x,y\n0.5,0\n", ["poses.csv", "x,y,z"]), ("0.5,0,0.6,0\n", ["shape (1, 4)"]),
+                           ("0.5,0,nan\n", ["pose 1, z = nan is not finite"]), ("", ["no poses"])]:
+        poses.write_text(content)
+        assert_bad_input(run("plan", "--robot", "iiwa14", "--waypoint-poses", poses), words)
+    assert_bad_input(run("plan", "--robot", "iiwa14", "--waypoint-poses", tmp_path / "none.csv"),
+                     ["none.csv"])

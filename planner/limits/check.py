@@ -70,10 +70,12 @@ def smoothness_message(robot: ElasticRobot, trajectory: Any, smoothness: int) ->
     """The one message for a motion less smooth than the robot needs (objects and files)."""
     K = robot.required_order
     what = getattr(trajectory, "kind", None) or type(trajectory).__name__
+    advice = getattr(trajectory, "smoothness_advice", None)  # other libraries' objects say why
+    why, fix = advice(K + 1) if advice is not None else ("", "")
     return (f"the {what} has derivatives up to order {smoothness} only (it is only "
-            f"C^{smoothness - 1}), but robot {robot.name} needs derivatives up to order {K} for its "
-            f"motor torques: use planner.smooth(trajectory, {K + 1}) to smooth it exactly (limit-check: "
-            f"--smooth), or a trajectory of smoothness >= {K + 1}")
+            f"C^{smoothness - 1}{'; ' + why if why else ''}), but robot {robot.name} needs derivatives "
+            f"up to order {K} for its motor torques: use planner.smooth(trajectory, {K + 1}) to smooth it "
+            f"exactly (limit-check: --smooth), {fix or f'or a trajectory of smoothness >= {K + 1}'}")
 
 
 def check_grid(robot: ElasticRobot, trajectory: Any, end: float,

@@ -68,20 +68,35 @@ def _end_values(pieces: PolynomialPieces, p: int, order: int) -> np.ndarray:
     return _one_sided(PolynomialPieces(pieces.breakpoints[p:p + 2], pieces.coeffs[p:p + 1]), order)[1][0]
 
 
+_DERIVATIVES = {1: "velocity", 2: "acceleration", 3: "jerk", 4: "snap"}
+
+
+def _derivative(k: int) -> str:
+    return _DERIVATIVES.get(k, f"derivative {k}")
+
+
+def _first_jump(pieces: PolynomialPieces, *, ends: bool) -> tuple[int, str, float]:
+    """The smoothness r of ``pieces`` (module docstring) and where derivative r jumps first:
+    "interior", "start" or "end" (against rest), or "" (C^inf), and the time [s] there."""
+    order = pieces.degree + 1
+    right, left = _one_sided(pieces, order)
+    interior = right[1:] - left[:-1]                          # (P-1, order+1, N)
+    start, end = right[:1].copy(), left[-1:].copy()
+    start[:, 0] = end[:, 0] = 0.0                             # positions: compared with themselves
+    scale = np.maximum(np.abs(right).max(axis=(0, 2)), np.abs(left).max(axis=(0, 2)))  # (order+1,)
+    places = [(interior, "interior")] + ([(start, "start"), (end, "end")] if ends else [])
+    for k in range(order + 1):
+        for jumps, place in places:
+            if len(jumps) and np.abs(jumps[:, k]).max() > JUMP_TOLERANCE * scale[k] + 1e-300:
+                at = {"start": 0, "end": -1}.get(place, int(np.argmax(np.abs(jumps[:, k]).max(axis=1))) + 1)
+                return k, place, float(pieces.breakpoints[at])
+    return _SMOOTH, "", 0.0
+
+
 def pieces_smoothness(pieces: PolynomialPieces, *, ends: bool) -> int:
     """The smoothness r of ``pieces`` (module docstring): the lowest derivative that jumps at an
     interior breakpoint (and, with ``ends``, against rest at the two ends), or C^inf."""
-    order = pieces.degree + 1
-    right, left = _one_sided(pieces, order)
-    jumps = [right[1:] - left[:-1]]                           # interior breakpoints
-    if ends:
-        start, end = right[:1].copy(), left[-1:].copy()
-        start[:, 0] = end[:, 0] = 0.0                         # positions: compared with themselves
-        jumps += [start, end]
-    scale = np.maximum(np.abs(right).max(axis=(0, 2)), np.abs(left).max(axis=(0, 2)))  # (order+1,)
-    jump = np.abs(np.concatenate(jumps)).max(axis=(0, 2)) if sum(len(j) for j in jumps) else np.zeros(order + 1)
-    bad = np.flatnonzero(jump > JUMP_TOLERANCE * scale + 1e-300)
-    return int(bad[0]) if bad.size else _SMOOTH
+    return _first_jump(pieces, ends=ends)[0]
 
 
 def _rests_at_ends(pieces: PolynomialPieces) -> bool:
@@ -104,10 +119,39 @@ class ExternalPieces(PiecewiseTrajectory):
         breaks = pieces.breakpoints - pieces.breakpoints[0]
         pieces = PolynomialPieces(breaks, pieces.coeffs)
         self.rests = _rests_at_ends(pieces)
-        smoothness = min(pieces_smoothness(pieces, ends=self.rests), _SMOOTH)
+        smoothness, *self._jump = _first_jump(pieces, ends=self.rests)
         ends = pieces.derivatives(breaks[[0]], 0)[0, 0], _end_values(pieces, pieces.num_pieces - 1, 0)[0]
-        super().__init__(ends[0], ends[1], pieces, smoothness)
+        super().__init__(ends[0], ends[1], pieces, min(smoothness, _SMOOTH))
         self.kind, self.source, self.start_time = kind, source, float(start_time)
+
+    def smoothness_advice(self, order: int) -> tuple[str, str]:
+        """(why, what to do): why the object is only as smooth as it is (the first jump), and
+        what would make it smooth to ``order`` (the smoothness a robot needs), for the
+        smoothness error; ("", "") where nothing jumps."""
+        (k, degree), (place, at) = (self.smoothness, self.position.degree), self._jump
+        if not place:
+            return "", ""
+        if place == "interior":
+            why = f"its {_derivative(k)} jumps at t = {self.start_time + at:.6g} s, where two pieces meet"
+        else:
+            value = self.derivatives(np.array([at]), k, side="right" if place == "start" else "left")[0, k]
+            j = int(np.argmax(np.abs(value)))
+            why = (f"{'it starts at rest' if place == 'start' else 'it comes to rest at its end'} (zero "
+                   f"velocity at t = {self.start_time + at:.6g} s), but its {_derivative(k)} there is "
+                   f"{value[j]:.4g} rad/s^{k} (joint {j + 1}), not zero against the rest "
+                   f"{'before it' if place == 'start' else 'that follows'}")
+        if self.kind == "pydrake BsplineTrajectory":
+            spline = self.source.basis().order()
+            why += (f"; a B-spline of order {spline} (degree {spline - 1}) is C^{spline - 2} at simple knots "
+                    f"and rests at an end to derivative m where m + 1 control points there are equal")
+            fix = (f"a B-spline of order >= {order + 1} whose first and last {order} control points "
+                   f"are equal")
+        else:
+            why += (" (a cubic spline, as CubicWithContinuousSecondDerivatives makes, is C^2 and jumps "
+                    "in jerk at its breaks)" if degree == 3 else f" (pieces of degree {degree})")
+            fix = (f"pieces of degree >= {order} joined with {order - 1} continuous derivatives and "
+                   f"derivatives 1..{order - 1} zero where it rests")
+        return why, f"planner.retime(robot, trajectory) to retime it smoothed, or {fix}"
 
     def _describe(self) -> list[str]:
         return [self.kind, f"{self.position.num_pieces} pieces"] + ([] if self.rests else ["not at rest at its ends"])
@@ -148,6 +192,33 @@ def _drake_bspline(traj: Any) -> PolynomialPieces:
     degree = basis.order() - 1
     points = np.column_stack([np.asarray(c, float).ravel() for c in traj.control_points()]).T
     return bspline_pieces(knots, points, degree, traj.start_time(), traj.end_time())
+
+
+def _drake_bezier(curve: Any) -> PolynomialPieces:
+    """A pydrake BezierCurve (control points (N, d+1) on [t0, t1]) as one exact piece (scipy's
+    Bernstein-to-power conversion)."""
+    from scipy.interpolate import BPoly, PPoly
+
+    points = np.asarray(curve.control_points(), float)                 # (N, d+1)
+    span = [float(curve.start_time()), float(curve.end_time())]
+    return _ppoly_pieces(PPoly.from_bernstein_basis(BPoly(points.T[:, None, :], span)))
+
+
+def _drake_segments(traj: Any) -> PolynomialPieces:
+    """A pydrake CompositeTrajectory (as GcsTrajectoryOptimization returns) of Bezier curves,
+    B-splines or piecewise polynomials, its segments' pieces joined (degrees padded)."""
+    parts = []
+    for i in range(traj.get_number_of_segments()):
+        segment = traj.segment(i)
+        read = _exact_reader(segment)
+        if read is None:
+            raise InputError(f"a pydrake CompositeTrajectory segment of type {type(segment).__name__} "
+                             f"is not read exactly (BezierCurve, BsplineTrajectory, PiecewisePolynomial are)")
+        parts.append(read(segment))
+    degree = max(part.degree for part in parts)
+    coeffs = [np.pad(part.coeffs, ((0, 0), (0, degree - part.degree), (0, 0))) for part in parts]
+    breaks = np.r_[parts[0].breakpoints[0], np.concatenate([part.breakpoints[1:] for part in parts])]
+    return PolynomialPieces(breaks, np.concatenate(coeffs))
 
 
 def bspline_pieces(knots: np.ndarray, coefficients: np.ndarray, degree: int, start: float,
@@ -205,28 +276,33 @@ def _drake_smoothness(traj: Any) -> int:
 
 
 def _drake_part_smoothness(part: Any) -> int:
-    from pydrake.trajectories import BsplineTrajectory, PiecewisePolynomial
-
-    if isinstance(part, PiecewisePolynomial):
-        return min(pieces_smoothness(_drake_pp(part), ends=False), MAX_SMOOTHNESS)
-    if isinstance(part, BsplineTrajectory):
-        return min(pieces_smoothness(_drake_bspline(part), ends=False), MAX_SMOOTHNESS)
+    read = _exact_reader(part)
+    if read is not None:
+        return min(pieces_smoothness(read(part), ends=False), MAX_SMOOTHNESS)
     return _drake_smoothness(part)
 
 
-def _from_drake(traj: Any) -> Trajectory:
-    from pydrake.trajectories import BsplineTrajectory, PiecewisePolynomial
+def _exact_reader(traj: Any) -> Any:
+    """The reader of a pydrake trajectory whose pieces are read exactly, or None."""
+    from pydrake import trajectories
 
+    for name, read in (("PiecewisePolynomial", _drake_pp), ("BsplineTrajectory", _drake_bspline),
+                       ("BezierCurve", _drake_bezier), ("CompositeTrajectory", _drake_segments)):
+        if isinstance(traj, getattr(trajectories, name)):
+            return read
+    return None
+
+
+def _from_drake(traj: Any) -> Trajectory:
     if traj.cols() != 1:
         raise InputError(f"a pydrake trajectory of joint positions must have one column (its rows "
                          f"are the joints), got {traj.rows()} x {traj.cols()}")
-    if isinstance(traj, PiecewisePolynomial):
-        if traj.get_number_of_segments() == 0:
-            raise InputError("the pydrake PiecewisePolynomial is empty (no segments)")
-        return ExternalPieces(_drake_pp(traj), "pydrake PiecewisePolynomial", traj, traj.start_time())
-    if isinstance(traj, BsplineTrajectory):
-        return ExternalPieces(_drake_bspline(traj), "pydrake BsplineTrajectory", traj, traj.start_time())
-    return DrakeTrajectory(traj, _drake_smoothness(traj), f"pydrake {type(traj).__name__}")
+    name, read = type(traj).__name__, _exact_reader(traj)
+    if read is None:
+        return DrakeTrajectory(traj, _drake_smoothness(traj), f"pydrake {name}")
+    if hasattr(traj, "get_number_of_segments") and traj.get_number_of_segments() == 0:
+        raise InputError(f"the pydrake {name} is empty (no segments)")
+    return ExternalPieces(read(traj), f"pydrake {name}", traj, traj.start_time())
 
 
 # ---------------------------------------------------------------------------------------
@@ -250,7 +326,7 @@ def _from_ruckig(traj: Any) -> Trajectory:
     return ExternalPieces(position, "ruckig.Trajectory", traj)
 
 
-def _cubic_pieces(spline: Any) -> PolynomialPieces:
+def _ppoly_pieces(spline: Any) -> PolynomialPieces:
     """A scipy CubicSpline / PPoly (x (P+1,), c (D+1, P, N) in descending powers) as pieces."""
     c = np.asarray(spline.c, float)
     c = c.reshape(c.shape[0], c.shape[1], -1)
@@ -269,7 +345,7 @@ def _polynomial_path(path: Any) -> PolynomialPieces:
 
 def _toppra_path_pieces(path: Any) -> PolynomialPieces | None:
     if hasattr(path, "cspl"):
-        return _cubic_pieces(path.cspl)
+        return _ppoly_pieces(path.cspl)
     if hasattr(path, "coeff"):
         return _polynomial_path(path)
     return None
@@ -280,12 +356,16 @@ def _compose_const_accel(param: Any) -> PolynomialPieces:
     split where s(t) crosses a breakpoint of the path, composed exactly (degree 2 D)."""
     from dynamics import taylor
 
+    # toppra (0.6, pinned in pyproject) keeps its constructor's arguments -- path, gridpoints,
+    # velocities -- as _path, _ss, _velocities and has no public accessor for them; the times
+    # and accelerations follow from them as its _process_parametrization computes them
     path = _toppra_path_pieces(param._path)
     if path is None:
         raise InputError(f"toppra ParametrizeConstAccel over a {type(param._path).__name__} path: "
                          f"only SplineInterpolator and PolynomialPath paths are read exactly")
-    ts, ss = np.asarray(param._ts, float), np.asarray(param._ss, float)
-    sd, us = np.asarray(param._velocities, float), np.asarray(param._us, float)
+    ss, sd = np.asarray(param._ss, float), np.asarray(param._velocities, float)
+    ts = np.r_[0.0, np.cumsum(2.0 * np.diff(ss) / (sd[:-1] + sd[1:]))]
+    us = 0.5 * np.diff(sd**2) / np.diff(ss)
     starts, s_coeffs = [], []
     for i in range(len(ts) - 1):
         cuts = [0.0]

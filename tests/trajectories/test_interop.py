@@ -221,3 +221,26 @@ def test_smooth_leaves_smooth_motions_alone_and_validates():
     assert default.smoothness == 7 and np.allclose(default.box_widths, 0.01)
     with pytest.raises(planner.InputError, match="width"):
         planner.smooth(r, 7, width=-1.0)
+
+
+def test_toppra_const_accel_is_read_from_its_arguments():
+    """adapters.py reads ParametrizeConstAccel's constructor arguments (toppra has no public
+    accessor for them): the installed toppra is within pyproject's pinned range, keeps them
+    where the adapter reads them, and the motion read equals toppra's own evaluation."""
+    import re
+    from importlib.metadata import version
+    from pathlib import Path
+
+    pyproject = (Path(__file__).resolve().parents[2] / "pyproject.toml").read_text()
+    low, high = re.search(r'"toppra>=([0-9.]+),<([0-9.]+)"', pyproject).groups()
+    installed = tuple(int(x) for x in version("toppra").split(".")[:2])
+    assert tuple(int(x) for x in low.split(".")[:2]) <= installed < tuple(int(x) for x in high.split(".")[:2])
+    path = toppra.interpolator.SplineInterpolator(np.linspace(0, 1, 4), np.array([[0, 0], [0.3, 0.1], [0.6, 0.5], GOAL]))
+    grid = np.linspace(0.0, 1.0, 60)
+    velocities = np.sin(np.pi * grid) ** 2 + 0.05  # path speed [1/s], positive: a made-up profile
+    param = toppra.parametrizer.ParametrizeConstAccel(path, grid, velocities)
+    assert param._path is path and np.array_equal(param._ss, grid) and np.array_equal(param._velocities, velocities)
+    converted = as_trajectory(param)
+    t = np.linspace(0.0, param.duration, 301)[:-1]
+    exact = np.stack([param(t, k) for k in range(3)], axis=1)
+    assert np.max(np.abs(converted.derivatives(t, 2) - exact)) < 1e-9 * np.abs(exact).max()
