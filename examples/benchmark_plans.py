@@ -3,8 +3,9 @@
     .venv/bin/python examples/benchmark_plans.py [--repeat 7]
 
 1. The three plans of the README's "Fastest feasible plans" (2 rad on every joint from zero:
-   the 16th-order filtered step, Ruckig, TOPP-RA through the waypoints 0.5 and 1.5 rad), each
-   planned once to warm up (compiled code loaded, the robot's model converted) and then
+   the 16th-order filtered step, Ruckig, TOPP-RA through the waypoints 0.5 and 1.5 rad), the
+   default plan that compares every family (the same goal), and a pose goal on the iiwa14
+   (inverse kinematics and every family), each planned once to warm up (compiled code loaded, the robot's model converted) and then
    ``--repeat`` times in interleaved rounds: median and range of the wall time, the duration
    found, the inverse-dynamics evaluations and the samples of the plan's own check. Each round
    also times the yardstick of ``benchmark_dynamics.py``: a Python loop over Drake's rigid
@@ -28,13 +29,17 @@ import numpy as np
 import models
 import planner
 
-def cases(robot) -> dict:
+POSE = (0.5, 0.2, 0.45, 0.0, np.pi, 0.0)  # iiwa14 flange: x, y, z [m], roll, pitch, yaw [rad]
+
+def cases(robot, iiwa) -> dict:
     goal = [2.0] * 7
     return {
-        "filtered step (order 16)": lambda: planner.plan(robot, goal),
+        "filtered step (order 16)": lambda: planner.plan(robot, goal, method="filtered_step"),
         "Ruckig (smoothed to order 11)": lambda: planner.plan(robot, goal, method="ruckig"),
         "TOPP-RA (through two waypoints)": lambda: planner.plan(robot, goal, method="toppra",
                                                                 waypoints=[[0.5] * 7, [1.5] * 7]),
+        "every family, the shortest kept (the default)": lambda: planner.plan(robot, goal),
+        "iiwa14, a pose (Drake's IK, every family)": lambda: planner.plan(iiwa, pose=POSE),
     }
 
 
@@ -44,7 +49,7 @@ def main() -> None:
     args = parser.parse_args()
 
     robot = models.load("lbr2")
-    plans = cases(robot)
+    plans = cases(robot, models.load("iiwa14"))
     results = {label: fn() for label, fn in plans.items()}  # warm-up
     qd = results["filtered step (order 16)"].trajectory.derivatives(np.linspace(0.0, 2.0, 2000), 2)
     plans["Drake loop, 2000 states"] = lambda: robot.rigid_joint_torque(qd[:, 0], qd[:, 1], qd[:, 2])
@@ -54,7 +59,7 @@ def main() -> None:
             start = time.perf_counter()
             fn()
             times[label].append(time.perf_counter() - start)
-    print("| lbr2, 2 rad on every joint | plan time (median; range) | duration | evaluations | samples of its check |")
+    print("| plan (lbr2: 2 rad on every joint) | plan time (median; range) | duration | evaluations | samples of its check |")
     print("|---|---|---|---|---|")
     yardstick = np.array(times.pop("Drake loop, 2000 states"))
     for label, plan in results.items():

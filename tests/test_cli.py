@@ -471,3 +471,21 @@ def test_waypoint_poses_file(run, tmp_path):
         assert_bad_input(run("plan", "--robot", "iiwa14", "--waypoint-poses", poses), words)
     assert_bad_input(run("plan", "--robot", "iiwa14", "--waypoint-poses", tmp_path / "none.csv"),
                      ["none.csv"])
+
+
+def test_the_plan_request_is_validated_once_by_the_library(run, monkeypatch):
+    """The command parses and calls planner.plan: the request is validated by PlanRequest.create
+    (once), not by the command line again; its refusals are bad input (exit 2)."""
+    from planner.planning.request import PlanRequest
+
+    created = []
+    original = PlanRequest.create.__func__
+    monkeypatch.setattr(PlanRequest, "create", classmethod(lambda cls, *a, **k: created.append(1) or original(cls, *a, **k)))
+    assert_bad_input(run("plan", "--robot", "planar2", "--goal", "3,0", "--quiet"), ["goal", "outside its range"])
+    assert created == [1]
+    created.clear()
+    assert run("plan", "--robot", "planar2", "--goal", "1,1", "--method", "ruckig", "--quiet").returncode == 0
+    assert created == [1]
+    request = planner.plan(models.load("planar2"), [1.0, 1.0], method="ruckig").request
+    with pytest.raises(AttributeError):
+        request.margin = 0.5  # frozen

@@ -249,3 +249,44 @@ def test_progress_only_when_asked(capsys):
     lines = capsys.readouterr().err.splitlines()
     assert len(lines) >= result.evaluations + sum(a.evaluations for a in result.alternatives)
     assert {line.split("]")[0] for line in lines} == {f"limit-check plan [{m}" for m in planner.planning.METHODS}
+
+
+# ---------------------------------------------------------------------------------------
+# without a method: every family that applies, the shortest plan kept (issue 23)
+
+
+@pytest.mark.parametrize("name, goal", [("planar2", [1.0, 1.0]), ("arm3", [1.5, 1.0, -1.5]),
+                                        pytest.param("iiwa14", [1.0] * 7, marks=pytest.mark.slow)])
+def test_the_default_plan_is_the_shortest_family(name, goal):
+    """Against each family planned on its own: the default plan is (to the tolerance) the
+    shortest; an exact alternative is that family's own plan; a bounded one ("> d") cannot beat
+    d -- its own plan is longer, and its member of duration d exceeds a limit on a dense grid."""
+    robot = models.load(name)
+    best = planner.plan(robot, goal)
+    alone = {m: planner.plan(robot, goal, method=m) for m in planner.planning.METHODS}
+    assert best.method in alone and len(best.alternatives) == 2 and best.feasible
+    assert best.duration <= (1 + 0.01) * min(p.duration for p in alone.values())
+    assert best.duration == pytest.approx(alone[best.method].duration, rel=0.01)
+    for other in best.alternatives:
+        own = alone[other.method]
+        if other.exact:
+            assert other.duration == pytest.approx(own.duration, rel=0.01) and other.duration >= best.duration
+        else:
+            assert other.duration == pytest.approx(best.duration, rel=1e-9) and own.duration > other.duration
+            assert other.evaluations == 1
+            assert utilization(robot, faster(robot, own, other.duration / own.duration)) > 1.0
+
+
+def test_no_family_feasible_says_why_for_each(deadline):
+    with pytest.raises(planner.InfeasibleError, match=r"no family has a feasible plan: \w+: no \w+ motion up "
+                                                       r"to 0.2 s .*; \w+: no \w+ motion up to 0.2 s") as err:
+        planner.plan(models.load("planar2"), [1.0, 1.0], max_duration=0.2)
+    for method in planner.planning.METHODS:
+        assert f"{method}: no {method} motion up to 0.2 s" in str(err.value)
+    assert err.value.report.rigid is not None and not err.value.report.feasible
+
+
+def test_waypoints_without_a_method_are_toppra_alone(deadline):
+    plan = planner.plan(models.load("planar2"), [1.0, 1.0], waypoints=[[0.3, 0.5]])
+    assert plan.method == "toppra" and plan.alternatives == () and plan.request.methods == ("toppra",)
+    assert planner.plan(models.load("planar2"), [0.0, 0.0]).method == "hold"  # no motion: no family
