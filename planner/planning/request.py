@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
@@ -173,14 +173,14 @@ def solve(request: PlanRequest) -> Plan:
         except (InfeasibleError, SearchError) as err:
             if len(request.methods) == 1:
                 raise
-            outcomes.append((family.method, None, bound, history, err))
+            outcomes.append(_Outcome(family.method, None, bound, history, err))
             continue
-        outcomes.append((family.method, result, None, history, None))
+        outcomes.append(_Outcome(family.method, result, bound, history, None))
         if best is None or result.duration < best.duration:
             best = result
     if best is None:
         raise _no_plan(outcomes)
-    alternatives = tuple(_alternative(*o) for o in outcomes if o[1] is not best)
+    alternatives = tuple(_alternative(o) for o in outcomes if o.plan is not best)
     report = best.report if best.report.rigid is not None else add_rigid_model(robot, best.trajectory, best.report)
     return dataclasses.replace(best, report=report, alternatives=alternatives, request=request)
 
@@ -211,25 +211,37 @@ def _search(request: PlanRequest, family: Family, bound: float | None,
                   rigid=bound is None)  # below a bound: the rigid model only if it is kept
 
 
-def _alternative(method: str, result: Plan | None, bound: float | None, history: list[Candidate],
-                 error: Exception | None) -> Alternative:
+class _Outcome(NamedTuple):
+    """One family's search in a comparison: its plan or its error, the bound it started at
+    (None: the first), the candidates it checked."""
+
+    method: str
+    plan: Plan | None
+    bound: float | None
+    history: list[Candidate]
+    error: Exception | None
+
+
+def _alternative(outcome: _Outcome) -> Alternative:
+    method, result, history, error = outcome.method, outcome.plan, outcome.history, outcome.error
     if result is not None:
         worst = result.report.worst
         return Alternative(method, result.duration, True, result.evaluations,
                            f"its shortest feasible duration, binding {worst.joint} "
                            f"{QUANTITIES[worst.quantity][1]} ({worst.margin_percent:.1f} % headroom)")
-    if bound is not None and isinstance(error, InfeasibleError) and history and not any(c.feasible for c in history):
+    if (outcome.bound is not None and isinstance(error, InfeasibleError) and history
+            and not any(c.feasible for c in history)):  # its member at the bound exceeds a limit
         worst = history[-1]
-        return Alternative(method, bound, False, len(history),
+        return Alternative(method, outcome.bound, False, len(history),
                            f"at {worst.duration:.4g} s its {worst.worst} reaches "
                            f"{100 * worst.utilization:.1f} % of the allowed value")
     return Alternative(method, None, False, len(history), str(error).splitlines()[0])
 
 
-def _no_plan(outcomes: list) -> Exception:
+def _no_plan(outcomes: list[_Outcome]) -> Exception:
     """No family has a feasible plan: the error that says each one's reason (with the report of
     the first infeasible one)."""
-    errors = [(method, err) for method, _, _, _, err in outcomes]
+    errors = [(o.method, o.error) for o in outcomes]
     message = "; ".join(f"{method}: {err}" for method, err in errors)
     first = next((err for _, err in errors if isinstance(err, InfeasibleError)), None)
     if first is None:
