@@ -4,17 +4,20 @@ A :class:`Pose` is a position p (3,) [m] of the frame's origin in Drake's world 
 optionally, its orientation R (3, 3) (from a pydrake ``RigidTransform``, or roll, pitch, yaw
 [rad] as Drake's ``RollPitchYaw``: R = Rz(yaw) Ry(pitch) Rx(roll)); without one, the
 orientation is free. :func:`solve_pose` finds the configuration q within the joint limits
-that puts the frame there and lies nearest to a given configuration (the start):
+that puts the frame there and lies nearest to a given configuration q_near (the start):
 
-1. Drake's ``InverseKinematics`` on the robot's plant -- the position as an equality, the
-   orientation to within ORIENTATION_BOUND, the joint limits as bounds, the cost
-   |q - q_near|^2 -- solved by ``pydrake.solvers.Solve`` from q_near and from SEEDS further
-   starting points spread over the joint ranges (a local solver finds the solution nearest
-   to where it starts; the seeds find the other branches);
-2. each solution refined by Gauss-Newton steps dq = J^+ e on the pose error e (Drake's
-   frame Jacobian; the least-norm step keeps it where it is), until e is below
+1. Drake's ``InverseKinematics`` on the robot's plant -- the position error [m] and
+   1 - cos of the orientation error as costs, the joint limits as bounds -- solved by
+   ``pydrake.solvers.Solve`` from q_near, from NEAR_SEEDS points around it and from points
+   spread over the joint ranges (SEEDS in all, and up to MAX_SEEDS while none has reached
+   the pose: a local solver finds the solution of the basin it starts in);
+2. each result within _CONVERGING of the pose refined by damped Gauss-Newton steps on the
+   pose error e (Drake's frame Jacobian, least-norm steps within the limits) until e is below
    POSE_TOLERANCE (m and rad);
-3. of the solutions within the joint limits, the one nearest q_near (Euclidean, rad).
+3. of these solutions the one nearest q_near (Euclidean, rad), then moved along the solutions
+   of a redundant arm to the locally nearest one: a second ``InverseKinematics`` with the pose
+   as constraints (the orientation within ORIENTATION_BOUND) and the cost |q - q_near|^2,
+   started there, refined again.
 
 A pose no configuration reaches is an :class:`InputError` that gives the residual of the
 closest configuration found (least squares of the position and orientation error under the
@@ -36,8 +39,8 @@ from .._validate import InputError
 if TYPE_CHECKING:
     from dynamics.robot import ElasticRobot
 
-__all__ = ["MAX_SEEDS", "NEAR_SEEDS", "ORIENTATION_BOUND", "POSE_TOLERANCE", "SEED_SPREAD", "SEEDS", "Pose", "PoseSolution", "pose_error", "rotation_vector",
-           "solve_pose", "solve_poses"]
+__all__ = ["MAX_SEEDS", "NEAR_SEEDS", "ORIENTATION_BOUND", "POSE_TOLERANCE", "SEED_SPREAD", "SEEDS",
+           "Pose", "PoseSolution", "pose_error", "rotation_vector", "solve_pose", "solve_poses"]
 
 POSE_TOLERANCE = 1e-10    # [m], [rad]: the largest position and orientation error of a solution
 ORIENTATION_BOUND = 1e-4  # [rad]: the orientation constraint of the IK solve, before refinement
