@@ -54,7 +54,8 @@ def test_signals_beyond_the_bound_are_an_error_naming_the_quantity(tmp_path, cap
     with pytest.raises(planner.InputError, match=r"the motor torque of joint j1 is -?[\d.]+e\+1\d\d Nm at t = "
                                                  r"[\d.]+ s: beyond 1e\+100"):
         planner.check_limits(robot, step)
-    assert main(["plan", "--robot", str(tmp_path / "planar2.yaml"), "--goal", "1,1", "--quiet"]) == 2
+    assert main(["plan", "--robot", str(tmp_path / "planar2.yaml"), "--goal", "1,1", "--method", "filtered_step",
+                 "--quiet"]) == 2
     err = capsys.readouterr().err
     assert "the motor torque of joint" in err and "internal error" not in err and err.count("\n") == 1, err
 
