@@ -53,7 +53,11 @@ from .precision import column_precision
 if TYPE_CHECKING:
     from dynamics.robot import ElasticRobot
 
-__all__ = ["POSE_COLUMNS", "load_trajectory", "read_joint_vectors", "read_poses"]
+__all__ = ["MAX_WAYPOINT_BYTES", "POSE_COLUMNS", "load_trajectory", "read_joint_vectors", "read_poses"]
+
+#: the largest CSV waypoint or pose file [bytes] (about 40,000 waypoints of 7 joints): its cells
+#: are parsed as Python strings, some 19 times the file's size in memory
+MAX_WAYPOINT_BYTES = 4 * 1024**2
 
 
 def _order_of(prefix: str) -> int | None:
@@ -211,13 +215,11 @@ def _npz_arrays(path: Path) -> dict[str, np.ndarray]:
     arrays = {}
     with archive:
         for key in archive.files:
-            try:
+            try:  # the headers are read: Python objects are refused there
                 arrays[key] = archive[key]
-            except ValueError:
-                raise InputError(f"{path}: array '{key}' holds Python objects; arrays must be "
-                                 f"numbers (joint_names: strings)") from None
-            except (OSError, EOFError, zipfile.BadZipFile, zlib.error) as err:
-                raise InputError(f"{path}: array '{key}' cannot be read ({err})") from None
+            except (ValueError, OSError, EOFError, zipfile.BadZipFile, zlib.error) as err:
+                raise InputError(f"{path}: array '{key}' cannot be read, truncated or damaged "
+                                 f"({str(err)[:200]})") from None
     return arrays
 
 
@@ -334,7 +336,7 @@ def _sampled(path: Path, robot: ElasticRobot, t, qd, labels, notes, precision) -
 def _rows_of_numbers(path: Path, kind: str) -> tuple[np.ndarray, list[str] | None]:
     """The table (M, C) of a CSV or NPY file of ``kind`` ("waypoint", "pose"), and the CSV's
     header row (None: the first row is numbers, or an NPY file)."""
-    _require_file(path, kind)
+    size = _validate.require_input_file(path, kind)
     if path.suffix.lower() == ".npy":
         _validate.require_array_budget(path)
         try:
@@ -344,6 +346,9 @@ def _rows_of_numbers(path: Path, kind: str) -> tuple[np.ndarray, list[str] | Non
         if not isinstance(w, np.ndarray):
             raise InputError(f"{path}: not a single NPY array")
         return np.atleast_2d(_numeric(path, f"{kind}s", w)), None
+    if size > MAX_WAYPOINT_BYTES:
+        raise InputError(f"{path}: a {kind} file of {size:,} bytes, more than the {MAX_WAYPOINT_BYTES:,} "
+                         f"accepted (MAX_WAYPOINT_BYTES); give fewer {kind}s")
     rows = _read_text_rows(path)
     if not rows:
         raise InputError(f"{path}: no {kind}s (empty file)")
