@@ -187,6 +187,14 @@ def _drake_message(err: Exception, text: str) -> str:
     return message
 
 
+def _zero_friction(text: str) -> str:
+    """The description with every <dynamics> Coulomb friction set to 0 (URDF attribute, SDF
+    element; the same lines, so Drake's messages point at the file's)."""
+    text = re.sub(r"(<dynamics\b[^>]*?\bfriction\s*=\s*[\"'])[^\"']*", r"\g<1>0", text)
+    return re.sub(r"<dynamics>.*?</dynamics>", lambda m: re.sub(r"<friction>[^<]*</friction>", "<friction>0</friction>",
+                                                            m.group(0)), text, flags=re.S)
+
+
 def _root_bodies(plant: MultibodyPlant, instances) -> list:
     children = {plant.get_joint(j).child_body().index() for j in plant.GetJointIndices()}
     return [plant.get_body(b) for inst in instances for b in plant.GetBodyIndices(inst)
@@ -232,7 +240,10 @@ def load_description(description: Path, gravity: np.ndarray, *, damping: dict[st
     parser = Parser(plant)
     parser.SetStrictParsing()  # a warning (a value Drake would replace by its own) is an error
     try:
-        instances = parser.AddModels(str(description))
+        if friction:  # read above; Drake's strict parser refuses it, the toolkit models it (drives.py)
+            instances = parser.AddModelsFromString(_zero_friction(raw), description.suffix[1:].lower())
+        else:
+            instances = parser.AddModels(str(description))
     except Exception as err:  # Drake raises RuntimeError with a long message
         raise InputError(f"{description}: Drake cannot parse it: {_drake_message(err, raw)}") from None
     out = Description(plant, friction=friction)

@@ -22,7 +22,7 @@ from .errors import InputError
 from .model import ChainModel, extract_chain
 from .payload import Payload, make_payload
 from .structure import analyse
-from .values import drive_value, excerpt, number, read_yaml
+from .values import cubic_stiffness, drive_value, excerpt, number, read_yaml
 
 __all__ = ["ElasticRobot", "parse_description", "parse_friction", "tip_links"]
 
@@ -131,7 +131,7 @@ def _parse_joint(path: Path, index: int, entry: dict) -> dict:
         if abs(np.linalg.norm(axis) - 1.0) > 1e-6:
             raise InputError(f"{where}: 'rotor_axis' must be a unit vector, got norm {np.linalg.norm(axis):.6g}")
         joint["rotor_axis"] = axis
-    joint["stiffness_cubic"] = (_non_negative(where, "stiffness_cubic", entry["stiffness_cubic"])
+    joint["stiffness_cubic"] = (cubic_stiffness(where, "stiffness_cubic", entry["stiffness_cubic"])
                                 if "stiffness_cubic" in entry else 0.0)
     for key in _FRICTION:
         joint[key] = parse_friction(where, key, entry[key]) if key in entry else {}

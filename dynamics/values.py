@@ -23,8 +23,8 @@ import yaml
 
 from .errors import InputError
 
-__all__ = ["DRIVE_RANGE", "MAX_YAML_BYTES", "MAX_YAML_DEPTH", "MAX_YAML_NODES", "drive_value", "excerpt",
-           "inertia_problem", "number", "read_yaml"]
+__all__ = ["DRIVE_RANGE", "MAX_STIFFNESS_CUBIC", "MAX_YAML_BYTES", "MAX_YAML_DEPTH", "MAX_YAML_NODES", "cubic_stiffness",
+           "drive_value", "excerpt", "inertia_problem", "number", "read_yaml"]
 
 #: the largest YAML file read [bytes] (a robot of 1,000 joints is about 200 KB)
 MAX_YAML_BYTES = 4 * 1024**2
@@ -69,6 +69,22 @@ def drive_value(where: str, key: str, value: Any, *, zero: bool = False) -> floa
         limits = f"beyond {high:g}" if zero else f"outside [{low:g}, {high:g}]"
         raise InputError(f"{where}: '{key}' = {x:g} is {limits} (in SI units), the range of any real "
                          f"drive; is the unit wrong?")
+    return x
+
+
+#: the largest cubic spring coefficient K3 [Nm/rad^3] (u = K d + K3 d^3): with K3 d^2 ~ K at the
+#: largest deflection d, a stiff drive (K 1e5 Nm/rad) on a motion deflecting it by 1e-5 rad
+#: needs 1e15; beyond 1e18 the unit is wrong
+MAX_STIFFNESS_CUBIC = 1e18
+
+
+def cubic_stiffness(where: str, key: str, value: Any) -> float:
+    """A cubic spring coefficient K3 [Nm/rad^3] (robot YAML, drive catalogue): a number in
+    [0, MAX_STIFFNESS_CUBIC], else InputError naming ``where``, key and value."""
+    x = number(value)
+    if x is None or x < 0 or x > MAX_STIFFNESS_CUBIC:
+        raise InputError(f"{where}: '{key}' must be a number in [0, {MAX_STIFFNESS_CUBIC:g}] [Nm/rad^3] "
+                         f"(u = K d + K3 d^3), got {excerpt(value)}")
     return x
 
 

@@ -41,7 +41,8 @@ SOFT_DRIVE = {"stiffness": 0.2, "rotor_inertia": 1.0e-4, "reduction": 160.0}
 def soft_drives(path: Path, directory: Path, drive: dict = SOFT_DRIVE):
     """The robot of the YAML ``path`` with every joint's drive replaced by ``drive``, written as
     a copy into ``directory`` (the description's <transmission> blocks removed, since the new
-    drive replaces their gear ratio and rotor inertia)."""
+    drive replaces their gear ratio and rotor inertia): the whole drivetrain, so the YAML's
+    cubic spring and friction terms (``drives.py``) are left out unless ``drive`` gives them."""
     from .robot import ElasticRobot
 
     data = yaml.safe_load(path.read_text())
@@ -52,6 +53,8 @@ def soft_drives(path: Path, directory: Path, drive: dict = SOFT_DRIVE):
         description.write_text(re.sub(r"<transmission\b.*?</transmission>", "", text, flags=re.S))
     data["description"] = str(description)
     for joint in data["joints"]:
+        for key in ("stiffness_cubic", "motor_friction", "joint_friction"):
+            joint.pop(key, None)
         joint.update(drive)
     soft = directory / f"soft_{path.name}"
     soft.write_text(yaml.safe_dump(data))

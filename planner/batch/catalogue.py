@@ -29,7 +29,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from dynamics.values import drive_value, excerpt, read_yaml
+from dynamics.values import cubic_stiffness, drive_value, excerpt, read_yaml
 
 from .._validate import InputError
 
@@ -84,10 +84,11 @@ class Candidate:
             raise InputError(f"{where}: 'name' must be a non-empty string")
         where = f"{where} {excerpt(entry['name'])}"
         values: dict[str, Any] = {"name": entry["name"], "source": str(entry.get("source", ""))}
-        for key in _DRIVE_KEYS + _OPTIONAL_LIMITS + ("stiffness_cubic", "mass", "cost"):
+        for key in _DRIVE_KEYS + _OPTIONAL_LIMITS + ("mass", "cost"):
             if key in entry:
-                # as the robot reads it
-                values[key] = drive_value(where, key, entry[key], zero=key in ("cost", "stiffness_cubic"))
+                values[key] = drive_value(where, key, entry[key], zero=key == "cost")  # as the robot reads it
+        if "stiffness_cubic" in entry:
+            values["stiffness_cubic"] = cubic_stiffness(where, "stiffness_cubic", entry["stiffness_cubic"])
         if "motor_friction" in entry:  # the robot YAML's rule (dynamics.robot; it loads Drake: on use)
             from dynamics.robot import parse_friction
 

@@ -310,8 +310,8 @@ def test_the_yaml_keys_reach_the_model(tmp_path):
     ({"motor_friction": {"static": 0.1}}, r"'motor_friction' has unknown key\(s\) \['static'\]; expected viscous, "
                                           r"coulomb, stribeck_velocity"),
     ({"motor_friction": 0.02}, r"'motor_friction' must be a mapping with keys viscous, coulomb, stribeck_velocity"),
-    ({"stiffness_cubic": -5.0}, r"'stiffness_cubic' must be a number >= 0, got -5.0"),
-    ({"stiffness_cubic": "stiff"}, r"'stiffness_cubic' must be a number >= 0, got 'stiff'"),
+    ({"stiffness_cubic": -5.0}, r"'stiffness_cubic' must be a number in \[0, 1e\+18\] \[Nm/rad\^3\].*got -5.0"),
+    ({"stiffness_cubic": "stiff"}, r"'stiffness_cubic' must be a number in .*got 'stiff'"),
 ])
 def test_bad_drive_terms_are_refused(tmp_path, entry, message):
     with pytest.raises(dynamics.InputError, match=message):

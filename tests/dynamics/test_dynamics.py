@@ -13,6 +13,7 @@ import yaml
 
 import dynamics
 import models
+from dynamics.drives import joint_friction, spring_torque
 from dynamics.rotor_plant import RotorPlant
 from dynamics.verification import (random_states, rel_err, rotor_plant_errors, simulate_tracking_error,
                                    sinusoids)
@@ -55,8 +56,9 @@ def assert_rotor_plant_balance(robot, qd, res) -> None:
 
 def test_rigid_variant_equals_drake_inverse_dynamics(random_arms):
     """u of the rigid variant = Drake's CalcInverseDynamics (gravity included) of the robot's
-    plant plus the rotor terms S theta_ddot + C theta_dot (eq. 26-28); both u and the motor
-    torques = Drake's inverse dynamics of the plant with rotor bodies."""
+    plant plus the rotor terms S theta_ddot + C theta_dot (eq. 26-28) and the link-side friction
+    of the YAML (panda's, drives.joint_friction); both u and the motor torques = Drake's inverse
+    dynamics of the plant with rotor bodies."""
     for robot in robots(random_arms):
         qd = random_states(robot, 2, 8, seed=robot.num_joints)
         res = dynamics.inverse_dynamics(robot, qd, rigid=True)
@@ -64,7 +66,7 @@ def test_rigid_variant_equals_drake_inverse_dynamics(random_arms):
         S, C = dynamics.couplings(robot.model, qd[:, 0], qd[:, 1])
         rotor_terms = np.einsum("tij,tj->ti", S, res.theta_ddot) + np.einsum("tij,tj->ti", C, res.theta_dot)
         drake = robot.rigid_joint_torque(qd[:, 0], qd[:, 1], qd[:, 2])
-        assert rel_err(res.u - rotor_terms, drake) <= 1e-10, robot.name
+        assert rel_err(res.u - rotor_terms - joint_friction(robot.model, qd[:, 1]), drake) <= 1e-10, robot.name
         assert_rotor_plant_balance(robot, qd, res)
 
 
@@ -74,8 +76,8 @@ def test_elastic_solution_satisfies_drake_equations_of_motion(random_arms):
     for robot in robots(random_arms):
         qd = random_states(robot, robot.required_order, 6, seed=7)
         res = dynamics.inverse_dynamics(robot, qd)
-        np.testing.assert_allclose(res.u, robot.stiffness * (res.theta / robot.reduction - qd[:, 0]), rtol=1e-9,
-                                   atol=1e-9 * np.abs(res.u).max())
+        np.testing.assert_allclose(res.u, spring_torque(robot.model, res.theta / robot.reduction - qd[:, 0]),
+                                   rtol=1e-9, atol=1e-9 * np.abs(res.u).max())
         assert_rotor_plant_balance(robot, qd, res)
 
 

@@ -15,6 +15,7 @@ import yaml
 import dynamics
 import models
 import planner
+from dynamics.drives import joint_friction
 from dynamics.verification import (drake_inverse_dynamics, drake_plant, random_states, rel_err, rotor_plant_errors,
                                    simulate_tracking_error)
 
@@ -61,7 +62,8 @@ def test_payload_equals_drake_with_the_payload_welded_as_a_body(tmp_path, name, 
     reference = drake_rigid(urdf, robot, qd)
     assert rel_err(loaded.rigid_joint_torque(qd[:, 0], qd[:, 1], qd[:, 2]), reference) <= 1e-10
     res = dynamics.inverse_dynamics(loaded, qd, rigid=True)
-    assert rel_err(res.u - rotor_terms(loaded, qd, res), reference) <= 1e-10
+    friction = joint_friction(loaded.model, qd[:, 1])  # the YAML's link-side friction (panda's)
+    assert rel_err(res.u - rotor_terms(loaded, qd, res) - friction, reference) <= 1e-10
     unloaded = drake_rigid(payload_urdf(robot, tmp_path, parent, 1e-9, com, np.zeros((3, 3)), xyz, rpy), robot, qd)
     assert rel_err(reference, unloaded) > 1e-2  # the payload matters
     qe = random_states(robot, loaded.required_order, 3, seed=6)
