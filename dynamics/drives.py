@@ -77,18 +77,16 @@ def drive_forces(robot: ElasticRobot | ChainModel, q: np.ndarray, theta: np.ndar
 class SpringFit:
     """A hardening spring u = K d + K3 d^3 fitted to a piecewise-linear catalogue characteristic:
     ``stiffness`` K [Nm/rad], ``stiffness_cubic`` K3 [Nm/rad^3] (the robot YAML's keys), and the
-    fit's largest torque error ``max_error`` [Nm] and its ``rms_error`` [Nm] over the torques
-    0 .. ``max_torque`` [Nm]."""
+    fit's largest torque error ``max_error`` [Nm] and its ``rms_error`` [Nm] over the fitted
+    torques."""
 
     stiffness: float
     stiffness_cubic: float
     max_error: float
     rms_error: float
-    max_torque: float
 
     def __repr__(self) -> str:
-        return (f"SpringFit(stiffness={self.stiffness:.4g}, stiffness_cubic={self.stiffness_cubic:.4g}, "
-                f"error <= {self.max_error:.3g} Nm of {self.max_torque:g} Nm)")
+        return f"SpringFit(K {self.stiffness:.4g}, K3 {self.stiffness_cubic:.4g}, error <= {self.max_error:.3g} Nm)"
 
 
 def catalogue_spring(T1: float, T2: float, K1: float, K2: float, K3: float, max_torque: float, *,
@@ -107,5 +105,4 @@ def catalogue_spring(T1: float, T2: float, K1: float, K2: float, K3: float, max_
                + np.maximum(torque - T2, 0.0) / K3 + torque / sensor_stiffness)
     (K, cubic), _ = nnls(np.column_stack([wind_up, wind_up**3]), torque)
     error = K * wind_up + cubic * wind_up**3 - torque
-    return SpringFit(float(K), float(cubic), float(np.abs(error).max()), float(np.sqrt(np.mean(error**2))),
-                     float(max_torque))
+    return SpringFit(float(K), float(cubic), float(np.abs(error).max()), float(np.sqrt(np.mean(error**2))))

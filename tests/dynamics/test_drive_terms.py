@@ -316,3 +316,18 @@ def test_the_yaml_keys_reach_the_model(tmp_path):
 def test_bad_drive_terms_are_refused(tmp_path, entry, message):
     with pytest.raises(dynamics.InputError, match=message):
         robot_with(models.path("planar2"), tmp_path, "bad", {"j1": entry})
+
+
+def test_catalogue_spring_fits_the_segments():
+    """Three equal slopes are a linear spring (in series with the sensor: K1 Ks / (K1 + Ks)),
+    fitted exactly; the CSF/CSG size-32 segments (iiwa14.yaml) harden, and the fit's spring gives
+    the catalogue's torque at its own wind-up of T1, T2 and the largest torque within max_error."""
+    linear = drives.catalogue_spring(10.0, 30.0, 2e4, 2e4, 2e4, 100.0, sensor_stiffness=2e4)
+    assert linear.stiffness == pytest.approx(1e4, rel=1e-9) and linear.max_error <= 1e-9
+    assert linear.stiffness_cubic * 0.01**2 <= 1e-9 * linear.stiffness
+    T1, T2, K1, K2, K3 = 29.0, 108.0, 5.4e4, 8.8e4, 1.1e5
+    fit = drives.catalogue_spring(T1, T2, K1, K2, K3, 320.0, sensor_stiffness=K1)
+    assert fit.stiffness_cubic > 0 and fit.max_error <= 0.02 * 320  # measured 5.1 Nm
+    for T in (T1, T2, 320.0):
+        wind_up = min(T, T1) / K1 + min(max(T - T1, 0), T2 - T1) / K2 + max(T - T2, 0) / K3 + T / K1
+        assert abs(fit.stiffness * wind_up + fit.stiffness_cubic * wind_up**3 - T) <= fit.max_error + 1e-9
