@@ -96,11 +96,12 @@ def catalogue_spring(T1: float, T2: float, K1: float, K2: float, K3: float, max_
     The catalogue gives the wind-up as three straight segments: slope K1 [Nm/rad] up to the
     torque T1 [Nm], K2 from T1 to T2, K3 beyond; ``sensor_stiffness`` [Nm/rad] adds a linear
     spring in series (a joint torque sensor).  K and K3' >= 0 minimise the squared torque error
-    at ``samples`` deflections spread evenly over the torques 0 .. ``max_torque``.
+    at ``samples`` torques spread evenly over 0 .. ``max_torque`` and at the kinks T1, T2.
     """
     from scipy.optimize import nnls
 
-    torque = np.linspace(0.0, float(max_torque), samples)
+    torque = np.union1d(np.linspace(0.0, float(max_torque), samples), [T1, T2])
+    torque = torque[torque <= max_torque]
     wind_up = (np.minimum(torque, T1) / K1 + np.clip(torque - T1, 0.0, T2 - T1) / K2
                + np.maximum(torque - T2, 0.0) / K3 + torque / sensor_stiffness)
     (K, cubic), _ = nnls(np.column_stack([wind_up, wind_up**3]), torque)

@@ -40,7 +40,8 @@
 # are counted once (by the elastic model), never as Drake's reflected inertia N^2 I as well.
 # The URDF's <dynamics damping="0.5"> [Nm s/rad] on every joint is used as viscous damping
 # between the links, by Drake's plant and by the elastic model alike (README "Robot model files").
-# Checked (models.load with the current code): gravity torque / reduction is at most 0.25 of
+# Checked (models.load, before the friction terms were added; at rest they are zero, on the
+# moves the motor friction adds up to 0.15 of max_motor_torque): gravity torque / reduction is at most 0.25 of
 # max_motor_torque (A2) over q = 0 and 2000 random in-range configurations; gravity deflection at
 # most 0.21 of max_deflection. 100 random quintic rest-to-rest moves whose peak joint speed is 0.8
 # of the limit (2.5-8.7 s) use at most 0.28 of max_motor_torque (rigid model, rotors counted once).
@@ -54,7 +55,7 @@ joints:
     max_motor_velocity: 237.4    # 85 deg/s * 160
     max_joint_torque: 320
     max_deflection: 0.014
-    stiffness_cubic: 3.69e+7   # with stiffness: catalogue_spring fit, <= 5.1 Nm off
+    stiffness_cubic: 3.71e+7   # with stiffness: catalogue_spring fit, <= 5.1 Nm off
     motor_friction: {viscous: 4.21e-4, coulomb: 2.00e-1, stribeck_velocity: 0.5}   # estimate [E]
   - name: iiwa_joint_2     # CSG-32-160 (Drake estimate), ILM 85x23
     stiffness: 3.17e+4
@@ -62,7 +63,7 @@ joints:
     max_motor_velocity: 237.4    # 85 deg/s * 160
     max_joint_torque: 320
     max_deflection: 0.014
-    stiffness_cubic: 3.69e+7   # with stiffness: catalogue_spring fit, <= 5.1 Nm off
+    stiffness_cubic: 3.71e+7   # with stiffness: catalogue_spring fit, <= 5.1 Nm off
     motor_friction: {viscous: 4.21e-4, coulomb: 2.00e-1, stribeck_velocity: 0.5}   # estimate [E]
   - name: iiwa_joint_3     # CSG-32-160 (Drake estimate), ILM 70x18
     stiffness: 2.97e+4
@@ -70,7 +71,7 @@ joints:
     max_motor_velocity: 279.3    # 100 deg/s * 160
     max_joint_torque: 176
     max_deflection: 0.0078
-    stiffness_cubic: 1.37e+8   # with stiffness: catalogue_spring fit, <= 3 Nm off
+    stiffness_cubic: 1.38e+8   # with stiffness: catalogue_spring fit, <= 3 Nm off
     motor_friction: {viscous: 1.97e-4, coulomb: 1.10e-1, stribeck_velocity: 0.5}   # estimate [E]
   - name: iiwa_joint_4     # CSG-32-160 (Drake estimate), ILM 70x18
     stiffness: 2.97e+4
@@ -78,7 +79,7 @@ joints:
     max_motor_velocity: 209.4    # 75 deg/s * 160
     max_joint_torque: 176
     max_deflection: 0.0078
-    stiffness_cubic: 1.37e+8   # with stiffness: catalogue_spring fit, <= 3 Nm off
+    stiffness_cubic: 1.38e+8   # with stiffness: catalogue_spring fit, <= 3 Nm off
     motor_friction: {viscous: 2.63e-4, coulomb: 1.10e-1, stribeck_velocity: 0.5}   # estimate [E]
   - name: iiwa_joint_5     # CSG-32-100 (Drake estimate), ILM 70x18
     stiffness: 2.85e+4
@@ -86,7 +87,7 @@ joints:
     max_motor_velocity: 226.9    # 130 deg/s * 100
     max_joint_torque: 110
     max_deflection: 0.0049
-    stiffness_cubic: 2.86e+8   # with stiffness: catalogue_spring fit, <= 2 Nm off
+    stiffness_cubic: 2.85e+8   # with stiffness: catalogue_spring fit, <= 2 Nm off
     motor_friction: {viscous: 2.42e-4, coulomb: 1.10e-1, stribeck_velocity: 0.5}   # estimate [E]
   - name: iiwa_joint_6     # CSG-20-160 (Drake estimate), ILM 50x08
     stiffness: 6.89e+3
@@ -94,7 +95,7 @@ joints:
     max_motor_velocity: 377.0    # 135 deg/s * 160
     max_joint_torque: 40
     max_deflection: 0.0074
-    stiffness_cubic: 2.78e+7   # with stiffness: catalogue_spring fit, <= 0.45 Nm off
+    stiffness_cubic: 2.79e+7   # with stiffness: catalogue_spring fit, <= 0.45 Nm off
     motor_friction: {viscous: 3.32e-5, coulomb: 2.50e-2, stribeck_velocity: 0.5}   # estimate [E]
   - name: iiwa_joint_7     # CSG-20-160 (Drake estimate), ILM 50x08
     stiffness: 6.89e+3
@@ -102,5 +103,5 @@ joints:
     max_motor_velocity: 377.0    # 135 deg/s * 160
     max_joint_torque: 40
     max_deflection: 0.0074
-    stiffness_cubic: 2.78e+7   # with stiffness: catalogue_spring fit, <= 0.45 Nm off
+    stiffness_cubic: 2.79e+7   # with stiffness: catalogue_spring fit, <= 0.45 Nm off
     motor_friction: {viscous: 3.32e-5, coulomb: 2.50e-2, stribeck_velocity: 0.5}   # estimate [E]

@@ -39,7 +39,8 @@
 # URDF transmissions and sets Drake's actuators to gear ratio 1, rotor inertia 0, so the rotors
 # are counted once (by the elastic model), never as Drake's reflected inertia N^2 I as well.
 # The URDF has no <dynamics damping>.
-# Checked (models.load with the current code): gravity torque / reduction is at most 0.57 of
+# Checked (models.load, before the friction terms were added; at rest they are zero, on the
+# moves the motor friction adds up to 0.15 of max_motor_torque): gravity torque / reduction is at most 0.57 of
 # max_motor_torque (A2) over q = 0 and 2000 random in-range configurations; gravity deflection at
 # most 0.48 of max_deflection. 100 random quintic rest-to-rest moves whose peak joint speed is 0.8
 # of the limit (1.5-5.9 s) use at most 0.71 of max_motor_torque (A2; rigid model, rotors once).

@@ -29,7 +29,8 @@
 # Rotor axes coincide with the joint axes (rotor_axis omitted). The toolkit's convention lumps
 # each rotor's mass/inertia into its carrier link; the upstream <inertial> values are left as
 # they are. URDF joint range is +-pi on every joint (the real UR3e allows +-2 pi; upstream kept).
-# Checked (models.load with the current code): gravity torque / reduction is at most 0.32 of
+# Checked (models.load, before the friction terms were added; at rest they are zero, on the
+# moves the motor friction adds up to 0.15 of max_motor_torque): gravity torque / reduction is at most 0.32 of
 # max_motor_torque (shoulder lift) over q = 0 and 2000 random in-range configurations; gravity
 # deflection at most 0.27 of max_deflection. 100 random quintic rest-to-rest moves whose peak
 # joint speed is 0.8 of the limit (0.9-4.6 s) use at most 0.38 of max_motor_torque.

@@ -122,9 +122,12 @@ def test_too_few_derivatives_are_refused():
 def test_elastic_torques_make_the_simulated_robot_follow_the_path(random_arms):
     """Forward simulation of the rotor plant driven by the computed tau(t), started in the state
     the solution gives at t = 0, with exactly ``required_order`` derivatives: the links follow
-    the desired q to 1e-7 rad over 2 s; the rigid variant's torques miss by far more."""
+    the desired q to 1e-7 rad over 2 s; the rigid variant's torques miss by far more.  Robots with
+    friction (iiwa14, panda, ur3e) get their torques at every time the integrator asks for: the
+    tanh of the friction turns within the 0.5 ms of the interpolated torques' grid."""
     for robot in robots(random_arms):
-        elastic = simulate_tracking_error(robot, lambda qd: dynamics.inverse_dynamics(robot, qd))
+        friction = bool(np.any(robot.model.motor_coulomb) or np.any(robot.model.joint_coulomb))
+        elastic = simulate_tracking_error(robot, lambda qd: dynamics.inverse_dynamics(robot, qd), exact=friction)
         rigid = simulate_tracking_error(robot, lambda qd: dynamics.inverse_dynamics(robot, qd, rigid=True),
                                         rtol=1e-8)
         assert elastic <= 1e-7, (robot.name, elastic)
