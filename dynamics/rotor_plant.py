@@ -72,6 +72,8 @@ class RotorPlant:
         self.plant = plant
         self.context = plant.CreateDefaultContext()
         fixed = {b.index() for b in plant.GetBodiesWeldedTo(plant.world_body())}
+        #: (carrier body, its spatial inertia without the rotor): parameters of every context
+        self.carrier_inertias = []
         for carrier, frame, M_rotor in carriers:  # take the lumped rotor out of its carrier
             if carrier.index() in fixed:  # a rotor on the base: nothing moves it
                 continue
@@ -84,9 +86,18 @@ class RotorPlant:
                 raise ValueError(f"{robot.source}: the carrier '{carrier.name()}' is lighter than the rotor "
                                  f"lumped into it (rotor mass {M_rotor.get_mass()} kg, axial inertia "
                                  f"{M_rotor.CalcRotationalInertia().get_moments()[2]:.3g} kg m^2)") from None
-            carrier.SetSpatialInertiaInBodyFrame(self.context, rest)
+            self.carrier_inertias.append((carrier, rest))
+        self.set_parameters(self.context)
         self.q_index = np.array([j.position_start() for j in joints])
         self.theta_index = np.array([r.position_start() for r in rotors])
+        self._forces = MultibodyForces_[float](plant)
+
+    def set_parameters(self, context) -> None:
+        """Give the carriers in ``context`` (a context of :attr:`plant`) their inertia without
+        the rotor: Drake keeps body inertias as context parameters, so every new context of the
+        plant needs this once (``self.context`` has it)."""
+        for carrier, inertia in self.carrier_inertias:
+            carrier.SetSpatialInertiaInBodyFrame(context, inertia)
 
     def _vector(self, q: np.ndarray, theta: np.ndarray) -> np.ndarray:
         x = np.zeros(self.plant.num_positions())
@@ -116,21 +127,23 @@ class RotorPlant:
                  t_eval: np.ndarray, rtol: float = 1e-11, atol: float = 1e-12):
         """Integrate the elastic robot driven by motor torques ``tau(t)`` (N,) from the state
         ``x0 = [q, theta, qdot, theta_dot]``; returns scipy's solution (``.y`` is (4N, len(t_eval)))."""
-        r = self.robot
-        n = r.num_joints
-        order = np.concatenate([self.q_index, self.theta_index])
-        plant, ctx = self.plant, self.context
-        forces = MultibodyForces_[float](plant)
-        zero = np.zeros(plant.num_velocities())
+        n = self.robot.num_joints
 
         def rhs(t: float, x: np.ndarray) -> np.ndarray:
-            q, theta, v = x[:n], x[n:2 * n], x[2 * n:]
-            self.set_state(q, theta, v[:n], v[n:])
-            applied = np.concatenate(drive_forces(r, q, theta, v[:n], v[n:], tau(t)))
-            M = plant.CalcMassMatrix(ctx)[np.ix_(order, order)]
-            # everything but M vdot: Coriolis, gravity and Drake's joint damping (force elements)
-            plant.CalcForceElementsContribution(ctx, forces)
-            bias = plant.CalcInverseDynamics(ctx, zero, forces)[order]
-            return np.concatenate([v, np.linalg.solve(M, applied - bias)])
+            v = x[2 * n:]
+            return np.concatenate([v, self.accelerations(x[:n], x[n:2 * n], v[:n], v[n:], tau(t))])
 
         return solve_ivp(rhs, (0.0, t_final), x0, method="DOP853", t_eval=t_eval, rtol=rtol, atol=atol)
+
+    def accelerations(self, q, theta, qdot, theta_dot, tau) -> np.ndarray:
+        """The equations of motion solved for the accelerations: ``M vdot = f_drives - bias``
+        with the drive forces of ``drives.drive_forces``; returns [qddot, theta_ddot] (2N,)."""
+        plant, ctx = self.plant, self.context
+        self.set_state(q, theta, qdot, theta_dot)
+        applied = np.concatenate(drive_forces(self.robot, q, theta, qdot, theta_dot, tau))
+        order = np.concatenate([self.q_index, self.theta_index])
+        M = plant.CalcMassMatrix(ctx)[np.ix_(order, order)]
+        # everything but M vdot: Coriolis, gravity and Drake's joint damping (force elements)
+        plant.CalcForceElementsContribution(ctx, self._forces)
+        bias = plant.CalcInverseDynamics(ctx, np.zeros(plant.num_velocities()), self._forces)[order]
+        return np.linalg.solve(M, applied - bias)

@@ -5,7 +5,8 @@ The public API is loaded on first use (PEP 562), so that ``import planner`` and 
 Drake), ``planner.filtered_step`` only the trajectory generators.
 
 Layers, each importing only the ones before it (``tests/test_layout.py``):
-``planner.trajectories`` < ``planner.limits`` < ``planner.planning`` < ``planner.io`` <
+``planner.trajectories`` < ``planner.limits`` < ``planner.planning`` < ``planner.simulation``
+(closed-loop simulation in Drake) < ``planner.io`` <
 ``planner.batch`` (many checks on Dask, drive sizing) < ``planner.plotting`` < ``planner.cli``.
 ``planner.__version__`` is the toolkit's version.
 """
@@ -33,6 +34,8 @@ if TYPE_CHECKING:
     from .batch.executors import check_many, iter_check_many
     from .batch.sizing import size_drives
     from .batch.spec import RobotSpec
+    from .simulation.closed_loop import simulate
+    from .simulation.result import Simulation
 
 _EXPORTS = {
     "InputError": "_validate",
@@ -55,8 +58,10 @@ _EXPORTS = {
     "check_many": "batch.executors",
     "iter_check_many": "batch.executors",
     "size_drives": "batch.sizing",
+    "simulate": "simulation.closed_loop",
+    "Simulation": "simulation.result",
 }
-_SUBPACKAGES = ("trajectories", "limits", "planning", "io", "batch", "plotting", "cli")
+_SUBPACKAGES = ("trajectories", "limits", "planning", "simulation", "io", "batch", "plotting", "cli")
 
 __all__ = sorted(_EXPORTS)
 _getattr, _dir = lazy_namespace(__name__, globals(), _EXPORTS, _SUBPACKAGES)

@@ -25,6 +25,7 @@ from ._validate import (MAX_SAMPLES, joint_positions, max_rate, parse_vector, ra
                         require_sample_budget)
 from .batch.commands import add_batch_parser, add_size_parser
 from .io.outputs import Outputs, check_outputs, file_inputs, refuse_inputs
+from .simulation.commands import add_simulate_parser
 
 
 def _require_in_range(robot: ElasticRobot, option: str, q: np.ndarray) -> None:
@@ -189,7 +190,7 @@ def build_parser() -> argparse.ArgumentParser:
                     "dynamics, or plan the fastest motion that keeps them.")
     parser.add_argument("--version", action="version", version=f"%(prog)s {version()}",
                         help="print the version (of the installed elastic-motion) and exit")
-    sub = parser.add_subparsers(dest="command", required=True, metavar="{check,plan,batch,size}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="{check,plan,batch,size,simulate}")
     check = sub.add_parser("check", help="check a trajectory file (CSV or NPZ)",
                            formatter_class=formatter, description=CHECK_HELP, epilog=EPILOG)
     check.add_argument("trajectory", metavar="TRAJ",
@@ -232,6 +233,7 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     add_batch_parser(sub)  # many checks on a Dask cluster, drive sizing: planner.batch.commands
     add_size_parser(sub)
+    add_simulate_parser(sub)  # closed-loop simulation: planner.simulation.commands
     return parser
 
 

@@ -13,6 +13,7 @@
                    "#e377c2", "#7f7f7f", "#bcbd22", "#17becf", "#393b79", "#637939"];
   const SHORT = {motor_torque: "tau", motor_velocity: "theta_dot", spring_torque: "u",
                  deflection: "defl.", position: "q"};
+  const GHOST_OPACITY = 0.3;  // of the ghost arm's meshes
   const W = 400, H = 100, LEFT = 34, RIGHT = 8, TOP = 8, BOTTOM = 18;
   const end = data.end > 0 ? data.end : 1;
   const t = data.t;
@@ -149,6 +150,25 @@
     if (changed && typeof viewer !== "undefined") viewer.set_dirty();
   }
 
+  // the ghost arm (data.ghost: its Meshcat path, or null) drawn translucent, each mesh once
+  function fadeGhost() {
+    const node = data.ghost ? findNode(data.ghost) : null;
+    if (!node || !node.object) return;
+    let changed = false;
+    node.object.traverse(o => {
+      if (!o.isMesh || !o.material || o.userData.motionPageGhost) return;
+      o.material = Array.isArray(o.material) ? o.material.map(m => m.clone()) : o.material.clone();
+      for (const m of Array.isArray(o.material) ? o.material : [o.material]) {
+        m.transparent = true;
+        m.opacity = GHOST_OPACITY;
+        m.depthWrite = false;
+      }
+      o.userData.motionPageGhost = true;
+      changed = true;
+    });
+    if (changed && typeof viewer !== "undefined") viewer.set_dirty();
+  }
+
   // ---- panel ------------------------------------------------------------------------
 
   element("h1", {}, panel, data.title);
@@ -276,6 +296,7 @@
       peak[series.index] = Math.max(peak[series.index], series.peak_percent / q.allowed_percent);
     }
     tintLinks(mode === "own" ? null : (mode === "peak" ? peak : now));
+    fadeGhost();
   }
 
   function loop() {

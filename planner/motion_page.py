@@ -39,6 +39,7 @@ MAX_FRAMES = 20_000  # a longer recording is made at a lower frame rate (the pag
 MAX_PLOT_POINTS = 2_000  # per curve; longer grids are reduced to the maximum of each bucket
 BACKGROUND = (0.93, 0.94, 0.96)  # RGB of the 3D view's background, 0..1
 VISUALIZER_PATH = "/drake/visualizer"  # where MeshcatVisualizer puts the geometry frames
+GHOST = "ghost"  # the model-name prefix of the ghost arm (its Meshcat path VISUALIZER_PATH/ghost)
 _LOG = logging.getLogger(__name__)
 _JS = Path(__file__).with_name("motion_page.js")
 _CSS = Path(__file__).with_name("motion_page.css")
@@ -52,7 +53,8 @@ _LABELS = {  # what a plot shows, in % of the nominal limit
 
 
 def write_motion_page(path: str | Path, robot: Any, report: LimitReport, *,
-                      title: str | None = None, frame_rate: float = FRAME_RATE) -> Path:
+                      title: str | None = None, frame_rate: float = FRAME_RATE,
+                      motion: tuple[Any, Any] | None = None, ghost: tuple[Any, Any] | None = None) -> Path:
     """Write ``report``'s motion of ``robot`` as one self-contained HTML file at ``path``.
 
     ``robot`` is the ``dynamics.ElasticRobot`` the report was computed for (its
@@ -65,6 +67,11 @@ def write_motion_page(path: str | Path, robot: Any, report: LimitReport, *,
     The panel shows, per checked quantity, the utilisation |x - c| / h of every joint in %
     of the nominal limit (the ``margin_percent`` of the report is 100 minus its peak), the
     allowed level, the violations, and a time cursor tied to the animation.
+
+    ``motion`` = (t (T,) [s], q (T, N) [rad]) plays that motion instead of the report's (a
+    simulated one, say: ``planner.simulate``); ``ghost``, alike, adds a second, translucent
+    arm (the planned motion beside the simulated one). Both are interpolated as the report's
+    q is, held at their ends.
 
     Geometry that cannot be drawn (a mesh file that is missing, a ``package://`` URI that
     does not resolve, a glTF whose buffer or image file is missing) is left out; the page says
@@ -90,11 +97,13 @@ def write_motion_page(path: str | Path, robot: Any, report: LimitReport, *,
                      f"(at most {MAX_FRAMES} frames)")
         frame_rate = lower
     times = frame_times(end, frame_rate)
-    scene = _Scene(robot)
-    static_html = scene.record(frame_positions(report, times), frame_rate)
+    shown = [_motion_frames(name, value, robot, times) for name, value in (("motion", motion), ("ghost", ghost))]
+    scene = _Scene(robot, ghost=ghost is not None)
+    static_html = scene.record(frame_positions(report, times) if motion is None else shown[0], frame_rate,
+                               ghost=shown[1])
     data = page_data(robot, report, title=title)
     data.update(frame_rate=frame_rate, frames=len(times), scene=VISUALIZER_PATH, links=scene.links,
-                notes=data["notes"] + notes + scene.notes)
+                ghost=scene.ghost_path, notes=data["notes"] + notes + scene.notes)
     _write_atomically(path, _inject(static_html, data))
     return path
 
@@ -113,10 +122,28 @@ def frame_times(end: float, frame_rate: float) -> np.ndarray:
 def frame_positions(report: LimitReport, times: np.ndarray) -> np.ndarray:
     """Joint positions q [rad] (F, N) at ``times`` [s]: the report's q linearly
     interpolated in its grid, held at the ends."""
-    t = np.asarray(report.t, dtype=float)
-    q = np.asarray(report.q, dtype=float)
+    return _interpolated(np.asarray(report.t, dtype=float), np.asarray(report.q, dtype=float), times)
+
+
+def _interpolated(t: np.ndarray, q: np.ndarray, times: np.ndarray) -> np.ndarray:
     times = np.clip(np.asarray(times, dtype=float), t[0], t[-1])
     return np.column_stack([np.interp(times, t, q[:, j]) for j in range(q.shape[1])])
+
+
+def _motion_frames(name: str, value: Any, robot: Any, times: np.ndarray) -> np.ndarray | None:
+    """The frames of ``motion`` or ``ghost`` = (t (T,), q (T, N)) at ``times``; None for None."""
+    if value is None:
+        return None
+    try:
+        t, q = (np.asarray(x, dtype=float) for x in value)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be (t, q): times (T,) [s] and joint positions (T, N) [rad]") from None
+    n = len(getattr(robot, "joint_names", []))
+    if t.ndim != 1 or t.size < 1 or q.shape != (t.size, n) or not (np.all(np.isfinite(t)) and np.all(np.isfinite(q))):
+        raise InputError(f"{name} must be finite (t, q) with t (T,) and q (T, {n}), got t {t.shape}, q {q.shape}")
+    if np.any(np.diff(t) <= 0):
+        raise InputError(f"{name}: its times must increase")
+    return _interpolated(t, q, times)
 
 
 # ---------------------------------------------------------------------------------------
@@ -189,8 +216,9 @@ class _Scene:
     """The robot's visual geometry in its own diagram: plant + scene graph + Meshcat.
     ``notes`` says what could not be drawn; ``links`` are the bodies to tint."""
 
-    def __init__(self, robot: Any):
+    def __init__(self, robot: Any, ghost: bool = False):
         self.robot, self.notes = robot, []
+        self.ghost_path = f"{VISUALIZER_PATH}/{GHOST}" if ghost else None
         description = Path(self.robot.description)
         with tempfile.TemporaryDirectory(prefix="motion-page-") as scratch:
             # what cannot be drawn is found here, not by Drake: it parses a glTF whose buffer
@@ -217,10 +245,12 @@ class _Scene:
     def _build(self, description: Path) -> None:
         builder = DiagramBuilder()
         plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=0.0)
-        parser = Parser(plant)
-        parser.package_map().Remove("drake_models")  # fetched from the network on demand
-        parser.AddModels(str(description))
-        _weld_like(plant, self.robot.plant)
+        instances = {}
+        for prefix in ("", GHOST) if self.ghost_path else ("",):  # the ghost: the same, renamed
+            parser = Parser(plant, prefix) if prefix else Parser(plant)
+            parser.package_map().Remove("drake_models")  # fetched from the network on demand
+            instances[prefix] = parser.AddModels(str(description))
+            _weld_like(plant, self.robot.plant, prefix)
         plant.Finalize()
         with _quiet_drake():  # "Meshcat listening for connections at ..."
             meshcat = Meshcat(MeshcatParams(host="localhost"))
@@ -229,19 +259,24 @@ class _Scene:
         self.diagram = builder.Build()
         self.context = self.diagram.CreateDefaultContext()
         self.plant_context = plant.GetMyMutableContextFromRoot(self.context)
-        self.position_index = np.array(
-            [plant.GetJointByName(name).position_start() for name in self.robot.joint_names])
-        self.links = _tinted_links(plant, scene_graph, self.robot.joint_names)
+        self.position_index, self.ghost_index = (
+            np.array([_joint(plant, instances[prefix], name).position_start() for name in self.robot.joint_names])
+            if prefix in instances else None for prefix in ("", GHOST))
+        self.links = _tinted_links(plant, scene_graph, self.robot.joint_names, instances[""])
 
-    def _set(self, q: np.ndarray) -> None:
+    def _set(self, q: np.ndarray, ghost: np.ndarray | None = None) -> None:
         x = self.plant.GetPositions(self.plant_context)
         x[self.position_index] = q
+        if ghost is not None:
+            x[self.ghost_index] = ghost
         self.plant.SetPositions(self.plant_context, x)
 
-    def record(self, q: np.ndarray, frame_rate: float) -> str:
-        """Meshcat's static page with the frames q (F, N) recorded at k / frame_rate."""
+    def record(self, q: np.ndarray, frame_rate: float, ghost: np.ndarray | None = None) -> str:
+        """Meshcat's static page with the frames q (F, N) recorded at k / frame_rate (and the
+        ghost's frames (F, N), if any)."""
+        ghost = q if ghost is None and self.ghost_path else ghost
         self._aim_camera(q)
-        self._set(q[0])
+        self._set(q[0], None if ghost is None else ghost[0])
         self.diagram.ForcedPublish(self.context)  # sends the geometry, first pose
         self.meshcat.StartRecording(frames_per_second=frame_rate,
                                     set_visualizations_while_recording=False)
@@ -249,7 +284,7 @@ class _Scene:
             # the recording files a publish at time s under frame floor(s * frame_rate):
             # the middle of frame k's interval is safe from rounding
             self.context.SetTime((k + 0.5) / frame_rate)
-            self._set(q_k)
+            self._set(q_k, None if ghost is None else ghost[k])
             self.diagram.ForcedPublish(self.context)
         self.meshcat.StopRecording()
         self.meshcat.PublishRecording()
@@ -260,7 +295,7 @@ class _Scene:
         bodies = [self.plant.get_body(BodyIndex(b)) for b in range(1, self.plant.num_bodies())]
         points = [np.zeros(3)]
         for q_k in q[:: max(1, len(q) // 100)]:
-            self._set(q_k)
+            self._set(q_k, None if self.ghost_index is None else q_k)
             points += [self.plant.EvalBodyPoseInWorld(self.plant_context, b).translation()
                        for b in bodies]
         low, high = np.min(points, axis=0), np.max(points, axis=0)
@@ -273,10 +308,11 @@ class _Scene:
             self.meshcat.SetProperty("/Background/<object>", side, list(BACKGROUND))
 
 
-def _weld_like(plant, reference) -> None:
+def _weld_like(plant, reference, prefix: str = "") -> None:
     """Weld to the world every body that the robot's own plant welds there but that is
     still free here: the floating root link that ``dynamics.robot.parse_description``
-    welds (the robot's plant is the authority; its welds are mirrored, not re-derived)."""
+    welds (the robot's plant is the authority; its welds are mirrored, not re-derived);
+    ``prefix``: of the model instances of a second copy (the ghost)."""
     world = reference.world_body().index()
     moved = {plant.get_joint(j).child_body().index() for j in plant.GetJointIndices()}
     for index in reference.GetJointIndices():
@@ -284,7 +320,8 @@ def _weld_like(plant, reference) -> None:
         if joint.type_name() != "weld" or joint.parent_body().index() != world:
             continue
         child = joint.child_body()
-        instance = plant.GetModelInstanceByName(reference.GetModelInstanceName(child.model_instance()))
+        name = reference.GetModelInstanceName(child.model_instance())
+        instance = plant.GetModelInstanceByName(f"{prefix}::{name}" if prefix else name)
         body = plant.GetBodyByName(child.name(), instance)
         if body.index() in moved:  # the description welds it itself
             continue
@@ -293,15 +330,18 @@ def _weld_like(plant, reference) -> None:
         plant.WeldFrames(plant.world_frame(), body.body_frame(), X_WB)
 
 
-def _tinted_links(plant, scene_graph, joint_names: list[str]) -> list[dict]:
-    """Meshcat path of each body and the index of the elastic joint that moves it (the
-    first movable joint inboard, through welds); bodies fixed to the world are left out."""
+def _tinted_links(plant, scene_graph, joint_names: list[str], instances: list) -> list[dict]:
+    """Meshcat path of each body of the model ``instances`` and the index of the elastic joint
+    that moves it (the first movable joint inboard, through welds); bodies fixed to the world
+    are left out."""
     inspector = scene_graph.model_inspector()
     inboard = {plant.get_joint(j).child_body().index(): plant.get_joint(j)
                for j in plant.GetJointIndices()}
     links = []
     for b in range(1, plant.num_bodies()):
         body = plant.get_body(BodyIndex(b))
+        if body.model_instance() not in instances:
+            continue
         joint = inboard.get(body.index())
         while joint is not None and joint.num_positions() == 0:
             joint = inboard.get(joint.parent_body().index())
@@ -311,6 +351,14 @@ def _tinted_links(plant, scene_graph, joint_names: list[str]) -> list[dict]:
         links.append({"path": f"{VISUALIZER_PATH}/{inspector.GetName(frame).replace('::', '/')}",
                       "joint": joint_names.index(joint.name())})
     return links
+
+
+def _joint(plant, instances: list, name: str):
+    """The joint ``name`` of one of the model ``instances``."""
+    for instance in instances:
+        if plant.HasJointNamed(name, instance):
+            return plant.GetJointByName(name, instance)
+    raise ValueError(f"the description has no joint '{name}'")
 
 
 # ---------------------------------------------------------------------------------------

@@ -38,8 +38,10 @@ if TYPE_CHECKING:
 
     from dynamics.robot import ElasticRobot
 
+    from .simulation.result import Simulation
+
 __all__ = ["DPI", "curve_figure", "draw_curves", "inset_overlaps", "plot_curve_panels", "plot_curves", "plot_report",
-           "report_figure"]
+           "plot_simulations", "report_figure", "simulation_figure"]
 
 DPI = 110
 ELASTIC, RIGID, DIFFERENCE, POSITION = "tab:blue", "tab:orange", "tab:green", "black"
@@ -393,6 +395,62 @@ def plot_curves(path: str | Path, t: np.ndarray, curves: np.ndarray, labels: Seq
     no curve (:func:`draw_curves`), saved as PNG at ``path``."""
     return plot_curve_panels(path, [dict(t=t, curves=curves, labels=labels, ylabel=ylabel, title=title,
                                          inset=inset, inset_label=inset_label)])
+
+
+# ---------------------------------------------------------------------------------------
+# closed-loop simulations
+
+
+def simulation_figure(simulations: Sequence[Simulation]) -> Figure:
+    """Simulations of one motion (``planner.simulate``, e.g. elastic and rigid feed-forward):
+    one row each, the tracking error |q - q_desired| [rad] per joint over the whole run on a
+    log scale (left) and the residual vibration q - q_goal [mrad] per joint after the end
+    (right); a last row the tool error |p(q) - p(q_desired)| [mm] of all of them (log scale).
+    The end of the motion is a dotted line. Axes are labelled ``"<feedforward> tracking
+    error"``, ``"<feedforward> residual vibration"`` and ``"tool error"``."""
+    if not simulations:
+        raise InputError("simulation_figure needs at least one simulation")
+    rows = len(simulations) + 1
+    fig = Figure(figsize=(13.0, 3.0 * rows))
+    FigureCanvasAgg(fig)
+    grid = fig.add_gridspec(rows, 2)
+    end = simulations[0].duration
+    for r, s in enumerate(simulations):
+        error, residual = fig.add_subplot(grid[r, 0]), fig.add_subplot(grid[r, 1])
+        error.set_label(f"{s.feedforward} tracking error")
+        residual.set_label(f"{s.feedforward} residual vibration")
+        after = s.t >= end
+        for j, joint in enumerate(s.joints):
+            error.semilogy(s.t, np.maximum(np.abs(s.q[:, j] - s.q_desired[:, j]), 1e-16), lw=1.0, label=joint)
+            residual.plot(s.t[after], 1e3 * (s.q[after, j] - s.q_goal[j]), lw=1.0, label=joint)
+        error.set_title(f"{s.feedforward} feed-forward: |q - q_desired| [rad], max "
+                        f"{np.max(s.tracking_error):.3g}", fontsize=9)
+        residual.set_title(f"{s.feedforward} feed-forward: q - q_goal after the end [mrad], max "
+                           f"|.| {1e3 * np.max(s.residual_vibration):.3g}", fontsize=9)
+        error.axvline(end, color="gray", ls=":", lw=1.0)
+        error.legend(fontsize=7, ncol=2, loc="lower right")
+    tool = fig.add_subplot(grid[rows - 1, :])
+    tool.set_label("tool error")
+    for s in simulations:
+        tool.semilogy(s.t, np.maximum(1e3 * s.tool_distance, 1e-16), lw=1.2,
+                      label=f"{s.feedforward}: max {1e3 * s.tool_error:.3g} mm, after the end "
+                            f"{1e3 * s.tool_vibration:.3g} mm")
+    tool.axvline(end, color="gray", ls=":", lw=1.0)
+    tool.set_title(f"tool ({simulations[0].frame}): distance from where it should be [mm]", fontsize=9)
+    tool.legend(fontsize=8, loc="lower right")
+    for ax in fig.axes:
+        ax.set_xlabel("t [s]", fontsize=8)
+        ax.grid(alpha=0.3)
+        ax.tick_params(labelsize=7)
+    fig.suptitle(f"{simulations[0].robot}: {end:.4g} s motion, simulated in closed loop", fontsize=11)
+    fig.tight_layout()
+    return fig
+
+
+def plot_simulations(simulations: Sequence[Simulation], path: str | Path) -> Path:
+    """:func:`simulation_figure` saved as PNG at ``path``; returns the path."""
+    _require_png(path)
+    return _save(simulation_figure(simulations), path)
 
 
 def _require_png(path: str | Path) -> None:

@@ -4,9 +4,10 @@ public entry points load lazily.
 Layers, lowest first; a module may import modules of its own layer and of the layers below:
 
     dynamics  <  models  <  planner._lazy, planner._validate, planner._commandline
-              <  planner.trajectories  <  planner.limits  <  planner.planning  <  planner.io
-              <  planner.batch  <  planner.plotting, planner.motion_page
-              <  planner.cli  <  planner (the package's public namespace)
+              <  planner.trajectories  <  planner.limits  <  planner.planning
+              <  planner.simulation  <  planner.io  <  planner.batch
+              <  planner.plotting, planner.motion_page
+              <  planner.cli, planner.simulation.commands  <  planner (the package's public namespace)
 
 Every ``import`` statement counts: at module level, inside functions and under
 ``TYPE_CHECKING`` alike (the source is parsed with ``ast``, nothing is imported).
@@ -30,10 +31,11 @@ LAYERS = (
     ("planner.trajectories",),
     ("planner.limits",),
     ("planner.planning",),
+    ("planner.simulation",),
     ("planner.io",),
     ("planner.batch",),
     ("planner.plotting", "planner.motion_page"),
-    ("planner.cli",),
+    ("planner.cli", "planner.simulation.commands"),
     ("planner",),
 )
 MAX_LINES = 550
