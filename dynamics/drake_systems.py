@@ -145,11 +145,9 @@ class ElasticJointPlant:
         zero), each (N,)."""
         plant_context = self.plant.GetMyMutableContextFromRoot(context)
         zeros = np.zeros(self.robot.num_joints)
-        r = self.rotor_plant
-        r.set_parameters(plant_context)
-        self.plant.SetPositions(plant_context, r._vector(q, theta))
-        self.plant.SetVelocities(plant_context, r._vector(zeros if qdot is None else qdot,
-                                                          zeros if theta_dot is None else theta_dot))
+        self.rotor_plant.set_parameters(plant_context)
+        self.rotor_plant.set_state(q, theta, zeros if qdot is None else qdot,
+                                   zeros if theta_dot is None else theta_dot, plant_context)
 
     def accelerations(self, context) -> tuple[np.ndarray, np.ndarray]:
         """qddot [rad/s^2] and theta_ddot (N,) each in ``context`` (the root context, or the
@@ -188,8 +186,8 @@ class MotorPDController(LeafSystem):
         super().__init__()
         n = robot.num_joints
         kp0, kd0 = motor_gains(robot, bandwidth, damping_ratio)
-        self.kp = kp0 if kp is None else _gains("kp", kp, n)
-        self.kd = kd0 if kd is None else _gains("kd", kd, n)
+        self.kp = kp0 if kp is None else _gains("kp", kp, n, finite=True)
+        self.kd = kd0 if kd is None else _gains("kd", kd, n, finite=True)
         limit = robot.max_motor_torque if torque_limit is None else _gains("torque_limit", torque_limit, n)
         if np.any(limit <= 0):
             raise InputError(f"torque_limit must be positive [Nm], got {limit}")
@@ -212,14 +210,14 @@ class MotorPDController(LeafSystem):
         output.SetFromVector(np.clip(self.command(context), -self.torque_limit, self.torque_limit))
 
 
-def _gains(name: str, value: Any, n: int) -> np.ndarray:
-    """A non-negative (N,) vector from a scalar or (N,) array."""
+def _gains(name: str, value: Any, n: int, finite: bool = False) -> np.ndarray:
+    """A non-negative (N,) vector from a scalar or (N,) array (``finite``: inf refused too)."""
     try:
         x = np.broadcast_to(np.asarray(value, dtype=float), (n,)).copy()
     except (TypeError, ValueError):
         raise InputError(f"{name} must be a number or {n} numbers, got {value!r}") from None
-    if np.any(np.isnan(x)) or np.any(x < 0):
-        raise InputError(f"{name} must be >= 0, got {value!r}")
+    if np.any(np.isnan(x)) or np.any(x < 0) or (finite and not np.all(np.isfinite(x))):
+        raise InputError(f"{name} must be {'finite and ' if finite else ''}>= 0, got {value!r}")
     return x
 
 

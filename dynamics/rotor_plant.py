@@ -72,8 +72,9 @@ class RotorPlant:
         self.plant = plant
         self.context = plant.CreateDefaultContext()
         fixed = {b.index() for b in plant.GetBodiesWeldedTo(plant.world_body())}
-        #: (carrier body, its spatial inertia without the rotor): parameters of every context
-        self.carrier_inertias = []
+        #: {body index: (carrier body, its spatial inertia without its rotors)}: parameters of
+        #: every context (a carrier of several rotors loses each of them in turn)
+        self.carrier_inertias = {}
         for carrier, frame, M_rotor in carriers:  # take the lumped rotor out of its carrier
             if carrier.index() in fixed:  # a rotor on the base: nothing moves it
                 continue
@@ -86,8 +87,8 @@ class RotorPlant:
                 raise ValueError(f"{robot.source}: the carrier '{carrier.name()}' is lighter than the rotor "
                                  f"lumped into it (rotor mass {M_rotor.get_mass()} kg, axial inertia "
                                  f"{M_rotor.CalcRotationalInertia().get_moments()[2]:.3g} kg m^2)") from None
-            self.carrier_inertias.append((carrier, rest))
-        self.set_parameters(self.context)
+            carrier.SetSpatialInertiaInBodyFrame(self.context, rest)
+            self.carrier_inertias[carrier.index()] = (carrier, rest)
         self.q_index = np.array([j.position_start() for j in joints])
         self.theta_index = np.array([r.position_start() for r in rotors])
         self._forces = MultibodyForces_[float](plant)
@@ -96,7 +97,7 @@ class RotorPlant:
         """Give the carriers in ``context`` (a context of :attr:`plant`) their inertia without
         the rotor: Drake keeps body inertias as context parameters, so every new context of the
         plant needs this once (``self.context`` has it)."""
-        for carrier, inertia in self.carrier_inertias:
+        for carrier, inertia in self.carrier_inertias.values():
             carrier.SetSpatialInertiaInBodyFrame(context, inertia)
 
     def _vector(self, q: np.ndarray, theta: np.ndarray) -> np.ndarray:
@@ -104,9 +105,12 @@ class RotorPlant:
         x[self.q_index], x[self.theta_index] = q, theta
         return x
 
-    def set_state(self, q, theta, qdot, theta_dot) -> None:
-        self.plant.SetPositions(self.context, self._vector(q, theta))
-        self.plant.SetVelocities(self.context, self._vector(qdot, theta_dot))
+    def set_state(self, q, theta, qdot, theta_dot, context=None) -> None:
+        """The state (each (N,), robot order) into ``context`` (a context of :attr:`plant`;
+        default :attr:`context`)."""
+        context = self.context if context is None else context
+        self.plant.SetPositions(context, self._vector(q, theta))
+        self.plant.SetVelocities(context, self._vector(qdot, theta_dot))
 
     def mass_matrix(self, q, theta) -> np.ndarray:
         """Mass matrix (2N, 2N) in the order (q, theta)."""

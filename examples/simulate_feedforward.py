@@ -8,8 +8,10 @@ the elastic and with the rigid feed-forward.
 
 Prints, per motion, the table of ``planner.simulation.comparison_table`` and one line per
 feed-forward: the tool's largest distance from where it should be, and after the end of the
-motion (the vibration the feed-forward leaves), in mm. The figures of docs/drafts/issue-22.md
-are this script's output.
+motion (the vibration the feed-forward leaves, and of it the static part), in mm; then the
+fastest plan played twice as fast: where the check finds the motor torque over its limit
+and where the simulation saturates. The figures of docs/drafts/issue-22.md are this script's
+output.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ import models
 import planner
 from planner.plotting import plot_simulations
 from planner.simulation import comparison_table
+from planner.trajectories.scaling import TimeScaled
 
 OUT = Path("out")
 
@@ -55,6 +58,26 @@ def main() -> None:
                   f"where it comes to rest), tracking error {max(s.tracking_error):.3g} rad")
         plot_simulations(simulations, OUT / f"simulate_{name}.png")
         print(f"plot written to {OUT / f'simulate_{name}.png'}\n")
+    too_fast(robot, fastest.trajectory)
+
+
+def too_fast(robot, fastest) -> None:
+    """The fastest plan played twice as fast: the check's first motor-torque violation and
+    the simulation's first saturation (elastic feed-forward), side by side."""
+    motion = TimeScaled(fastest, 0.5)
+    report = planner.check_limits(robot, motion)
+    simulated = planner.simulate(robot, motion, settle=0.5)
+    print(f"the fastest Ruckig plan played twice as fast ({motion.duration:.4g} s)\ncheck: {report.summary()}")
+    violations = sorted((c.violations[0][0], c.joint) for c in report.checks
+                        if c.quantity == "motor_torque" and c.violations)
+    print("first motor-torque violation (check): "
+          + (f"{violations[0][1]} at {violations[0][0]:.4f} s" if violations else "none"))
+    first = sorted((spans[0][0], joint) for joint, spans in simulated.saturation.items())
+    print("first saturation (simulation, elastic feed-forward): "
+          + (f"{first[0][1]} at {first[0][0]:.4f} s" if first else "none")
+          + f"; saturated joints {sorted(simulated.saturation)}, motor-torque violations "
+          f"{sorted({joint for _, joint in violations})}")
+    print(repr(simulated))
 
 
 if __name__ == "__main__":

@@ -295,6 +295,44 @@ def test_bad_input(robot, report, tmp_path):
     assert not list(tmp_path.iterdir())
 
 
+
+def test_a_second_motion_with_the_planned_one_ghosted(robot, report, step, text, tmp_path):
+    """motion= plays another motion (the step 0.2 s late, as a simulated arm might lag) and
+    ghost= the planned one beside it, a second copy of the robot ("ghost::lbr2", drawn
+    translucent by the page): the recorded poses are the forward kinematics of each, only the
+    arm is tinted; in the browser the ghost's meshes are see-through, the arm's are not."""
+    late = step.derivatives(np.clip(report.t - 0.2, 0.0, None), 0)[:, 0]
+    path = tmp_path / "ghost.html"
+    write_motion_page(path, robot, report, frame_rate=FPS, motion=(report.t, late), ghost=(report.t, report.q))
+    page = path.read_text(encoding="utf-8")
+    data = embedded_data(page)
+    assert data["ghost"] == "/drake/visualizer/ghost" and embedded_data(text)["ghost"] is None
+    assert data["links"] == embedded_data(text)["links"]  # the arm's links only
+    animation = next(c for c in meshcat_commands(page) if c["type"] == "set_animation")
+    tracks = {(a["path"], t["name"]): t for a in animation["animations"] for t in a["clip"]["tracks"]}
+    frames = frame_times(report.t[-1], FPS)
+    plant = robot.plant
+    context = plant.CreateDefaultContext()
+    for k in (0, 12, 25, len(frames) - 1):
+        for prefix, q in (("lbr2", late), ("ghost/lbr2", report.q)):
+            x = np.zeros(plant.num_positions())
+            x[robot.position_index] = [np.interp(frames[k], report.t, q[:, j]) for j in range(7)]
+            plant.SetPositions(context, x)
+            expected = plant.EvalBodyPoseInWorld(context, plant.GetBodyByName("link7")).translation()
+            recorded = tracks[(f"/drake/visualizer/{prefix}/link7", ".position")]["keys"][k]["value"]
+            np.testing.assert_allclose(recorded, expected, atol=1e-12)
+    with pytest.raises(planner.InputError, match="ghost must be finite"):
+        write_motion_page(tmp_path / "bad.html", robot, report, ghost=(report.t, report.q[:, :3]))
+    if browser.executable() is None:
+        return
+    with browser.Page(path.as_uri()) as view:
+        view.wait_for("window.motionPage && motionPage.loaded() && motionPage.meshCount() >= 18")
+        opacity = ("(p => { const o = []; viewer.scene_tree.find(p).object.traverse(m => { if (m.isMesh)"
+                   " o.push(m.material.transparent ? m.material.opacity : 1); }); return o; })")
+        view.wait_for(f"{opacity}(['drake', 'visualizer', 'ghost']).every(x => x < 0.5)")
+        assert view.evaluate(f"{opacity}(['drake', 'visualizer', 'lbr2'])") == [1] * 9
+        assert view.errors == []
+
 # ---------------------------------------------------------------------------------------
 # in the browser
 

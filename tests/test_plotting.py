@@ -300,3 +300,45 @@ def test_lbr2_paper_motion_and_a_violating_ruckig_motion(tmp_path):
         for (x0, x1), (t0, t1) in zip(shaded, check.violations):
             assert x0 <= t0 + 1e-12 and x1 >= t1 - 1e-12
         assert ("VIOLATED" in ax.get_title()) == (not check.feasible)
+
+
+def synthetic_simulation(feedforward: str, amplitude: float):
+    """A Simulation of made-up samples: joint j off the plan by amplitude (j + 1) sin(9 t),
+    the tool off by that of joint 1 [m]."""
+    from planner.simulation import Simulation
+
+    t = np.linspace(0.0, 1.5, 301)
+    desired = np.column_stack([np.minimum(t, 1.0), -np.minimum(t, 1.0)])
+    q = desired + amplitude * np.outer(np.sin(9 * t), [1.0, 2.0])
+    zeros = np.zeros(2)
+    return Simulation(robot="planar2", joints=["j1", "j2"], feedforward=feedforward, duration=1.0, settle=0.5,
+                      frame="link2", tolerance=1e-4, q_goal=np.array([1.0, -1.0]), q_rest=np.array([1.0, -1.0]),
+                      tracking_error=np.max(np.abs(q - desired), axis=0), residual_vibration=zeros,
+                      static_error=zeros, tool_error=amplitude, tool_vibration=amplitude, tool_static_error=0.0,
+                      settling_time=np.inf, saturated=False, saturation={}, t=t, q=q, q_desired=desired,
+                      theta=100 * q, tau=0 * q, tool_distance=np.abs(amplitude * np.sin(9 * t)),
+                      kp=np.ones(2), kd=np.ones(2))
+
+
+def test_simulation_figure_draws_the_errors_of_each_feedforward(tmp_path):
+    """One row per simulation (tracking error |q - q_desired| per joint, q - q_goal after the
+    end in mrad), a last row with the tool error in mm; the curves are the samples'."""
+    sims = [synthetic_simulation("elastic", 1e-9), synthetic_simulation("rigid", 1e-3)]
+    fig = plotting.simulation_figure(sims)
+    axes = {ax.get_label(): ax for ax in fig.axes}
+    assert set(axes) == {"elastic tracking error", "elastic residual vibration", "rigid tracking error",
+                         "rigid residual vibration", "tool error"}
+    for s in sims:
+        lines = [line for line in axes[f"{s.feedforward} tracking error"].get_lines() if line.get_label() in s.joints]
+        for j, line in enumerate(lines):
+            np.testing.assert_allclose(line.get_ydata(), np.maximum(np.abs(s.q[:, j] - s.q_desired[:, j]), 1e-16))
+        after = s.t >= 1.0
+        residual = [line for line in axes[f"{s.feedforward} residual vibration"].get_lines()]
+        np.testing.assert_allclose(residual[1].get_ydata(), 1e3 * (s.q[after, 1] - s.q_goal[1]))
+        assert axes[f"{s.feedforward} tracking error"].get_yscale() == "log"
+    tool = [line for line in axes["tool error"].get_lines() if line.get_label().startswith("rigid")][0]
+    np.testing.assert_allclose(tool.get_ydata(), np.maximum(1e3 * sims[1].tool_distance, 1e-16))
+    path = plotting.plot_simulations(sims, tmp_path / "sim.png")
+    assert png_size(path)[0] > 1000
+    with pytest.raises(planner.InputError, match=r"\.png"):
+        plotting.plot_simulations(sims, tmp_path / "sim.jpg")

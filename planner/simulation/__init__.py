@@ -11,12 +11,13 @@ from typing import TYPE_CHECKING
 from .._lazy import lazy_namespace
 
 if TYPE_CHECKING:
-    from .closed_loop import ACCURACY, FEEDFORWARDS, INTEGRATOR, MAX_STEP, simulate
+    from .closed_loop import ACCURACY, FEEDFORWARDS, INTEGRATOR, INTEGRATORS, MAX_STEP, simulate
     from .result import Simulation, comparison_table, figures
     from .systems import FeedForwardSource
 
 _EXPORTS = {
     "ACCURACY": "closed_loop", "FEEDFORWARDS": "closed_loop", "INTEGRATOR": "closed_loop",
+    "INTEGRATORS": "closed_loop",
     "MAX_STEP": "closed_loop", "simulate": "closed_loop",
     "Simulation": "result", "comparison_table": "result", "figures": "result",
     "FeedForwardSource": "systems",

@@ -15,7 +15,7 @@ feed-forward exactly at q_start (the springs holding gravity, motor angles as th
 model says), with the rigid one sagged by the springs' static deflection that its motor
 references leave out. (A motion that does not start at rest starts in the elastic state at
 t = 0.) The simulation runs ``settle`` [s] past the end of the motion. Drake's ``Simulator`` integrates with a fifth-order Runge-Kutta method
-(``runge_kutta5``) under error control (``accuracy``, Drake's target accuracy), in steps of at
+(``runge_kutta5``, the cheapest for the accuracy: ``examples/benchmark_simulation.py``) under error control (``accuracy``, Drake's target accuracy), in steps of at
 most ``max_step``; the outputs are logged at t = k / ``rate`` and at the end.
 """
 
@@ -42,10 +42,13 @@ from .systems import FeedForwardSource, reference_derivatives
 if TYPE_CHECKING:
     from dynamics.robot import ElasticRobot
 
-__all__ = ["ACCURACY", "FEEDFORWARDS", "INTEGRATOR", "MAX_STEP", "simulate"]
+__all__ = ["ACCURACY", "FEEDFORWARDS", "INTEGRATOR", "INTEGRATORS", "MAX_STEP", "simulate"]
 
 FEEDFORWARDS = ("elastic", "rigid", "none")
 INTEGRATOR = "runge_kutta5"  # explicit, error-controlled (Drake's name)
+#: Drake's error-controlled integrators (``pydrake.systems.analysis.GetIntegrationSchemes``)
+INTEGRATORS = ("runge_kutta5", "runge_kutta3", "bogacki_shampine3", "radau3", "radau1",
+               "implicit_euler", "velocity_implicit_euler")
 ACCURACY = 1e-5  # Drake's target accuracy (a weighted norm of the local error)
 MAX_STEP = 1e-3  # [s]
 REST_ACCELERATION = 1e-9  # [rad/s^2]: at rest, below this (link and rotor accelerations)
@@ -55,7 +58,7 @@ def simulate(robot: ElasticRobot, motion: Any, *, feedforward: str = "elastic", 
              rate: float = 1000.0, frame: str | None = None, tolerance: float = 1e-4,
              bandwidth: float = DEFAULT_BANDWIDTH, damping_ratio: float = DEFAULT_DAMPING_RATIO,
              kp: Any = None, kd: Any = None, accuracy: float = ACCURACY,
-             max_step: float = MAX_STEP) -> Simulation:
+             max_step: float = MAX_STEP, integrator: str = INTEGRATOR) -> Simulation:
     """Simulate ``robot`` following ``motion`` (anything :func:`planner.as_trajectory`
     accepts, smooth enough for the elastic model) under motor PD control with ``feedforward``
     ("elastic", "rigid" or "none"; module docstring), over the motion and ``settle`` [s] after.
@@ -64,8 +67,9 @@ def simulate(robot: ElasticRobot, motion: Any, *, feedforward: str = "elastic", 
     [Hz] and ``damping_ratio`` (``dynamics.drake_systems.motor_gains``); the motor torque is
     saturated at ``robot.max_motor_torque``. The tool is the origin of ``frame`` (a link or
     frame of the description; default the child link of the last joint). Samples at t = k /
-    ``rate`` [Hz]; ``tolerance`` [rad] defines settling. Returns a :class:`Simulation`
-    (figures and time series)."""
+    ``rate`` [Hz]; ``tolerance`` [rad] defines settling. ``integrator`` is one of Drake's
+    error-controlled schemes (INTEGRATORS) at target ``accuracy``, in steps of at most
+    ``max_step`` [s]. Returns a :class:`Simulation` (figures and time series)."""
     _validate.require_robot(robot)
     if not isinstance(feedforward, str) or feedforward not in FEEDFORWARDS:
         raise _validate.unknown_name("feedforward", feedforward, FEEDFORWARDS, "choose one of")
@@ -80,6 +84,8 @@ def simulate(robot: ElasticRobot, motion: Any, *, feedforward: str = "elastic", 
     tolerance = _validate.positive_number("tolerance", tolerance, "rad")
     accuracy = _validate.positive_number("accuracy", accuracy)
     max_step = _validate.positive_number("max_step", max_step, "s")
+    if not isinstance(integrator, str) or integrator not in INTEGRATORS:
+        raise _validate.unknown_name("integrator", integrator, INTEGRATORS, "Drake's error-controlled ones are")
     tool = _tool_frame(robot, frame)
 
     builder = DiagramBuilder()
@@ -97,8 +103,8 @@ def simulate(robot: ElasticRobot, motion: Any, *, feedforward: str = "elastic", 
     simulator = Simulator(diagram)
     context = simulator.get_mutable_context()
     notes = _start(arm, context, FeedForwardSource(robot, trajectory).sample(0.0), source.sample(0.0))
-    integrator = ResetIntegratorFromFlags(simulator, INTEGRATOR, max_step)
-    integrator.set_target_accuracy(accuracy)
+    stepper = ResetIntegratorFromFlags(simulator, integrator, max_step)
+    stepper.set_target_accuracy(accuracy)
     simulator.Initialize()
     simulator.AdvanceTo(end)
     series = {name: _logged(log, context, end, diagram) for name, log in logs.items()}
@@ -121,7 +127,8 @@ def simulate(robot: ElasticRobot, motion: Any, *, feedforward: str = "elastic", 
                       q_goal=trajectory.q_goal, q_rest=q_rest,
                       t=t, q=q, q_desired=q_desired, theta=series["theta"][1], tau=series["tau"][1],
                       kp=controller.kp, kd=controller.kd, accuracy=accuracy,
-                      steps=integrator.get_num_steps_taken(), notes=notes, **found)
+                      steps=stepper.get_num_steps_taken(),
+                      evaluations=stepper.get_num_derivative_evaluations(), notes=notes, **found)
 
 
 def _start(arm: ElasticJointPlant, context: Any, elastic: dict[str, np.ndarray],

@@ -44,7 +44,8 @@ class Simulation:
     (T, N) [rad at the motor shaft], ``tau`` (T, N) [Nm, as applied, after saturation],
     ``q_goal``, ``q_rest`` (N,) [rad] the motion's end and where the loop comes to rest,
     ``tool_distance`` (T,) [m] = |p(q) - p(q_d)|. ``kp``, ``kd`` (N,) the gains used
-    [Nm/rad, Nm s/rad at the motor shaft]; ``steps`` the integrator's steps; ``notes`` what
+    [Nm/rad, Nm s/rad at the motor shaft]; ``steps`` and ``evaluations`` the integrator's
+    steps and derivative evaluations; ``notes`` what
     the run noticed (a start that is not at rest)."""
 
     robot: str
@@ -75,6 +76,7 @@ class Simulation:
     kd: np.ndarray = field(repr=False)
     accuracy: float = 0.0
     steps: int = 0
+    evaluations: int = 0
     notes: list[str] = field(default_factory=list)
 
     def __repr__(self) -> str:
@@ -92,6 +94,7 @@ class Simulation:
         out = {"robot": self.robot, "joints": list(self.joints), "feedforward": self.feedforward,
                "duration": self.duration, "settle": self.settle, "frame": self.frame,
                "tolerance": self.tolerance, "accuracy": self.accuracy, "steps": self.steps,
+               "evaluations": self.evaluations,
                "q_goal": self.q_goal.tolist(), "q_rest": self.q_rest.tolist(), "notes": list(self.notes),
                "kp": self.kp.tolist(), "kd": self.kd.tolist()}
         for name in FIGURES:

@@ -25,6 +25,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 from dynamics.compiled import FeedForward
 
 from .._validate import require_robot
+from ..limits.check import require_trajectory
 from ..trajectories.adapters import as_trajectory
 
 if TYPE_CHECKING:
@@ -61,6 +62,8 @@ class FeedForwardSource(LeafSystem):
         super().__init__()
         require_robot(robot)
         self.trajectory = as_trajectory(trajectory, robot.num_joints, robot_name=f"robot {robot.name}")
+        if not rigid:  # smooth enough for the elastic model (the rigid one: checked by derivatives())
+            require_trajectory(robot, self.trajectory)
         self.feedforward = FeedForward(robot, rigid=rigid)
         n = self.num_joints = robot.num_joints
         self._cache = self.DeclareCacheEntry(

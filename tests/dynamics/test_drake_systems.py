@@ -20,9 +20,11 @@ from dynamics.verification import random_states, rel_err, sinusoids, soft_drives
 
 @pytest.fixture(scope="module")
 def arms(tmp_path_factory):
-    """arm3 as it is, and lbr2 and panda with soft, heavy drives (every term shows)."""
+    """arm3 and the tree torso2arms (a torso carrying two rotors) as they are, and lbr2 and
+    panda with soft, heavy drives (every term shows)."""
     directory = tmp_path_factory.mktemp("soft")
-    return [models.load("arm3")] + [soft_drives(models.path(name), directory) for name in ("lbr2", "panda")]
+    return ([models.load("arm3"), models.load("torso2arms")]
+            + [soft_drives(models.path(name), directory) for name in ("lbr2", "panda")])
 
 
 def torque_driven(robot, tau=None):
@@ -137,7 +139,8 @@ def test_motor_pd_controller():
     ({"bandwidth": 0.0}, "bandwidth must be a positive number"),
     ({"bandwidth": "fast"}, "bandwidth must be a number"),
     ({"damping_ratio": -1.0}, "damping_ratio must be >= 0"),
-    ({"kp": [1.0, -1.0]}, "kp must be >= 0"),
+    ({"kp": [1.0, -1.0]}, "kp must be finite and >= 0"),
+    ({"kd": np.inf}, "kd must be finite"),
     ({"kd": [1.0, 2.0, 3.0]}, "kd must be a number or 2 numbers"),
     ({"torque_limit": 0.0}, "torque_limit must be positive"),
 ])

@@ -210,6 +210,7 @@ def test_result_is_frozen_with_a_short_repr_and_json_of_the_same_names(planar2, 
     ({"rate": 0.0}, InputError, ["rate"]),
     ({"tolerance": 0.0}, InputError, ["tolerance"]),
     ({"kp": -1.0}, InputError, ["kp"]),
+    ({"integrator": "euler"}, UnknownNameError, ["integrator", "runge_kutta5"]),
 ])
 def test_bad_arguments_are_named(planar2, step, arguments, error, words):
     with pytest.raises(error) as raised:

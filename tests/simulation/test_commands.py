@@ -96,6 +96,12 @@ def test_an_output_that_is_an_input_is_refused(run, exported, tmp_path):
     assert copy.read_bytes() == exported.read_bytes()
 
 
+def test_the_commands_feedforwards_are_the_librarys():
+    from planner.simulation import FEEDFORWARDS, commands
+
+    assert commands.FEEDFORWARDS == FEEDFORWARDS
+
+
 def test_help_has_examples(run):
     status, out, _ = run("simulate", "--help")
     assert status == 0 and "limit-check simulate --robot iiwa14 --goal" in out and "--feedforward" in out
