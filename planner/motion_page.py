@@ -97,10 +97,11 @@ def write_motion_page(path: str | Path, robot: Any, report: LimitReport, *,
                      f"(at most {MAX_FRAMES} frames)")
         frame_rate = lower
     times = frame_times(end, frame_rate)
-    shown = [_motion_frames(name, value, robot, times) for name, value in (("motion", motion), ("ghost", ghost))]
-    scene = _Scene(robot, ghost=ghost is not None)
-    static_html = scene.record(frame_positions(report, times) if motion is None else shown[0], frame_rate,
-                               ghost=shown[1])
+    shown, ghosted = (_motion_frames(name, value, robot, times)
+                      for name, value in (("motion", motion), ("ghost", ghost)))
+    scene = _Scene(robot, ghost=ghosted is not None)
+    static_html = scene.record(frame_positions(report, times) if shown is None else shown, frame_rate,
+                               ghost=ghosted)
     data = page_data(robot, report, title=title)
     data.update(frame_rate=frame_rate, frames=len(times), scene=VISUALIZER_PATH, links=scene.links,
                 ghost=scene.ghost_path, notes=data["notes"] + notes + scene.notes)

@@ -14,9 +14,12 @@ loop at t = 0, as if the controller had held the start for long: with the elasti
 feed-forward exactly at q_start (the springs holding gravity, motor angles as the elastic
 model says), with the rigid one sagged by the springs' static deflection that its motor
 references leave out. (A motion that does not start at rest starts in the elastic state at
-t = 0.) The simulation runs ``settle`` [s] past the end of the motion. Drake's ``Simulator`` integrates with a fifth-order Runge-Kutta method
-(``runge_kutta5``, the cheapest for the accuracy: ``examples/benchmark_simulation.py``) under error control (``accuracy``, Drake's target accuracy), in steps of at
-most ``max_step``; the outputs are logged at t = k / ``rate`` and at the end.
+t = 0.) The simulation runs ``settle`` [s] past the end of the motion.
+
+Drake's ``Simulator`` integrates with a fifth-order Runge-Kutta method (``runge_kutta5``, the
+cheapest for the accuracy: ``examples/benchmark_simulation.py``) under error control
+(``accuracy``, Drake's target accuracy), in steps of at most ``max_step``; the outputs are
+logged at t = k / ``rate`` and at the end.
 """
 
 from __future__ import annotations
@@ -25,9 +28,9 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
-from scipy import optimize
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
+from scipy import optimize
 
 from dynamics.drake_systems import (DEFAULT_BANDWIDTH, DEFAULT_DAMPING_RATIO, ElasticJointPlant,
                                     MotorPDController)

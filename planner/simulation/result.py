@@ -153,7 +153,8 @@ def comparison_table(simulations: Sequence[Simulation]) -> str:
     [rad], then the tool's [mm], the settling time [s] and saturation."""
     first = simulations[0]
     head = (f"robot {first.robot}: {first.duration:.4g} s motion + {first.settle:g} s settling, "
-            f"tool frame {first.frame}, settled = every joint within {first.tolerance:g} rad of where it comes to rest")
+            f"tool frame {first.frame}, settled = every joint within {first.tolerance:g} rad of where it "
+            f"comes to rest")
     rows = [("", *(f"{s.feedforward} feed-forward" for s in simulations))]
     for name, label in (("tracking_error", "tracking error"), ("residual_vibration", "residual vibration"),
                         ("static_error", "static error")):

@@ -145,7 +145,8 @@ def test_the_robot_starts_at_rest_in_the_equilibrium_of_its_controller(planar2):
     rigid one they rest sagged by the springs' static deflection (the motor references
     N q leave it out), and stay there too."""
     q = np.array([0.4, -0.7])
-    deflection = dynamics.inverse_dynamics(planar2, Hold(q).derivatives(np.zeros(1), planar2.required_order)).deflection[0]
+    at_rest = Hold(q).derivatives(np.zeros(1), planar2.required_order)
+    deflection = dynamics.inverse_dynamics(planar2, at_rest).deflection[0]
     elastic = planner.simulate(planar2, Hold(q), settle=0.2)
     rigid = planner.simulate(planar2, Hold(q), feedforward="rigid", settle=0.2)
     assert np.max(np.abs(elastic.q - q)) <= 1e-10
