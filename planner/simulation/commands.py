@@ -90,7 +90,8 @@ def add_simulate_parser(subparsers: Any) -> argparse.ArgumentParser:
                 "--goal 1,1,1,1,1,1,1", metavar="Q1,Q2,...")
     options.add(parser, "--start", "with --goal: start joint positions [rad] (default zeros)",
                 "--start=-0.5,0", metavar="Q1,Q2,...")
-    options.add(parser, "--method", "with --goal: the trajectory family (default: the planner's)",
+    options.add(parser, "--method", "with --goal: the trajectory family (default: the planner's, the "
+                "shortest of every family that applies)",
                 "--method ruckig", choices=("filtered_step", "ruckig", "toppra"), default=None)
     options.add(parser, "--feedforward", f"the feed-forwards simulated, comma-separated, from "
                 f"{', '.join(FEEDFORWARDS)} (default elastic,rigid)", "--feedforward rigid",
