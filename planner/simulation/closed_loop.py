@@ -91,47 +91,66 @@ def simulate(robot: ElasticRobot, motion: Any, *, feedforward: str = "elastic", 
         raise _validate.unknown_name("integrator", integrator, INTEGRATORS, "Drake's error-controlled ones are")
     tool = _tool_frame(robot, frame)
 
-    builder = DiagramBuilder()
-    arm = ElasticJointPlant.AddToBuilder(builder, robot)
-    source = builder.AddSystem(FeedForwardSource(robot, trajectory, rigid=feedforward != "elastic"))
-    controller = builder.AddSystem(MotorPDController(robot, kp=kp, kd=kd, bandwidth=bandwidth,
-                                                     damping_ratio=damping_ratio))
-    _connect(builder, arm, source, controller, feedforward)
-    logs = {name: LogVectorOutput(port, builder, 1.0 / rate) for name, port in (
-        ("q", arm.get_joint_position_output_port()), ("theta", arm.get_motor_angle_output_port()),
-        ("tau", controller.GetOutputPort("motor_torque")),
-        ("command", controller.GetOutputPort("motor_torque_command")))}
-    diagram = builder.Build()
-
-    simulator = Simulator(diagram)
-    context = simulator.get_mutable_context()
-    notes = _start(arm, context, FeedForwardSource(robot, trajectory).sample(0.0), source.sample(0.0))
-    stepper = ResetIntegratorFromFlags(simulator, integrator, max_step)
-    stepper.set_target_accuracy(accuracy)
-    simulator.Initialize()
-    simulator.AdvanceTo(end)
-    series = {name: _logged(log, context, end, diagram) for name, log in logs.items()}
-
-    t = series["q"][0]
-    q, q_desired = series["q"][1], reference_derivatives(trajectory, t, 0)[:, 0]
-    resting = diagram.CreateDefaultContext()  # where the loop comes to rest: the references of the end held
-    resting.SetTime(end)
-    rest = _equilibrium(arm, resting, q[-1], series["theta"][1][-1])
-    if rest is None:
-        notes.append(f"no equilibrium of the closed loop at the goal was found: the rest position "
-                     f"is taken as the last sample's (t = {end:g} s)")
-    q_rest = q[-1] if rest is None else rest[0]
+    loop = _ClosedLoop(robot, trajectory, feedforward, rate, MotorPDController(
+        robot, kp=kp, kd=kd, bandwidth=bandwidth, damping_ratio=damping_ratio))
+    series, notes, stepper = loop.run(end, integrator, accuracy, max_step)
+    t, q, theta = series["q"][0], series["q"][1], series["theta"][1]
+    q_desired = reference_derivatives(trajectory, t, 0)[:, 0]
+    q_rest = loop.rest(end, q[-1], theta[-1], notes)
     positions = _positions(robot, tool)
     found = figures(t, q, q_desired, trajectory.q_goal, q_rest, duration, positions(q), positions(q_desired),
                     positions(np.array([trajectory.q_goal, q_rest])), series["command"][1],
-                    controller.torque_limit, robot.joint_names, tolerance)
+                    loop.controller.torque_limit, robot.joint_names, tolerance)
     return Simulation(robot=robot.name, joints=list(robot.joint_names), feedforward=feedforward,
                       duration=duration, settle=settle, frame=tool.name(), tolerance=tolerance,
-                      q_goal=trajectory.q_goal, q_rest=q_rest,
-                      t=t, q=q, q_desired=q_desired, theta=series["theta"][1], tau=series["tau"][1],
-                      kp=controller.kp, kd=controller.kd, accuracy=accuracy,
+                      q_goal=trajectory.q_goal, q_rest=q_rest, t=t, q=q, q_desired=q_desired, theta=theta,
+                      tau=series["tau"][1], kp=loop.controller.kp, kd=loop.controller.kd, accuracy=accuracy,
                       steps=stepper.get_num_steps_taken(),
                       evaluations=stepper.get_num_derivative_evaluations(), notes=notes, **found)
+
+
+class _ClosedLoop:
+    """The diagram of the module docstring for one run, with loggers at ``rate`` [Hz] of q,
+    theta, the applied torque and the torque command."""
+
+    def __init__(self, robot: ElasticRobot, trajectory: Any, feedforward: str, rate: float,
+                 controller: MotorPDController):
+        builder = DiagramBuilder()
+        self.trajectory = trajectory
+        self.arm = ElasticJointPlant.AddToBuilder(builder, robot)
+        self.source = builder.AddSystem(FeedForwardSource(robot, trajectory, rigid=feedforward != "elastic"))
+        self.controller = builder.AddSystem(controller)
+        _connect(builder, self.arm, self.source, self.controller, feedforward)
+        self.logs = {name: LogVectorOutput(port, builder, 1.0 / rate) for name, port in (
+            ("q", self.arm.get_joint_position_output_port()), ("theta", self.arm.get_motor_angle_output_port()),
+            ("tau", controller.GetOutputPort("motor_torque")),
+            ("command", controller.GetOutputPort("motor_torque_command")))}
+        self.diagram = builder.Build()
+
+    def run(self, end: float, integrator: str, accuracy: float, max_step: float) -> tuple[dict, list[str], Any]:
+        """Simulate from the start (:func:`_start`) to ``end`` [s]: the logged series {name: (t,
+        values)}, the notes, the integrator."""
+        simulator = Simulator(self.diagram)
+        context = simulator.get_mutable_context()
+        elastic = FeedForwardSource(self.arm.robot, self.trajectory).sample(0.0)
+        notes = _start(self.arm, context, elastic, self.source.sample(0.0))
+        stepper = ResetIntegratorFromFlags(simulator, integrator, max_step)
+        stepper.set_target_accuracy(accuracy)
+        simulator.Initialize()
+        simulator.AdvanceTo(end)
+        return {name: _logged(log, context, end) for name, log in self.logs.items()}, notes, stepper
+
+    def rest(self, end: float, q: np.ndarray, theta: np.ndarray, notes: list[str]) -> np.ndarray:
+        """Where the loop comes to rest: its equilibrium with the references of ``end`` held,
+        searched from (q, theta); q itself (and a note) where none is found."""
+        context = self.diagram.CreateDefaultContext()
+        context.SetTime(end)
+        found = _equilibrium(self.arm, context, q, theta)
+        if found is None:
+            notes.append(f"no equilibrium of the closed loop at the goal was found: the rest position "
+                         f"is taken as the last sample's (t = {end:g} s)")
+            return q
+        return found[0]
 
 
 def _start(arm: ElasticJointPlant, context: Any, elastic: dict[str, np.ndarray],
@@ -189,7 +208,7 @@ def _connect(builder: DiagramBuilder, arm: ElasticJointPlant, source: FeedForwar
     connect(controller.GetOutputPort("motor_torque"), arm.get_motor_torque_input_port())
 
 
-def _logged(log: Any, context: Any, end: float, diagram: Any) -> tuple[np.ndarray, np.ndarray]:
+def _logged(log: Any, context: Any, end: float) -> tuple[np.ndarray, np.ndarray]:
     """A logger's samples (t (T,), values (T, n)), with the value at ``end`` appended where
     the periodic samples stop short of it."""
     found = log.FindLog(context)
