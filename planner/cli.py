@@ -5,7 +5,6 @@ Dask cluster) and ``size`` (drive sizing) are planner.batch.commands, plugged in
 from __future__ import annotations
 
 import argparse
-import contextlib
 import json
 import os
 import signal
@@ -24,6 +23,7 @@ from ._commandline import one_line
 from ._validate import MAX_SAMPLES, max_rate, parse_vector, require_sample_budget
 from .batch.commands import add_batch_parser, add_size_parser
 from .io.outputs import Output, Outputs, file_inputs
+from .simulation.commands import add_simulate_parser
 
 if TYPE_CHECKING:
     from dynamics.robot import ElasticRobot
@@ -192,7 +192,7 @@ def build_parser() -> argparse.ArgumentParser:
                     "dynamics, or plan the fastest motion that keeps them.")
     parser.add_argument("--version", action="version", version=f"%(prog)s {version()}",
                         help="print the version (of the installed elastic-motion) and exit")
-    sub = parser.add_subparsers(dest="command", required=True, metavar="{check,plan,batch,size}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="{check,plan,batch,size,simulate}")
     check = sub.add_parser("check", help="check a trajectory file (CSV or NPZ)",
                            formatter_class=formatter, description=CHECK_HELP, epilog=EPILOG)
     check.add_argument("trajectory", metavar="TRAJ",
@@ -244,6 +244,7 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     add_batch_parser(sub)  # many checks on a Dask cluster, drive sizing: planner.batch.commands
     add_size_parser(sub)
+    add_simulate_parser(sub)  # closed-loop simulation: planner.simulation.commands
     return parser
 
 
@@ -283,17 +284,7 @@ def load_robot(spec: str, lib: _Library | None = None) -> ElasticRobot:
     return lib.ElasticRobot.from_file(lib.models.locate(spec))
 
 
-@contextlib.contextmanager
-def _input(what: str, errors: tuple = (ValueError, OSError, KeyError)):
-    """``errors`` while reading and validating input (``what``: the robot, a file, a request)
-    are bad input (an :class:`InputError`); an infeasible request or an unreachable search
-    tolerance is not."""
-    try:
-        yield
-    except (InputError, InfeasibleError, SearchError):
-        raise
-    except errors as err:
-        raise InputError(options.input_message(err, what)) from err
+_input = options.reading  # bad input while reading ``what`` (planner._commandline.reading)
 
 
 def _refuse_large(option: str, span: float, rate: float, why: str) -> None:
