@@ -70,6 +70,8 @@ class DriveForces(LeafSystem):
         self._state = self.DeclareVectorInputPort("plant_state", self._nq + self._nv)
         self._torque = self.DeclareVectorInputPort("motor_torque", n)
         state_only = {self.input_port_ticket(self._state.get_index())}
+        # 1 once ElasticJointPlant.initialize has set the carriers' inertias in the context
+        self._initialized = self.DeclareNumericParameter(BasicVector([0.0]))
         self.DeclareVectorOutputPort("generalized_force", self._nv, self._calc_force)
         for name, offset, index in (("joint_position", 0, rotor_plant.q_index),
                                     ("joint_velocity", self._nq, rotor_plant.q_index),
@@ -84,6 +86,12 @@ class DriveForces(LeafSystem):
         return calc
 
     def _calc_force(self, context, output: BasicVector) -> None:
+        if context.get_numeric_parameter(self._initialized).GetAtIndex(0) != 1.0:
+            raise RuntimeError(
+                "this context of the elastic-joint plant was not set up: call "
+                "ElasticJointPlant.initialize(root_context, q, theta) on every new context (the "
+                "carrier links' inertias, with the rotors taken out, are context parameters; "
+                "without them the dynamics would be silently wrong)")
         r = self.rotor_plant
         x = self._state.Eval(context)
         v = x[self._nq:]
@@ -102,7 +110,7 @@ class ElasticJointPlant:
     theta_dot; the plant's own ports (``plant.get_state_output_port()``, ...). A context of
     the diagram must be set up by :meth:`initialize`: Drake keeps the carrier links' inertias
     (the rotor taken out, see ``rotor_plant``) as context parameters, which a new context
-    does not have."""
+    does not have (the drive forces refuse a context that was not set up)."""
 
     def __init__(self, rotor_plant: RotorPlant, drives: DriveForces):
         self.rotor_plant, self.drives = rotor_plant, drives
@@ -146,6 +154,9 @@ class ElasticJointPlant:
         plant_context = self.plant.GetMyMutableContextFromRoot(context)
         zeros = np.zeros(self.robot.num_joints)
         self.rotor_plant.set_parameters(plant_context)
+        if plant_context is not context:  # a diagram's root context: the drives' too
+            drives_context = self.drives.GetMyMutableContextFromRoot(context)
+            drives_context.get_mutable_numeric_parameter(self.drives._initialized).SetAtIndex(0, 1.0)
         self.rotor_plant.set_state(q, theta, zeros if qdot is None else qdot,
                                    zeros if theta_dot is None else theta_dot, plant_context)
 

@@ -90,6 +90,26 @@ def test_a_diagram_wired_by_hand_tracks_the_plan(planar2, step):
     np.testing.assert_allclose(simulated.q[at], q, rtol=0, atol=1e-8)
 
 
+def test_a_context_not_set_up_is_refused_not_simulated_wrong(planar2):
+    """A new context lacks the carriers' inertia parameters (the rotors taken out): its
+    dynamics would be silently wrong, so the drive forces refuse to be evaluated until
+    ElasticJointPlant.initialize has set it up; a clone of a set-up context is set up."""
+    from pydrake.systems.primitives import ConstantVectorSource
+
+    builder = DiagramBuilder()
+    arm = ElasticJointPlant.AddToBuilder(builder, planar2)
+    torque = builder.AddSystem(ConstantVectorSource(np.zeros(planar2.num_joints)))
+    builder.Connect(torque.get_output_port(), arm.get_motor_torque_input_port())
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    with pytest.raises(RuntimeError, match="initialize"):
+        diagram.EvalTimeDerivatives(context)
+    q = np.array([0.3, -0.2])
+    arm.initialize(context, q, q * planar2.reduction)
+    derivatives = diagram.EvalTimeDerivatives(context).CopyToVector()
+    np.testing.assert_array_equal(diagram.EvalTimeDerivatives(context.Clone()).CopyToVector(), derivatives)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["lbr2", "iiwa14", "panda"])
 def test_elastic_feedforward_tracks_the_fastest_plan_exactly(name):
