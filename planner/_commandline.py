@@ -19,6 +19,8 @@ import signal
 import threading
 from typing import Any, Callable
 
+from dynamics.errors import InfeasibleError, SearchError
+
 from ._validate import InputError, parse_number
 
 __all__ = ["RATE_RANGE", "add", "add_common", "input_message", "integer", "margin",
@@ -122,6 +124,19 @@ def input_message(err: BaseException, what: str) -> str:
     message = one_line(err)
     return f"missing {message} in {what}" if isinstance(err, KeyError) and not isinstance(err, InputError) \
         else message
+
+
+@contextlib.contextmanager
+def reading(what: str, errors: tuple = (ValueError, OSError, KeyError)):
+    """``errors`` while reading and validating input (``what``: the robot, a file, a request)
+    are bad input (an :class:`InputError`, its message from :func:`input_message`); an
+    infeasible request or an unreachable search tolerance is not."""
+    try:
+        yield
+    except (InputError, InfeasibleError, SearchError):
+        raise
+    except errors as err:
+        raise InputError(input_message(err, what)) from err
 
 
 class Terminated(BaseException):
