@@ -134,6 +134,8 @@ class RotorPlant:
         n = self.robot.num_joints
 
         def rhs(t: float, x: np.ndarray) -> np.ndarray:
+            if not np.isfinite(x).all():  # a trial step out of range (a hardening spring wound far
+                return np.full_like(x, np.nan)  # up): the integrator rejects it and shortens the step
             v = x[2 * n:]
             return np.concatenate([v, self.accelerations(x[:n], x[n:2 * n], v[:n], v[n:], tau(t))])
 
