@@ -4,8 +4,9 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 BENCH  := $(VENV)/.bench-installed
+DOCS   := $(VENV)/.docs-installed
 
-.PHONY: demo test benchmark clean browser figures
+.PHONY: demo test docs benchmark clean browser figures
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -22,8 +23,17 @@ figures: $(STAMP)
 	MPLBACKEND=Agg $(VENV)/bin/limit-check plan --robot lbr2 --goal 2,2,2,2,2,2,2 --method ruckig \
 	  --plot docs/ruckig_plan.png --quiet
 
-test: $(STAMP) browser
+test: $(STAMP) browser docs
 	MPLBACKEND=Agg $(PY) -m pytest -q -n auto --durations=10
+
+# the documentation site (docs/, mkdocs.yml) into build/site, warnings as errors; the docs extra
+# (mkdocs-material, mkdocstrings) from PyPI once, then the build needs no network
+$(DOCS): $(STAMP)
+	$(PY) -m pip install --quiet --disable-pip-version-check -e '.[test,docs]'
+	touch $(DOCS)
+
+docs: $(DOCS)
+	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict
 
 # Debian's chromium for the browser tests (tests/test_motion_page.py): installed when
 # missing (as root, or with sudo -n); where it cannot be, those tests are skipped and say so

@@ -156,14 +156,15 @@ def test_public_entry_points_load_lazily():
     assert out.strip() == "[]", out
 
 
-def test_readme_layout_names_every_module():
-    """The README's layout block lists every module of the packages, and nothing else."""
-    text = (ROOT / "README.md").read_text()
+def test_architecture_layout_names_every_module():
+    """The layout block of the architecture page (docs/architecture.md, "## Layout") lists every
+    module of the packages, and nothing else."""
+    text = (ROOT / "docs" / "architecture.md").read_text()
     block = text[text.index("## Layout"):]
     block = block[block.index("```") + 3:]
     block = block[:block.index("```")]
     listed = {word for word in block.replace("/", " ").split() if word.endswith(".py")}
     files = {path.name for path in MODULES.values()}
     tests = {path.name for path in (ROOT / "tests").glob("test_*.py")}
-    assert files - listed == set(), f"modules missing from the README layout: {sorted(files - listed)}"
-    assert listed - files - tests == set(), f"README layout names no such module: {sorted(listed - files - tests)}"
+    assert files - listed == set(), f"modules missing from the layout of docs/architecture.md: {sorted(files - listed)}"
+    assert listed - files - tests == set(), f"the layout of docs/architecture.md names no such module: {sorted(listed - files - tests)}"

@@ -32,7 +32,7 @@ class LimitCheck:
     the nominal magnitude (for positions: the bound on the side of the peak);
     ``margin_percent`` = 100 (1 - rho_peak) is the headroom to the nominal limit;
     ``allowed_percent`` = 100 (1 - margin) (100 for positions); ``violations`` are the
-    intervals [t0, t1] [s] where the allowed utilisation is exceeded; ``rigid_peak`` is the
+    intervals ``[t0, t1]`` [s] where the allowed utilisation is exceeded; ``rigid_peak`` is the
     rigid model's peak of the same quantity (None where the rigid model was not evaluated);
     ``friction_share`` is the motor friction's part of a motor-torque peak (tau_f / tau at the
     peak; None for other quantities and robots without motor friction).

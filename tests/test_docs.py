@@ -1,20 +1,26 @@
-"""README.md runs as written.
+"""README.md and every page of the documentation site (docs/) run as written.
 
-* Every ```python block runs, in the order of the file, in one namespace (the snippets build on
-  each other, as the README says), in a temporary working directory. A block whose first line
-  is ``# not run: <reason>`` is left out (for snippets that need a cluster, a robot or a
-  recording; use it sparingly).
+Each page (README.md, docs/**/*.md but the drafts) is checked on its own:
+
+* Every ```python block runs, in the order of the page, in one namespace per page (a page's
+  snippets build on each other; pages do not share names), in a temporary working directory.
+  A block whose first line is ``# not run: <reason>`` is left out (for snippets that need a
+  cluster, a robot or a recording; use it sparingly: at most two per page).
 * Every value a ``# -> ...`` comment states is compared with what the expression on that line
   computes (the comment stands on the expression's last line or on the line after it; for
   ``print(...)`` the printed arguments): the numbers (and True/False) of the comment, in order,
   against the numbers of the value (tuples, lists and arrays flattened; strings skipped), each to
   the precision it is written with (1.876 means 1.8755 <= x < 1.8765).
-* Every table row a block prints (a line starting with "| ") is a line of the README, and the
-  README's table holding it has no other rows: a table printed by a snippet is that snippet's output.
-* Every line of the ```sh blocks that call ``limit-check`` runs (``.venv/bin/limit-check`` as the
-  README writes it, from a temporary directory that links ``.venv`` and ``examples``): exit
-  status 0 (feasible) or 1 (a violation, which the output states), never bad input (2) or an
-  internal error (3).
+* Every table row a block prints (a line starting with "| ") is a line of the page, and the
+  page's table holding it has no other rows: a table printed by a snippet is that snippet's output.
+* Every line of the page's ```sh blocks that call ``limit-check`` runs, in the order of the page
+  (``.venv/bin/limit-check`` as the page writes it, from a temporary directory of the page's own
+  that links ``.venv`` and ``examples``): exit status 0 (feasible) or 1 (a violation, which the
+  output states: a violation, or a saturated motor torque of a simulation), never bad input (2)
+  or an internal error (3).
+
+The site itself is built by ``make docs`` (``mkdocs build --strict``: a broken link, anchor or
+docstring reference is an error); the API pages are checked here to name every public name.
 """
 
 from __future__ import annotations
@@ -25,7 +31,6 @@ import os
 import re
 import subprocess
 import sys
-import threading
 import tokenize
 from dataclasses import dataclass
 from pathlib import Path
@@ -35,9 +40,12 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 README = ROOT / "README.md"
+DOCS = ROOT / "docs"
 NOT_RUN = "# not run:"
 STATED = "# ->"
 COMMAND = ".venv/bin/limit-check"
+# a simulation whose motor torque saturated (limit-check simulate: exit 1), as table or JSON
+SATURATED = re.compile(r"^motor torque saturated .*\byes\b|\"saturated\": true", re.MULTILINE)
 NUMBER = re.compile(r"(?<![\w.^])[-+]?\d+(?:\.\d+)?(?:[eE][-+]?\d+)?(?![\w.])|\b(?:True|False)\b")
 
 
@@ -45,7 +53,7 @@ NUMBER = re.compile(r"(?<![\w.^])[-+]?\d+(?:\.\d+)?(?:[eE][-+]?\d+)?(?![\w.])|\b
 @dataclass(frozen=True)
 class Block:
     language: str
-    line: int  # README line of the first code line
+    line: int  # page line of the first code line
     code: str
 
     @property
@@ -53,8 +61,8 @@ class Block:
         return self.code.lstrip().startswith(NOT_RUN)
 
 
-def blocks(text: str) -> list[Block]:
-    """The fenced code blocks of a Markdown text."""
+def blocks(text: str, name: str = "the page") -> list[Block]:
+    """The fenced code blocks of a Markdown text (fences at the start of a line)."""
     found, language, start, lines = [], None, 0, []
     for number, line in enumerate(text.splitlines(), 1):
         if line.startswith("```"):
@@ -65,14 +73,43 @@ def blocks(text: str) -> list[Block]:
                 language = None
         elif language is not None:
             lines.append(line)
-    assert language is None, "README.md has an unclosed code block"
+    assert language is None, f"{name} has an unclosed code block"
     return found
 
 
-TEXT = README.read_text()
-BLOCKS = blocks(TEXT)
-PYTHON = [b for b in BLOCKS if b.language == "python"]
-SHELL = [b for b in BLOCKS if b.language == "sh" and "limit-check" in b.code]
+@dataclass(frozen=True)
+class Page:
+    """A Markdown page whose snippets run: README.md or a page of docs/."""
+
+    path: Path
+
+    @property
+    def name(self) -> str:
+        return self.path.relative_to(ROOT).as_posix()
+
+    @property
+    def text(self) -> str:
+        return self.path.read_text()
+
+    @property
+    def blocks(self) -> list[Block]:
+        return blocks(self.text, self.name)
+
+    @property
+    def python(self) -> list[Block]:
+        return [b for b in self.blocks if b.language == "python"]
+
+    @property
+    def shell(self) -> list[Block]:
+        return [b for b in self.blocks if b.language == "sh" and "limit-check" in b.code]
+
+    def __str__(self) -> str:
+        return self.name
+
+
+PAGES = [Page(README)] + [Page(path) for path in sorted(DOCS.rglob("*.md")) if "drafts" not in path.parts]
+PYTHON_PAGES = [page for page in PAGES if page.python]
+SHELL_PAGES = [page for page in PAGES if page.shell]
 
 
 # ---------------------------------------------------------------------------------------
@@ -144,12 +181,12 @@ def matches(stated: str, actual) -> bool:
     return abs(actual - float(stated)) <= 0.5 * step * (1 + 1e-9) + 1e-12 * abs(actual)
 
 
-def check_values(record: list, code_lines: dict[int, str], block: Block) -> list[str]:
+def check_values(record: list, code_lines: dict[int, str], block: Block, name: str = "README.md") -> list[str]:
     problems = []
     for line, source, value in record:
         stated = NUMBER.findall(code_lines[line])
         actual = leaves(value)
-        where = f"README.md:{block.line + line - 1}: {source!r}"
+        where = f"{name}:{block.line + line - 1}: {source!r}"
         if len(stated) != len(actual):
             problems.append(f"{where} states {stated}, computes {actual}")
         elif not all(matches(s, a) for s, a in zip(stated, actual)):
@@ -157,9 +194,9 @@ def check_values(record: list, code_lines: dict[int, str], block: Block) -> list
     return problems
 
 
-def tables_holding(rows: list[str]) -> list[list[str]]:
-    """The README tables (their data rows) that contain any of ``rows``."""
-    lines = TEXT.splitlines()
+def tables_holding(text: str, rows: list[str]) -> list[list[str]]:
+    """The tables of a page (their data rows) that contain any of ``rows``."""
+    lines = text.splitlines()
     tables, current = [], []
     for line in lines + [""]:
         if line.startswith("|"):
@@ -170,9 +207,9 @@ def tables_holding(rows: list[str]) -> list[list[str]]:
     return [t for t in tables if set(t) & set(rows)]
 
 
-@pytest.mark.slow  # plans on lbr2
-def test_python_snippets_run_as_written(tmp_path, monkeypatch, capsys, shell_runs):
-    assert PYTHON, "README.md has no python block"
+@pytest.mark.slow  # plans, checks and simulations
+@pytest.mark.parametrize("page", PYTHON_PAGES, ids=str)
+def test_python_snippets_run_as_written(page, tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
     monkeypatch.setenv("MPLBACKEND", "Agg")
     record: list = []
@@ -185,36 +222,35 @@ def test_python_snippets_run_as_written(tmp_path, monkeypatch, capsys, shell_run
         record.append((line, source, args))
         print(*args, **kwargs)
 
-    namespace = {"__name__": "__readme__", "__readme_value__": value, "__readme_print__": printed}
-    problems, checked, skipped = [], 0, []
-    for block in PYTHON:
+    namespace = {"__name__": "__docs__", "__readme_value__": value, "__readme_print__": printed}
+    text = page.text
+    lines = text.splitlines()
+    problems, skipped = [], []
+    for block in page.python:
         if block.skipped:
             reason = block.code.lstrip()[len(NOT_RUN):].splitlines()[0].strip()
-            assert reason, f"README.md:{block.line}: '# not run:' needs a reason"
+            assert reason, f"{page}:{block.line}: '# not run:' needs a reason"
             skipped.append(block.line)
             continue
         record.clear()
-        filename = f"README.md:{block.line}"
-        tree = instrument(block.code, filename, record)
-        # line numbers of the compiled block are README lines
+        tree = instrument(block.code, f"{page}:{block.line}", record)
+        # line numbers of the compiled block are the page's lines
         ast.increment_lineno(tree, block.line - 1)
-        exec(compile(tree, "README.md", "exec"), namespace)
+        exec(compile(tree, page.name, "exec"), namespace)
         output = capsys.readouterr().out
         comments = {line: text for line, text in stated_values(block.code).items()}
-        problems += check_values(record, comments, block)
-        checked += len(record)
+        problems += check_values(record, comments, block, page.name)
         rows = [line for line in output.splitlines() if line.startswith("| ")]
         for row in rows:
-            if row not in TEXT.splitlines():
-                problems.append(f"README.md:{block.line}: prints the table row {row!r}, which the README lacks")
-        for table in tables_holding(rows):
+            if row not in lines:
+                problems.append(f"{page}:{block.line}: prints the table row {row!r}, which the page lacks")
+        for table in tables_holding(text, rows):
             extra = [row for row in table if row not in rows]
             if extra:
-                problems.append(f"README.md:{block.line}: the README's table has rows the snippet does "
+                problems.append(f"{page}:{block.line}: the page's table has rows the snippet does "
                                 f"not print: {extra}")
     assert not problems, "\n".join(problems)
-    assert checked >= 10  # the README states values; they are compared, not skipped
-    assert len(skipped) <= 2, f"'# not run:' is for the rare snippet that cannot run here: {skipped}"
+    assert len(skipped) <= 2, f"{page}: '# not run:' is for the rare snippet that cannot run here: {skipped}"
 
 
 # ---------------------------------------------------------------------------------------
@@ -222,7 +258,7 @@ def test_python_snippets_run_as_written(tmp_path, monkeypatch, capsys, shell_run
 
 
 def commands(block: Block) -> list[tuple[int, str]]:
-    """(README line, command) of the command lines of an sh block."""
+    """(page line, command) of the command lines of an sh block."""
     out = []
     for offset, line in enumerate(block.code.splitlines()):
         if line.strip() and not line.lstrip().startswith("#"):
@@ -230,60 +266,32 @@ def commands(block: Block) -> list[tuple[int, str]]:
     return out
 
 
-def run_shell(directory: Path) -> list[tuple[int, str, subprocess.CompletedProcess]]:
-    (directory / ".venv").symlink_to(Path(sys.prefix), target_is_directory=True)
-    (directory / "examples").symlink_to(ROOT / "examples", target_is_directory=True)
-    env = {**os.environ, "MPLBACKEND": "Agg"}
-    results = []
-    for block in SHELL:
-        if block.skipped:
-            continue
-        for line, command in commands(block):
-            results.append((line, command, subprocess.run(["bash", "-c", command], cwd=directory, env=env,
-                                                          capture_output=True, text=True, timeout=300)))
-    return results
-
-
-@pytest.fixture(scope="module")
-def shell_runs(tmp_path_factory):
-    """The sh blocks' commands, run in a thread while the python blocks run (2 cores)."""
-    directory = tmp_path_factory.mktemp("readme_sh")
-    box: dict = {}
-
-    def work():
-        try:
-            box["results"] = run_shell(directory)
-        except BaseException as err:  # reported by the test that joins
-            box["error"] = err
-
-    thread = threading.Thread(target=work, daemon=True)
-    thread.start()
-
-    def join():
-        thread.join()
-        if "error" in box:
-            raise box["error"]
-        return box["results"], directory
-    return join
-
-
 @pytest.mark.slow  # command-line runs
-def test_shell_commands_run_as_written(shell_runs):
-    assert SHELL, "README.md has no sh block calling limit-check"
-    for block in SHELL:
+@pytest.mark.parametrize("page", SHELL_PAGES, ids=str)
+def test_shell_commands_run_as_written(page, tmp_path):
+    for block in page.shell:
         for line, command in commands(block):
             if "limit-check" in command:
                 assert command.startswith(COMMAND + " "), (
-                    f"README.md:{line}: call the installed command as {COMMAND}: {command}")
-    results, directory = shell_runs()
+                    f"{page}:{line}: call the installed command as {COMMAND}: {command}")
+    (tmp_path / ".venv").symlink_to(Path(sys.prefix), target_is_directory=True)
+    (tmp_path / "examples").symlink_to(ROOT / "examples", target_is_directory=True)
+    env = {**os.environ, "MPLBACKEND": "Agg"}
+    results = []
+    for block in page.shell:
+        if block.skipped:
+            continue
+        for line, command in commands(block):
+            results.append((line, command, subprocess.run(["bash", "-c", command], cwd=tmp_path, env=env,
+                                                          capture_output=True, text=True, timeout=600)))
     assert results
     problems = []
     for line, command, done in results:
-        where = f"README.md:{line}: {command}\n  exit {done.returncode}: {done.stderr.strip()[-400:]}"
+        where = f"{page}:{line}: {command}\n  exit {done.returncode}: {done.stderr.strip()[-400:]}"
         if done.returncode not in (0, 1) or "error:" in done.stderr:
             problems.append(where)
         elif done.returncode == 1 and not ("VIOLATED" in done.stdout or '"feasible": false' in done.stdout
-                                           or "infeasible" in done.stderr):
+                                           or "infeasible" in done.stderr or SATURATED.search(done.stdout)):
             problems.append(where + " (exit 1 without a stated violation)")
     assert not problems, "\n".join(problems)
     # the files the commands name were written, where they were told to
@@ -291,7 +299,7 @@ def test_shell_commands_run_as_written(shell_runs):
         for option in ("--export", "--plot", "--html"):
             if f" {option} " in command:
                 name = command.split(f" {option} ")[1].split()[0]
-                assert (directory / name).stat().st_size > 0, (command, name)
+                assert (tmp_path / name).stat().st_size > 0, (command, name)
 
 
 def test_the_runner_sees_values_and_markers():
@@ -311,4 +319,63 @@ def test_the_runner_sees_values_and_markers():
     assert not check_values(record, stated_values(code), block)
     assert check_values([(2, "x", (1.0, 3))], stated_values(code), block)
     assert Block("python", 1, "# not run: needs a robot\nx = 1\n").skipped
-    assert len(PYTHON) >= 8 and len(SHELL) >= 3  # the README's python and limit-check blocks are found
+    # the pages' python and limit-check blocks are found, and they state values that are compared
+    assert Page(README) in PYTHON_PAGES and Page(README) in SHELL_PAGES
+    assert sum(len(page.python) for page in PAGES) >= 20 and sum(len(page.shell) for page in PAGES) >= 8
+    assert sum(len(stated_values(b.code)) for page in PAGES for b in page.python if not b.skipped) >= 25
+
+
+# ---------------------------------------------------------------------------------------
+# the pages themselves
+
+API_PAGES = {"planner": "api/planner.md", "planner.io": "api/io.md", "planner.simulation": "api/simulation.md",
+             "dynamics": "api/dynamics.md", "dynamics.drake_systems": "api/drake_systems.md",
+             "models": "api/models.md"}
+
+
+@pytest.mark.parametrize("module", sorted(API_PAGES))
+def test_api_pages_name_every_public_name(module):
+    """Each API page renders (``::: module.name``) every name of its module's ``__all__``, and
+    nothing that is not public there."""
+    import importlib
+
+    public = set(importlib.import_module(module).__all__)
+    text = (DOCS / API_PAGES[module]).read_text()
+    rendered = set(re.findall(rf"^::: {re.escape(module)}\.(\w+)$", text, re.MULTILINE))
+    assert public - rendered == set(), f"{API_PAGES[module]} lacks {sorted(public - rendered)}"
+    assert rendered - public == set(), f"{API_PAGES[module]} renders non-public {sorted(rendered - public)}"
+
+
+def test_readme_is_a_front_door():
+    """README.md stays short (the documentation lives in docs/), and every link of it to a file
+    of the repository names one that exists."""
+    text = README.read_text()
+    assert len(text.splitlines()) <= 150, "README.md: at most 150 lines; the rest belongs in docs/"
+    targets = re.findall(r"\]\(([^)#\s]+)(?:#[^)]*)?\)", text)
+    local = [t for t in targets if "://" not in t]
+    assert local, "README.md links to no documentation page"
+    missing = [t for t in local if not (ROOT / t).exists()]
+    assert not missing, f"README.md links to missing files: {missing}"
+
+
+def test_lists_follow_a_blank_line():
+    """Python-Markdown (the site's renderer) reads a list that directly follows a paragraph line
+    as part of the paragraph; GitHub does not. Every list of a page starts after a blank line."""
+    item = re.compile(r"^(- |\d+\. )")
+    problems = []
+    for page in PAGES[1:]:
+        inside, previous, in_list = False, "", False
+        for number, line in enumerate(page.text.splitlines(), 1):
+            if line.startswith("```"):
+                inside, previous = not inside, line
+                continue
+            if inside:
+                continue
+            if item.match(line):
+                if previous.strip() and not in_list:
+                    problems.append(f"{page}:{number}: {line[:60]}")
+                in_list = True
+            elif not line.startswith(" "):
+                in_list = False
+            previous = line
+    assert not problems, "a blank line is missing before these lists:\n" + "\n".join(problems)
