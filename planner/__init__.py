@@ -56,7 +56,7 @@ _EXPORTS = {
     "iter_check_many": "batch.executors",
     "size_drives": "batch.sizing",
 }
-_SUBPACKAGES = ("trajectories", "limits", "planning", "io", "batch", "plotting", "cli")
+_SUBPACKAGES = ("trajectories", "samples", "limits", "planning", "io", "batch", "plotting", "cli")
 
 __all__ = sorted(_EXPORTS)
 _getattr, _dir = lazy_namespace(__name__, globals(), _EXPORTS, _SUBPACKAGES)

@@ -4,7 +4,7 @@ public entry points load lazily.
 Layers, lowest first; a module may import modules of its own layer and of the layers below:
 
     dynamics  <  models  <  planner._lazy, planner._validate, planner._commandline
-              <  planner.trajectories  <  planner.limits  <  planner.planning  <  planner.io
+              <  planner.trajectories  <  planner.samples  <  planner.limits  <  planner.planning  <  planner.io
               <  planner.batch  <  planner.plotting, planner.motion_page
               <  planner.cli  <  planner (the package's public namespace)
 
@@ -28,6 +28,7 @@ LAYERS = (
     ("models",),
     ("planner._lazy", "planner._validate", "planner._commandline"),
     ("planner.trajectories",),
+    ("planner.samples",),
     ("planner.limits",),
     ("planner.planning",),
     ("planner.io",),
@@ -131,7 +132,7 @@ def test_the_checker_sees_upward_and_cyclic_imports():
     the trajectories (imports inside functions and under TYPE_CHECKING count)."""
     assert "planner.limits" in GRAPH["planner.cli"]
     assert "planner.trajectories.base" in GRAPH["planner.limits.check"]
-    assert layer("planner.limits.check") > layer("planner.trajectories.sampled")
+    assert layer("planner.limits.check") > layer("planner.samples.sampled")
     assert "dynamics.robot" in GRAPH["planner.limits.check"]  # TYPE_CHECKING only
 
 

@@ -20,7 +20,7 @@ from dynamics.errors import InputError, UnknownNameError
 from planner.cli import main
 from planner.limits import admissible_ranges
 from planner.limits.check import AtRest
-from planner.trajectories.sampled import SampledTrajectory
+from planner.samples.sampled import SampledTrajectory
 from planner.trajectories.scaling import TimeScaled
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -16,7 +16,7 @@ from typing import Any
 
 from .._commandline import input_message, one_line
 from .._validate import InputError
-from ..io.files import load_trajectory
+from ..samples.files import load_trajectory
 from ..limits.check import check_limits
 from ..limits.ranges import QUANTITIES
 from .spec import RobotSpec, load_robot

@@ -1,5 +1,5 @@
-"""Files: sampled trajectories and waypoints in (no dynamics), the feed-forward out.
-Names load on first use."""
+"""Files: the feed-forward out; sampled trajectories and waypoints in (read by
+:mod:`planner.samples`, named here too). Names load on first use."""
 
 from __future__ import annotations
 
@@ -9,12 +9,13 @@ from .._lazy import lazy_namespace
 
 if TYPE_CHECKING:
     from .export import FEEDFORWARD, OUTPUT_ONLY, export_feedforward, feedforward
-    from .files import load_trajectory, read_joint_vectors
+    from ..samples.files import load_trajectory, read_joint_vectors
 
 _EXPORTS = {
     "FEEDFORWARD": "export", "OUTPUT_ONLY": "export", "export_feedforward": "export",
-    "feedforward": "export", "load_trajectory": "files", "read_joint_vectors": "files",
+    "feedforward": "export", "load_trajectory": ".samples.files",
+    "read_joint_vectors": ".samples.files",
 }
-_MODULES = ("export", "files")
+_MODULES = ("export",)
 __all__ = sorted(_EXPORTS)
 __getattr__, __dir__ = lazy_namespace(__name__, globals(), _EXPORTS, _MODULES)

@@ -21,6 +21,7 @@ from .._validate import InputError
 from . import outputs
 from ..limits.evaluation import evaluate
 from ..limits.report import LimitReport
+from ..samples.files import OUTPUT_ONLY
 from ..trajectories.base import default_tail, rate_grid
 
 if TYPE_CHECKING:
@@ -29,8 +30,6 @@ if TYPE_CHECKING:
 __all__ = ["FEEDFORWARD", "OUTPUT_ONLY", "export_feedforward", "feedforward"]
 
 FEEDFORWARD = ("q", "q_dot", "q_ddot", "theta", "theta_dot", "tau", "u")
-#: exported columns that carry no input (ignored when a file is read back)
-OUTPUT_ONLY = ("theta", "theta_dot", "tau", "u")
 
 
 MATCH = 1e-9  # an export time within this fraction of a step of a check-grid point is that point

@@ -25,7 +25,7 @@ from .._validate import (InputError, margin_fraction, non_negative_time, number,
                          positive_number, require_robot, require_sample_budget)
 from ..trajectories.adapters import as_trajectory
 from ..trajectories.base import Trajectory, default_tail, uniform_grid
-from ..trajectories.sampled import SampledTrajectory
+from ..samples.sampled import SampledTrajectory
 from ..trajectories.smoothed import Smoothed
 from .evaluation import Evaluation, evaluate, rigid_model
 from .peaks import JUMP, refined_peaks, sampled_peak, violation_intervals

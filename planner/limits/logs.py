@@ -44,10 +44,10 @@ from scipy.ndimage import maximum_filter1d
 
 from .._validate import MAX_LOG_SAMPLES, InputError
 from ..trajectories.base import Hold
-from ..trajectories.jumps import Jump, find_jumps
-from ..trajectories.lsq_spline import SplineFit, fit_spline, rests
+from ..samples.jumps import Jump, find_jumps
+from ..samples.lsq_spline import SplineFit, fit_spline, rests
 from ..trajectories.pieces import PiecewiseTrajectory
-from ..trajectories.sampled import SampledTrajectory, derivative_name
+from ..samples.sampled import SampledTrajectory, derivative_name
 from .evaluation import evaluate, signals
 from .ranges import QUANTITIES, admissible_ranges
 from .report import Band, LimitReport

@@ -33,8 +33,8 @@ import numpy as np
 from scipy.ndimage import maximum_filter1d
 
 from ..trajectories.base import OwnSpan
-from ..trajectories.jumps import find_jumps
-from ..trajectories.lsq_spline import WindowedFit, fit_windowed
+from ..samples.jumps import find_jumps
+from ..samples.lsq_spline import WindowedFit, fit_windowed
 from .evaluation import Evaluation, _join, evaluate, rigid_model
 from .logs import (MAX_JUMP_ORDER, Z, Reconstruction, _jump_message, _notes, _utilisation, log_data,
                    noise, reconstruct)

@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .._validate import InputError
-from ..trajectories.sampled import Comparison, SampledTrajectory, derivative_name
+from ..samples.sampled import Comparison, SampledTrajectory, derivative_name
 from .evaluation import evaluate
 from .ranges import admissible_ranges
 from .report import Uncertainty

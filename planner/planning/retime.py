@@ -28,7 +28,7 @@ from .._validate import InputError
 from ..limits.check import check_at_rest, require_trajectory
 from ..limits.logs import _jump_message, reconstruct
 from ..trajectories.adapters import as_trajectory
-from ..trajectories.sampled import SampledTrajectory
+from ..samples.sampled import SampledTrajectory
 from ..trajectories.scaling import TimeScaled
 from ..trajectories.smoothed import Smoothed, smooth as smooth_motion
 from .families import Family

@@ -1,6 +1,5 @@
 """Trajectories with exact derivatives: the protocol, piecewise polynomials, generators
-(filtered step, Ruckig, waypoint path + TOPP-RA), exact smoothing, time stretches, sampled
-motions (files), other libraries' objects in and pydrake out. Names load on first use."""
+(filtered step, Ruckig, waypoint path + TOPP-RA), exact smoothing, time stretches, other libraries' objects in and pydrake out. Names load on first use."""
 
 from __future__ import annotations
 
@@ -14,7 +13,6 @@ if TYPE_CHECKING:
     from .filtered_step import FilteredStep
     from .pieces import PiecewiseTrajectory, PolynomialPieces, merge_breakpoints
     from .ruckig_profile import RuckigTrajectory, ruckig_trajectory
-    from .sampled import SampledTrajectory
     from .scaling import TimeScaled
     from .smoothed import Smoothed, smooth
     from .toppra_path import PathMotion, PathTrajectory, toppra_trajectory
@@ -27,7 +25,6 @@ _EXPORTS = {
     "FilteredStep": "filtered_step",
     "PiecewiseTrajectory": "pieces", "PolynomialPieces": "pieces", "merge_breakpoints": "pieces",
     "RuckigTrajectory": "ruckig_profile", "ruckig_trajectory": "ruckig_profile",
-    "SampledTrajectory": "sampled",
     "TimeScaled": "scaling",
     "Smoothed": "smoothed", "smooth": "smoothed",
     "PathMotion": "toppra_path", "PathTrajectory": "toppra_path", "toppra_trajectory": "toppra_path",

@@ -41,7 +41,6 @@ from .. import _validate
 from .._validate import InputError
 from .adapters import as_trajectory, polynomial_pieces
 from .pieces import PiecewiseTrajectory, PolynomialPieces
-from .sampled import SampledTrajectory
 from .smoothing import MAX_SMOOTHNESS, BoxSmoothed, smooth_rest_to_rest
 
 __all__ = ["DEFAULT_BOX_WIDTH", "MAX_SHARE", "MAX_SMOOTHED_SAMPLES", "Smoothed", "smooth",
@@ -118,9 +117,9 @@ def smooth_samples(t: np.ndarray, q: np.ndarray, widths: np.ndarray) -> Polynomi
 def smooth(motion: Any, order: int | None = None, *, width: float | None = None) -> Any:
     """``motion`` smoothed to ``order`` (derivatives 0..order-1 continuous, the order-th
     bounded) by m equal boxes of ``width`` [s] each (module docstring). ``motion``: a toolkit
-    trajectory, a log (:class:`SampledTrajectory`) or a pydrake / Ruckig / TOPP-RA object.
+    trajectory, a log (a :class:`planner.samples.SampledTrajectory` whose ``is_log``) or a pydrake / Ruckig / TOPP-RA object.
     Returns a :class:`Smoothed` (or ``motion`` itself, converted, if it is smooth enough)."""
-    is_log = isinstance(motion, SampledTrajectory) and motion.given_order < motion.required_order
+    is_log = bool(getattr(motion, "is_log", False))  # samples with fewer derivatives than needed
     trajectory = motion if is_log else as_trajectory(motion)
     n = trajectory.num_joints
     order = 2 * n + 3 if order is None else _validate.integer("order", order, 1)

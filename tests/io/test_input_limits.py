@@ -96,7 +96,7 @@ def test_object_arrays_are_refused_from_the_header(robots, tmp_path):
 def test_a_file_beyond_the_size_budget_is_refused_unread(robots, tmp_path, samples, monkeypatch):
     path = write_csv(tmp_path / "log.csv", samples[0], {"j1": samples[1][:, 0], "j2": samples[1][:, 1]})
     monkeypatch.setattr(_validate, "MAX_INPUT_BYTES", 10_000)
-    monkeypatch.setattr(io.files, "_read_csv", lambda *a: pytest.fail("the file was read"))
+    monkeypatch.setattr(planner.samples.files, "_read_csv", lambda *a: pytest.fail("the file was read"))
     with pytest.raises(planner.InputError, match=r"has \d+ KiB, more than the 9.77 KiB an input file"):
         load(robots, path)
 

@@ -18,7 +18,7 @@ import planner
 from planner import io
 from planner.cli import main
 from planner.trajectories import PiecewiseTrajectory, PolynomialPieces, Trajectory
-from planner.trajectories.lsq_spline import fit_spline, fit_windowed
+from planner.samples.lsq_spline import fit_spline, fit_windowed
 from planner.trajectories.smoothed import _velocity
 from planner.trajectories.smoothing import smooth_rest_to_rest
 

@@ -1,4 +1,4 @@
-"""The compiled B-spline kernels (planner/trajectories/spline_kernels.py) against scipy's
+"""The compiled B-spline kernels (planner/samples/spline_kernels.py) against scipy's
 BSpline and numpy's least squares, which share no code with them."""
 
 from __future__ import annotations
@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 from scipy.interpolate import BSpline
 
-from planner.trajectories.lsq_spline import knot_vector
-from planner.trajectories.spline_kernels import bspline_basis, bspline_sum, bspline_variance, lsq_residual
+from planner.samples.lsq_spline import knot_vector
+from planner.samples.spline_kernels import bspline_basis, bspline_sum, bspline_variance, lsq_residual
 
 CASES = [  # degree, breaks (time, k): knots of multiplicity p - k + 1
     (1, ()), (3, ()), (5, ((0.41, 2),)), (7, ((0.37, 0),)), (11, ((0.3, 4), (0.62, 9))), (12, ((0.5, 12),)),

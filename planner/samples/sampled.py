@@ -37,8 +37,8 @@ from dynamics import taylor
 
 from .. import _validate
 from .._validate import InputError
-from .base import Trajectory
-from .pieces import PolynomialPieces
+from ..trajectories.base import Trajectory
+from ..trajectories.pieces import PolynomialPieces
 
 if TYPE_CHECKING:
     from dynamics.robot import ElasticRobot
@@ -222,6 +222,12 @@ class SampledTrajectory(Trajectory):
         self._first = first
         if G >= K or len(t) <= CONSISTENCY_SAMPLES:
             self._require_consistent(qd, first)
+
+    @property
+    def is_log(self) -> bool:
+        """Fewer derivatives given than the interpolation needs: a log, reconstructed for a
+        check (:mod:`planner.limits.logs`) and smoothed through its samples."""
+        return self.given_order < self.required_order
 
     @property
     def position(self) -> PolynomialPieces:

@@ -31,7 +31,7 @@ import numpy as np
 
 from .. import _validate
 from .._validate import InputError
-from ..trajectories.sampled import derivative_name
+from .sampled import derivative_name
 
 __all__ = ["DEFAULT_TOPIC", "JOINT_STATE", "is_bag", "read_bag"]
 

@@ -42,16 +42,19 @@ import numpy as np
 
 from .. import _validate
 from .._validate import InputError, is_number
-from ..trajectories.sampled import SampledTrajectory, derivative_name
+from .sampled import SampledTrajectory, derivative_name
 from .bags import is_bag, read_bag
 from .csv_table import read_table
-from .export import OUTPUT_ONLY
+
 from .precision import column_precision
 
 if TYPE_CHECKING:
     from dynamics.robot import ElasticRobot
 
-__all__ = ["load_trajectory", "read_joint_vectors"]
+__all__ = ["OUTPUT_ONLY", "load_trajectory", "read_joint_vectors"]
+
+#: exported columns that carry no input (ignored when a file is read back)
+OUTPUT_ONLY = ("theta", "theta_dot", "tau", "u")
 
 
 def _order_of(prefix: str) -> int | None:

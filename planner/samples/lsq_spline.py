@@ -34,7 +34,7 @@ from scipy.linalg import cho_solve_banded, cholesky_banded
 
 from .._validate import InputError
 from .spline_kernels import bspline_basis, bspline_sum, bspline_variance
-from .pieces import PolynomialPieces
+from ..trajectories.pieces import PolynomialPieces
 
 __all__ = ["WINDOW_COEFFICIENTS", "WINDOW_MARGIN", "SplineFit", "WindowedFit", "design", "designs",
            "fit_spline", "fit_windowed", "knot_vector", "rests"]
