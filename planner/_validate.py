@@ -343,26 +343,19 @@ def require_array_budget(path: str | os.PathLike) -> None:
 
 
 def sample_times(t: np.ndarray) -> None:
-    """Time stamps t (T,) [s] of a file, finite and increasing: |t| <= MAX_TIME, stored to
-    TIME_PRECISION of the smallest step, median step below MAX_SAMPLE_STEP (else the message
-    names the value and what to change)."""
-    big = np.flatnonzero(np.abs(t) > MAX_TIME)
+    """Time stamps t (T,) [s] of a file, finite and increasing: they count from the first
+    stamp (stamps since an epoch are fine; their rounding is the noise model's,
+    :mod:`planner.samples.noise`), over at most MAX_TIME, with a median step below
+    MAX_SAMPLE_STEP (else the message names the value and what to change)."""
+    span = t - t[0]
+    big = np.flatnonzero(np.abs(span) > MAX_TIME)
     if big.size:
         k = int(big[0])
-        raise InputError(f"t[{k}] = {t[k]:.6g} s: time stamps beyond {MAX_TIME:.0e} s (116 days) "
-                         f"are refused; give t in seconds, relative to the start of the motion")
+        raise InputError(f"t[{k}] = {t[k]:.6g} s, {span[k]:.3g} s after the first stamp: a log may "
+                         f"span at most {MAX_TIME:.0e} s (116 days); give t in seconds")
     if len(t) < 2:
         return
-    step = np.diff(t)
-    rounding = float(np.spacing(np.max(np.abs(t))))
-    if rounding > TIME_PRECISION * step.min():
-        k = int(np.argmin(step))
-        raise InputError(
-            f"time stamps up to {np.max(np.abs(t)):.9g} s are stored to {rounding:.2g} s, "
-            f"{rounding / step.min():.2g} of the smallest step {step.min():.3g} s (t[{k}] to "
-            f"t[{k + 1}]; at most {TIME_PRECISION:g} allowed): the rounding enters every "
-            f"derivative; give t relative to the first sample, or drop samples that close together")
-    median = float(np.median(step))
+    median = float(np.median(np.diff(t)))
     if median >= MAX_SAMPLE_STEP:
         raise InputError(
             f"t advances by {median:g} per sample (median step, from t = {t[0]:.9g}): samples "

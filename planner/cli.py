@@ -131,7 +131,6 @@ examples:
 """
 
 
-VERDICT_STATUS = {"feasible": 0, "violated": 1, "undecided": 4}  # = planner.limits.report.VERDICTS
 
 
 class _Parser(argparse.ArgumentParser):
@@ -151,6 +150,7 @@ def _payload(text: str) -> tuple[float, tuple[float, float, float]]:
 
 _tolerance = options.ranged(0.0, 1.0, False, "a fraction in (0, 1), e.g. 0.01 for 1 %")
 _duration = options.ranged(0.0, np.inf, False, "a positive duration [s]")
+_jitter = options.ranged(0.0, 1.0, True, "a non-negative time [s] below 1 s")
 
 
 def _common(parser: argparse.ArgumentParser) -> None:
@@ -201,6 +201,10 @@ def build_parser() -> argparse.ArgumentParser:
                             "check log.csv --robot lbr2 --smooth")
     _smoothing_options(check)
     _topic(check)
+    _option(check, "--time-jitter", "a stated std [s] of the times of the logged values about their "
+            "clock or stamps (errors in variables: it adds |q_dot| S to the noise of q; default 0, the "
+            "stamps' own jitter is estimated from them)", "--time-jitter 2e-6", type=_jitter,
+            default=None, metavar="S")
     plan = sub.add_parser("plan", help="plan the fastest feasible motion and check it",
                           formatter_class=formatter, description=PLAN_HELP, epilog=EPILOG)
     _common(plan)
@@ -248,7 +252,7 @@ class _Library:
         elif name == "read_joint_vectors": from .io import read_joint_vectors as value
         elif name == "export_feedforward": from .io import export_feedforward as value
         elif name == "check_limits": from .limits import check_limits as value
-        elif name == "is_long": from .limits.logs import is_long as value
+        elif name == "check_file": from .limits.check_file import check_file as value
         elif name == "plan": from .planning import plan as value
         elif name == "retime": from .planning.retime import retime as value
         elif name == "smooth": from .trajectories import smooth as value
@@ -294,49 +298,11 @@ def _load(args: argparse.Namespace, path: str, robot: ElasticRobot, lib: _Librar
 
 
 def _check(args: argparse.Namespace, robot: ElasticRobot, lib: _Library) -> tuple[Any, Any, dict]:
-    trajectory = _load(args, args.trajectory, robot, lib)
-    if args.smooth_width is not None and not args.smooth:
-        raise InputError("--smooth-width needs --smooth")
-    if args.smooth:
-        with _input("the smoothing", (InputError,)):
-            smoothed = lib.smooth(trajectory, robot.required_order + 1, width=args.smooth_width)
-        with _input("the check request", (InputError,)):
-            report = lib.check_limits(robot, smoothed, margin=args.margin, rate=args.rate)
-        report.notes.extend(trajectory.notes)
-        extra = {"trajectory": {"file": str(args.trajectory), "samples": len(trajectory.times),
-                                "interpolation": report.notes[0],
-                                "smoothing_time": getattr(smoothed, "smoothing_time", 0.0)},
-                 "plan": None}
-        return smoothed, report, extra
-    log = trajectory.given_order < robot.required_order
-    if not (log and lib.is_long(trajectory, robot.required_order + 1)):  # a long log's grid: its samples
-        _refuse_large("", trajectory.duration, max(args.rate, 1000.0), "the trajectory's time span")
-    with _input("the check request", (InputError,)):
-        report = lib.check_limits(robot, trajectory, margin=args.margin, rate=args.rate,
-                                  progress=log)
-    uncertainty = report.uncertainty
-    if uncertainty is None:  # a log, reconstructed: the bands are the uncertainty
-        method = next((n for n in report.notes if n.startswith("reconstructed")), "reconstructed")
-        extra = {"trajectory": {"file": str(args.trajectory), "samples": len(trajectory.times),
-                                "interpolation": method}, "plan": None}
-        report.notes.extend(trajectory.notes)
-        return report.reconstruction.trajectory, report, extra
-    method = (f"{trajectory.method}; interpolation uncertainty {100 * uncertainty.value:.2g} % of a "
-              f"limit ({uncertainty.compared})")
-    shift = f", times relative to its first sample t = {trajectory.start_time:g} s" if trajectory.start_time else ""
-    report.notes.append(f"trajectory {args.trajectory}: {len(trajectory.times)} samples over "
-                        f"{trajectory.duration:g} s{shift}; {method}")
-    report.notes.extend(trajectory.notes)
-    headroom = min((c.margin_percent - (100 - c.allowed_percent) for c in report.checks
-                    if c.quantity != "position"), default=np.inf)
-    if 100 * uncertainty.value >= abs(headroom):
-        report.notes.append(
-            f"caution: the interpolation uncertainty ({100 * uncertainty.value:.2g} % of a limit) "
-            f"is not smaller than the closest distance to an allowed limit ({abs(headroom):.2g} %): "
-            f"the verdict may change with denser samples or more derivative columns")
-    extra = {"trajectory": {"file": str(args.trajectory), "samples": len(trajectory.times),
-                            "interpolation": method}, "plan": None}
-    return trajectory, report, extra
+    with _input(f"trajectory file {args.trajectory}"):
+        report = lib.check_file(robot, args.trajectory, margin=args.margin, rate=args.rate,
+                                smooth=args.smooth, smooth_width=args.smooth_width, topic=args.topic,
+                                time_jitter=args.time_jitter, progress=True)
+    return report.source.trajectory, report, {"plan": None}
 
 
 def _retime(args: argparse.Namespace, robot: ElasticRobot, lib: _Library) -> tuple[Any, Any, dict]:
@@ -474,7 +440,7 @@ def run(args: argparse.Namespace) -> int:
         with _input("the outputs"):
             staged.commit()
     report.notes.extend(written)
-    status = VERDICT_STATUS[report.verdict]
+    status = report.exit_status
     if args.json:
         print(json.dumps({**report.to_dict(), **extra, "error": None, "exit_status": status}, indent=2))
     else:

@@ -125,7 +125,8 @@ def test_reprs_of_trajectories(planar2, tmp_path):
     short(AtRest(step), "AtRest(7 joints", "C^inf")
     t = np.linspace(0.0, 1.0, 201)
     slow = planner.filtered_step([0, 0], [0.5, 0.5], order=16, duration=1.0)
-    sampled = SampledTrajectory(t, slow.derivatives(t, 2), planar2, source=str(tmp_path / "motion.csv"))
+    sampled = SampledTrajectory(t, slow.derivatives(t, 2), order=planar2.required_order,
+                                joint_names=planar2.joint_names, source=str(tmp_path / "motion.csv"))
     short(sampled, "SampledTrajectory(2 joints", "201 samples of motion.csv", "derivatives 0..2 given",
           "natural spline")
 

@@ -41,10 +41,12 @@ a bug). A bad file gives an error row and never stops the others. --csv OUT writ
 columns, --json OUT a JSON array of objects with these keys (OUT "-" is stdout, instead of
 the table); files are written complete or not at all.
 
-exit status: 0 every file feasible, 1 some violated or undecided (none in error), 2 some
-error row, or bad input (an option or the robot: one line "limit-check: error: ..."),
+exit status (as `limit-check check` gives each file's verdict, the worst of them): 0 every
+file feasible, 1 some violated (or not smooth: a jump), 4 some undecided (none violated),
+2 some error row, or bad input (an option or the robot: one line "limit-check: error: ..."),
 3 an internal error of the command itself; 130 Ctrl-C, 143 SIGTERM, 129 SIGHUP: no output
-file is written and the local cluster is closed.
+file is written and the local cluster is closed. --smooth checks every file smoothed exactly
+(as `limit-check check --smooth`).
 
 examples:
   limit-check batch programs/*.csv --robot lbr2
@@ -106,6 +108,9 @@ def add_batch_parser(subparsers: Any) -> argparse.ArgumentParser:
     add_engine_options(parser)
     options.add(parser, "--topic", "the sensor_msgs/JointState topic of ROS 2 bags (default "
                 "/joint_states)", "--topic /robot/joint_states", default=None, metavar="TOPIC")
+    parser.add_argument("--smooth", action="store_true",
+                        help="check every file smoothed exactly to the robot's required order + 1 "
+                             "(as check --smooth)")
     options.add(parser, "--csv", "write the rows as CSV to OUT ('-': stdout)", "--csv rows.csv", metavar="OUT")
     options.add(parser, "--json", "write the rows as a JSON array to OUT ('-': stdout)", "--json rows.json",
                 metavar="OUT")
@@ -185,9 +190,15 @@ def executor_from_args(args: argparse.Namespace, engine: SimpleNamespace | None 
 
 
 def exit_status(rows: Iterable[Any]) -> int:
-    """0 every motion feasible, 1 some violated or undecided (and no error), 2 some error row."""
+    """2 some error row, else the exit status ``limit-check check`` gives the worst verdict
+    (planner.limits.report.VERDICTS): 1 some violated, 4 some undecided, 0 every one feasible."""
+    from ..limits.report import VERDICTS  # the one verdict table (loaded once rows exist)
+
     verdicts = {r.verdict for r in rows}
-    return 2 if "error" in verdicts else 1 if verdicts - {"feasible"} else 0
+    if "error" in verdicts:
+        return 2
+    worst = next((v for v in ("violated", "undecided") if v in verdicts), "feasible")
+    return VERDICTS[worst]
 
 
 def batch_command(args: argparse.Namespace) -> int:
@@ -209,7 +220,8 @@ def batch_command(args: argparse.Namespace) -> int:
         with executor_from_args(args, engine) as executor:
             progress.restart()
             arrived = ((i, o.row) for i, o in engine.run_tasks(
-                executor, engine.tasks(spec, files, executor, args.margin, args.rate, topic=args.topic)))
+                executor, engine.tasks(spec, files, executor, args.margin, args.rate, topic=args.topic,
+                                       smooth=args.smooth)))
             for _, row in engine.in_order(_counted(arrived, progress)):
                 progress.clear()
                 for sink in sinks:

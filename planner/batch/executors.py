@@ -112,28 +112,30 @@ def options(margin: float, rate: float) -> tuple[float, float]:
 
 
 def tasks(robot: Any, motions: Iterable[Any], executor: Any, margin: float, rate: float,
-          detail: bool = False, topic: str | None = None) -> list[tuple]:
+          detail: bool = False, topic: str | None = None, smooth: bool = False) -> list[tuple]:
     """The ``check_task`` arguments of every motion (margin and rate :func:`options`): serial
     checks use the robot object itself, the others its :class:`RobotSpec`; ``topic`` the
-    JointState topic of ROS 2 bags among the files."""
+    JointState topic of ROS 2 bags among the files; ``smooth``: check the files smoothed."""
     margin, rate = options(margin, rate)
     serial = executor is None
     spec = robot if serial and hasattr(robot, "joint_names") else RobotSpec.of(robot)
-    return [(spec, payload, label, margin, rate, detail, topic)
+    return [(spec, payload, label, margin, rate, detail, topic, bool(smooth))
             for payload, label in motion_payloads(motions, not serial)]
 
 
 def iter_check_many(robot: Any, motions: Iterable[Any], executor: Any = None, *,
-                    margin: float = 0.0, rate: float = 1000.0,
-                    topic: str | None = None) -> Iterator[tuple[int, Row]]:
+                    margin: float = 0.0, rate: float = 1000.0, topic: str | None = None,
+                    smooth: bool = False) -> Iterator[tuple[int, Row]]:
     """Check every motion; yield ``(index, Row)`` as results arrive (completion order; in
     input order when serial). Arguments as :func:`check_many`."""
-    for i, outcome in run_tasks(executor, tasks(robot, motions, executor, margin, rate, topic=topic)):
+    for i, outcome in run_tasks(executor, tasks(robot, motions, executor, margin, rate, topic=topic,
+                                                smooth=smooth)):
         yield i, outcome.row
 
 
 def check_many(robot: Any, motions: Iterable[Any], executor: Any = None, *,
-               margin: float = 0.0, rate: float = 1000.0, topic: str | None = None) -> list[Row]:
+               margin: float = 0.0, rate: float = 1000.0, topic: str | None = None,
+               smooth: bool = False) -> list[Row]:
     """Check every motion against the robot's limits; one :class:`Row` per motion, in input
     order, with the verdict ``check_limits`` (and ``limit-check check``) gives it.
 
@@ -143,9 +145,10 @@ def check_many(robot: Any, motions: Iterable[Any], executor: Any = None, *,
     TOPP-RA objects, converted here by ``as_trajectory``). ``executor``: None runs the checks one after the other in
     this process (with the robot object itself); a ``concurrent.futures.Executor`` (e.g. a
     ProcessPoolExecutor) or a ``distributed.Client`` (:func:`local_cluster`,
-    :func:`connect`) runs them there. ``margin``, ``rate`` as for ``check_limits``.
+    :func:`connect`) runs them there. ``margin``, ``rate`` as for ``check_limits``; ``smooth``:
+    files are checked smoothed (as ``check_file(..., smooth=True)``).
     A motion that cannot be read or checked gives an error row; the others go on."""
-    work = tasks(robot, motions, executor, margin, rate, topic=topic)
+    work = tasks(robot, motions, executor, margin, rate, topic=topic, smooth=smooth)
     rows: list[Row | None] = [None] * len(work)
     for i, outcome in run_tasks(executor, work):
         rows[i] = outcome.row

@@ -25,13 +25,12 @@ from .._validate import (InputError, margin_fraction, non_negative_time, number,
                          positive_number, require_robot, require_sample_budget)
 from ..trajectories.adapters import as_trajectory
 from ..trajectories.base import Trajectory, default_tail, uniform_grid
-from ..samples.sampled import SampledTrajectory
 from ..trajectories.smoothed import Smoothed
 from .evaluation import Evaluation, evaluate, rigid_model
 from .peaks import JUMP, refined_peaks, sampled_peak, violation_intervals
 from .ranges import QUANTITIES, AdmissibleRange, admissible_ranges
-from .report import LimitCheck, LimitReport, Uncertainty
-from .uncertainty import interpolation_uncertainty
+from .report import LimitCheck, LimitReport
+from .uncertainty import uncertainty_of
 
 if TYPE_CHECKING:
     from dynamics.robot import ElasticRobot
@@ -43,6 +42,7 @@ MIN_RATE = 1000.0  # [Hz] the check grid is never coarser than this
 _PIECE_INTERVALS = 6  # a trajectory piece narrower than this many grid steps is sampled
                       # at this many equal intervals (features are about a piece wide)
 REST_SAMPLES = 400  # grid of the at-rest check (gravity along the path: smooth, no refinement)
+STREAMED = 200_000  # a grid of more samples is checked in one streamed pass
 
 
 def require_trajectory(robot: ElasticRobot, trajectory: Any) -> float:
@@ -128,9 +128,11 @@ def check_limits(robot: ElasticRobot, trajectory: Trajectory, *, margin: float =
     A grid of more than MAX_SAMPLES samples is refused. ``margin`` is a fraction: 0.1 allows
     90 % of each motor/spring limit. ``rigid``: also evaluate the rigid model (from the same
     derivatives) for ``report.rigid`` and each check's ``rigid_peak``. For a sampled
-    trajectory (a file) the interpolation uncertainty is measured first
-    (``report.uncertainty``; too coarse samples raise :class:`InputError`). ``progress``:
-    a long log's check (:mod:`planner.limits.long_logs`) prints progress lines on stderr.
+    trajectory (a file) its uncertainty model (:func:`~planner.limits.uncertainty.uncertainty_of`:
+    interpolation, reconstruction or smoothing) names what is checked and gives every peak its
+    band (``report.uncertainty``, ``report.bands``; too coarse samples raise
+    :class:`InputError`). ``progress``:
+    a long log's check (:mod:`planner.limits.streamed`) prints progress lines on stderr.
     """
     require_robot(robot)
     trajectory = as_trajectory(trajectory, robot.num_joints, robot_name=f"robot {robot.name}")
@@ -144,21 +146,18 @@ def check_limits(robot: ElasticRobot, trajectory: Trajectory, *, margin: float =
         notes.append(f"check grid {MIN_RATE:g} Hz (the {rate:g} Hz asked for is below the "
                      f"{MIN_RATE:g} Hz the check never goes under)")
         rate = MIN_RATE
-    uncertainty = None
     if isinstance(trajectory, Smoothed):
         notes.append(trajectory.describe_smoothing())
-        if trajectory.of_samples:  # a smoothed log: exact check, bands for the samples
-            from .smoothed_logs import check_smoothed_log
-            return check_smoothed_log(robot, trajectory, margin, rate, bool(refine), bool(rigid),
-                                      notes, _check)
-    if isinstance(trajectory, SampledTrajectory) and trajectory.given_order < robot.required_order:
-        from .logs import check_log  # a log: reconstructed, with bands and a verdict
-        from .long_logs import check_long_log  # logs longer than one fit: one streamed pass
-        return check_log(robot, trajectory, margin, rate, bool(refine), bool(rigid), notes, _check,
-                         bool(progress), check_long_log)
-    if isinstance(trajectory, SampledTrajectory):
-        uncertainty = interpolation_uncertainty(robot, trajectory)
-    return _check(robot, trajectory, margin, rate, tail, bool(refine), bool(rigid), notes, uncertainty)
+    uncertainty = uncertainty_of(robot, trajectory, margin)  # None: known exactly
+    checked = trajectory if uncertainty is None else uncertainty.trajectory
+    report = _check(robot, checked, margin, rate, tail, bool(refine), bool(rigid), notes,
+                    progress=bool(progress))
+    if uncertainty is None:
+        return report
+    found = uncertainty.bands(robot, report)
+    return dataclasses.replace(report, notes=[*report.notes, *found.notes], uncertainty=uncertainty,
+                               bands=found.bands, jumps=found.jumps, noise=found.noise,
+                               decide=found.decide)
 
 
 def _peaks(robot: ElasticRobot, trajectory: Any, evaluation: Evaluation, ranges: list[AdmissibleRange],
@@ -189,12 +188,19 @@ def _rigid_peaks(robot: ElasticRobot, trajectory: Any, evaluation: Evaluation,
 
 def _check(robot: ElasticRobot, trajectory: Any, margin: float, rate: float,
            tail: float | None, refine: bool, rigid: bool, notes: Sequence[str] = (),
-           uncertainty: Uncertainty | None = None) -> LimitReport:
+           progress: bool = False) -> LimitReport:
     """check_limits on validated arguments, at any grid ``rate`` (also below MIN_RATE);
-    ``notes`` come first in the report."""
+    ``notes`` come first in the report. A uniform grid (no breakpoints) of more than STREAMED
+    samples (a long log's reconstruction) is streamed (:mod:`planner.limits.streamed`;
+    ``progress`` on stderr)."""
     ranges = admissible_ranges(robot, margin)
     tail = default_tail(trajectory) if tail is None else float(tail)
-    t, grid_notes = check_grid(robot, trajectory, float(trajectory.duration) + tail, rate)
+    end = float(trajectory.duration) + tail
+    if end * rate > STREAMED and not len(getattr(trajectory, "breakpoints", [])):
+        from .streamed import streamed_check
+
+        return streamed_check(robot, trajectory, ranges, margin, end, rate, refine, rigid, notes, progress)
+    t, grid_notes = check_grid(robot, trajectory, end, rate)
     grid = evaluate(robot, trajectory.derivatives, t, elastic=True, rigid=rigid)
     elastic = grid.signals("elastic")
     rho_of = {r.quantity: r.utilization(elastic[r.quantity]) for r in ranges}  # once per grid
@@ -218,7 +224,7 @@ def _check(robot: ElasticRobot, trajectory: Any, margin: float, rate: float,
         robot=robot.name, joints=list(robot.joint_names), duration=float(trajectory.duration),
         tail=tail, rate=float(rate), margin=float(margin), checks=checks, t=t,
         motion=grid.motion, elastic=grid.elastic, rigid=grid.rigid, samples=len(t) + extra,
-        notes=[*notes, *grid_notes], uncertainty=uncertainty)
+        notes=[*notes, *grid_notes])
 
 
 def add_rigid_model(robot: ElasticRobot, trajectory: Any, report: LimitReport, *,

@@ -18,7 +18,7 @@ from .ranges import LIMIT_ATTRIBUTE, QUANTITIES, quantity_key
 if TYPE_CHECKING:
     from dynamics.inverse import InverseDynamicsResult
 
-__all__ = ["VERDICTS", "Band", "LimitCheck", "LimitReport", "Uncertainty"]
+__all__ = ["VERDICTS", "Band", "Bands", "LimitCheck", "LimitReport", "Source"]
 
 #: the verdicts of a check, and the exit status the command line gives each
 VERDICTS = {"feasible": 0, "violated": 1, "undecided": 4}
@@ -70,26 +70,31 @@ class LimitCheck:
 
 
 @dataclass(frozen=True)
-class Uncertainty:
-    """Interpolation uncertainty of a sampled trajectory: the largest difference ``value``
-    (a fraction of the limit, or of the value where that is larger) between two admissible
-    interpolants in the limited quantities, and ``compared`` (which two)."""
+class Source:
+    """Where a checked motion came from (a file): ``file``, its ``samples``, how it was made
+    into the checked trajectory (``interpolation``), the ``smoothing_time`` [s] ``--smooth``
+    added (0 without), and that ``trajectory`` (what an export of the check writes)."""
 
-    value: float
-    compared: str
+    file: str
+    samples: int
+    interpolation: str
+    smoothing_time: float = 0.0
+    trajectory: Any = field(default=None, repr=False, compare=False)
 
-    def __repr__(self) -> str:
-        compared = self.compared if len(self.compared) <= 120 else self.compared[:117] + "..."
-        return f"Uncertainty({100 * self.value:.2g} % of a limit; {compared})"
+    def to_dict(self) -> dict[str, Any]:
+        data = {"file": self.file, "samples": self.samples, "interpolation": self.interpolation}
+        if self.smoothing_time:
+            data["smoothing_time"] = self.smoothing_time
+        return data
 
 
 @dataclass(frozen=True)
 class Band:
-    """The uncertainty band of one peak of a reconstructed log (utilisations: fractions of the
-    nominal limit): the reported ``peak``, the band [``lo``, ``hi``] that contains the exact
-    peak, the ``allowed`` utilisation (1 - margin), the times [``t_lo``, ``t_hi``] [s] where the
-    exact peak may lie, and ``variance_share`` (the part of the band at the peak that is the
-    noise's rather than the reconstruction's bias)."""
+    """The uncertainty band of one peak of a motion known from samples (utilisations: fractions
+    of the nominal limit): the reported ``peak``, the band [``lo``, ``hi``] that contains the
+    exact peak, the ``allowed`` utilisation (1 - margin), the times [``t_lo``, ``t_hi``] [s]
+    where the exact peak may lie, and ``variance_share`` (the part of the band at the peak that
+    is the noise's rather than the reconstruction's bias)."""
 
     joint: str
     quantity: str
@@ -103,6 +108,7 @@ class Band:
 
     @property
     def verdict(self) -> str:
+        """The one verdict table (VERDICTS): feasible below, violated above, else undecided."""
         if self.hi <= self.allowed:
             return "feasible"
         return "violated" if self.lo > self.allowed else "undecided"
@@ -113,16 +119,33 @@ class Band:
                 "allowed_percent": 100 * self.allowed, "verdict": self.verdict}
 
 
-@dataclass
+@dataclass(frozen=True)
+class Bands:
+    """What an uncertainty model adds to a report: a :class:`Band` per check, the jumps the
+    samples show (one line each), notes, the noise model (one line) and what would decide an
+    undecided verdict (one line, or None)."""
+
+    bands: list[Band]
+    jumps: list[str]
+    notes: list[str]
+    noise: str | None = None
+    decide: str | None = None
+
+
+@dataclass(frozen=True)
 class LimitReport:
-    """Result of ``check_limits``.
+    """Result of ``check_limits`` (frozen: a changed report is a new one, ``dataclasses.replace``).
 
     ``t`` (T,) [s] is the check grid; ``motion`` (T, 3, N) holds q, q_dot, q_ddot there;
     ``elastic`` and ``rigid`` are the inverse-dynamics results on it (``rigid`` None when the
     rigid model was not evaluated: ``check_limits(..., rigid=False)``); ``samples`` counts the
-    elastic samples including the peak refinement; ``uncertainty`` is set for sampled
-    trajectories (files). ``tail`` [s] was evaluated after ``duration`` [s], on a grid of at
-    least ``rate`` [Hz]; ``margin`` is the fraction of each motor/spring limit held back.
+    elastic samples including the peak refinement. ``tail`` [s] was evaluated after
+    ``duration`` [s], on a grid of at least ``rate`` [Hz]; ``margin`` is the fraction of each
+    motor/spring limit held back. A motion known from samples (a file) also has
+    ``uncertainty`` (its model, :mod:`planner.limits.uncertainty`), ``bands`` (one
+    :class:`Band` per check), ``jumps`` (one line per jump its samples show), ``noise`` (its
+    noise model, one line), ``decide`` (what would decide an undecided verdict, one line) and
+    ``source`` (the file: :class:`Source`, set by :func:`planner.check_file`).
     """
 
     robot: str
@@ -138,15 +161,27 @@ class LimitReport:
     rigid: InverseDynamicsResult | None
     samples: int = 0
     notes: list[str] = field(default_factory=list)
-    uncertainty: Uncertainty | None = None
+    uncertainty: Any = None
     bands: list[Band] | None = None
     jumps: list[str] = field(default_factory=list)
-    reconstruction: Any = None
+    noise: str | None = None
+    decide: str | None = None
+    source: Source | None = None
+
+    @property
+    def reconstruction(self) -> Any:
+        """The reconstruction of a log (its uncertainty model), else None."""
+        return self.uncertainty if getattr(self.uncertainty, "kind", None) == "reconstruction" else None
+
+    @property
+    def exit_status(self) -> int:
+        """The command line's exit status of the verdict (VERDICTS)."""
+        return VERDICTS[self.verdict]
 
     @property
     def verdict(self) -> str:
-        """"feasible", "violated" or "undecided" (a reconstructed log whose band straddles a
-        limit); a jump in a derivative the robot needs continuous is "violated"."""
+        """"feasible", "violated" or "undecided" (a band straddles a limit); a jump in a
+        derivative the robot needs continuous is "violated"."""
         if self.jumps or not all(c.feasible for c in self.checks) and self.bands is None:
             return "violated"
         if self.bands is None:
@@ -214,6 +249,9 @@ class LimitReport:
             "verdict": self.verdict,
             "bands": None if self.bands is None else [b.to_dict() for b in self.bands],
             "jumps": list(self.jumps),
+            "noise": self.noise,
+            "decide": self.decide,
+            "trajectory": None if self.source is None else self.source.to_dict(),
         }
 
     def summary(self) -> str:

@@ -26,7 +26,7 @@ from dynamics.errors import InfeasibleError
 from .. import _validate
 from .._validate import InputError
 from ..limits.check import check_at_rest, require_trajectory
-from ..limits.logs import _jump_message, reconstruct
+from ..limits.logs import Reconstruction, jump_message
 from ..trajectories.adapters import as_trajectory
 from ..samples.sampled import SampledTrajectory
 from ..trajectories.scaling import TimeScaled
@@ -48,9 +48,9 @@ def _prepared(robot: ElasticRobot, motion: Any, smooth: bool, width: float | Non
     if isinstance(motion, SampledTrajectory) and motion.given_order < K:  # a log
         if smooth:
             return smooth_motion(motion, K + 1, width=width)
-        recon = reconstruct(robot, motion)[0]
+        recon = Reconstruction(robot, motion)
         if recon.jumps:
-            raise InputError(_jump_message(robot, recon.jumps[0], 0.0).replace(
+            raise InputError(jump_message(robot, recon.jumps[0]).replace(
                 "use --smooth, or planner.smooth, to check it smoothed",
                 "retime it with smooth=True (limit-check plan --from FILE --smooth)"))
         return recon.trajectory

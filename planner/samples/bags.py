@@ -166,4 +166,4 @@ def read_bag(path: str | Path, robot_name: str, joints: list[str], topic: str | 
     notes.append(f"{path}: {count} {JOINT_STATE} messages on {topic}, {len(t)} stamps; t from the "
                  f"first {'record time' if use_record else 'header stamp'}; "
                  + ("positions and velocities" if len(series) > 1 else "positions"))
-    return t, qd, labels, notes, {}
+    return t, qd, labels, notes, {"stamp_unit": 1e-9}  # integer nanoseconds

@@ -42,7 +42,8 @@ import numpy as np
 
 from .. import _validate
 from .._validate import InputError, is_number
-from .sampled import SampledTrajectory, derivative_name
+from .noise import noise_model
+from .sampled import SampledTrajectory, derivative_name, validate_samples as _validate_stamps
 from .bags import is_bag, read_bag
 from .csv_table import read_table
 
@@ -197,8 +198,8 @@ def _precision(text: list[list[str]], data, columns: list[list[int]], t_column: 
             d, units[k, j] = column_precision([r[c] for r in text], data[:, c])
             if k == 0:
                 digits.append(d)
-    return {"units": units, "digits": digits,
-            "time_unit": column_precision([r[t_column] for r in text], data[:, t_column])[1]}
+    return {"printed": units, "digits": digits,
+            "stamp_unit": column_precision([r[t_column] for r in text], data[:, t_column])[1]}
 
 
 def _npz_arrays(path: Path) -> dict[str, np.ndarray]:
@@ -259,6 +260,7 @@ def _read_npz(path: Path, robot_name: str, joints: list[str]):
     for key in ("t", "q"):
         if key not in arrays:
             raise InputError(f"{path}: missing array '{key}'; it has {', '.join(arrays) or 'none'}")
+    single = arrays["q"].dtype == np.float32  # float32 storage: its spacing is the quantum
     t, q = _numeric(path, "t", arrays["t"]), _numeric(path, "q", arrays["q"])
     n = len(joints)
     if t.ndim != 1:
@@ -288,7 +290,7 @@ def _read_npz(path: Path, robot_name: str, joints: list[str]):
     column = order or list(range(n))
     labels = [[f"{derivative_name(k)} of joint {joints[j]} (array {array_of[k].format(c=column[j])})"
                for j in range(n)] for k in range(qd.shape[1])]
-    return t, qd[:, :, column], labels, notes, {}
+    return t, qd[:, :, column], labels, notes, {"single": bool(single)}
 
 
 def _require_file(path: Path, kind: str) -> None:
@@ -299,16 +301,19 @@ def _listing(names: list[str], shown: int = 8) -> str:
     return ", ".join(names[:shown]) + (f", ... ({len(names)} columns)" if len(names) > shown else "")
 
 
-def load_trajectory(path: str | Path, robot: ElasticRobot, *, topic: str | None = None) -> SampledTrajectory:
+def load_trajectory(path: str | Path, robot: ElasticRobot, *, topic: str | None = None,
+                    time_jitter: float | None = None) -> SampledTrajectory:
     """Read a CSV, NPZ or ROS 2 bag trajectory for ``robot`` (formats: the module docstring;
-    bags: :mod:`planner.io.bags`, ``topic`` their JointState topic); bad files raise
-    :class:`InputError` naming the file and the column, array, topic or joint."""
+    bags: :mod:`planner.samples.bags`, ``topic`` their JointState topic) with its noise model
+    (:mod:`planner.samples.noise`; ``time_jitter`` [s]: a stated std of the values' times);
+    bad files raise :class:`InputError` naming the file and the column, array, topic or joint."""
+    jitter = 0.0 if time_jitter is None else _validate.non_negative_time("time_jitter", time_jitter)
     path = Path(path)
     joints = list(robot.joint_names)
     suffix = path.suffix.lower()
     if is_bag(path):
         t, qd, labels, notes, precision = read_bag(path, robot.name, joints, topic)
-        return _sampled(path, robot, t, qd, labels, notes, precision)
+        return _sampled(path, robot, t, qd, labels, notes, precision, jitter)
     if path.is_dir():
         raise InputError(f"{path}: a directory, but not a ROS 2 bag (it has no metadata.yaml)")
     if topic is not None:
@@ -321,13 +326,16 @@ def load_trajectory(path: str | Path, robot: ElasticRobot, *, topic: str | None 
     else:
         raise InputError(f"{path}: unknown trajectory format '{suffix}'; use .csv, .npz or a ROS 2 "
                          f"bag (a folder with metadata.yaml, .db3, .mcap)")
-    return _sampled(path, robot, t, qd, labels, notes, precision)
+    return _sampled(path, robot, t, qd, labels, notes, precision, jitter)
 
 
-def _sampled(path: Path, robot: ElasticRobot, t, qd, labels, notes, precision) -> SampledTrajectory:
+def _sampled(path: Path, robot: ElasticRobot, t, qd, labels, notes, precision,
+             jitter: float) -> SampledTrajectory:
     try:
-        return SampledTrajectory(t, qd, robot, labels=labels, notes=notes, source=str(path),
-                                 **precision)
+        _validate_stamps(t, qd, labels)
+        noise = noise_model(np.asarray(t, float), np.asarray(qd, float), time_jitter=jitter, **precision)
+        return SampledTrajectory(t, qd, order=robot.required_order, joint_names=robot.joint_names,
+                                 labels=labels, notes=notes, source=str(path), noise=noise)
     except ValueError as err:  # the samples' own validation (and scipy's, for odd data)
         raise InputError(f"{path}: {err}") from None
 

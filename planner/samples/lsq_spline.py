@@ -33,7 +33,7 @@ from scipy.interpolate import BSpline
 from scipy.linalg import cho_solve_banded, cholesky_banded
 
 from .._validate import InputError
-from .spline_kernels import bspline_basis, bspline_sum, bspline_variance
+from .spline_kernels import bspline_basis, bspline_sum, bspline_variance, inverse_band, normal_band
 from ..trajectories.pieces import PolynomialPieces
 
 __all__ = ["WINDOW_COEFFICIENTS", "WINDOW_MARGIN", "SplineFit", "WindowedFit", "design", "designs",
@@ -92,40 +92,21 @@ def _tie(n: int, degree: int, rest: tuple[bool, bool]) -> sp.csr_matrix:
     return sp.csr_matrix((np.ones(n), (np.arange(n), free)), shape=(n, free.max() + 1))
 
 
-def _banded(a: sp.spmatrix, width: int) -> np.ndarray:
-    """Lower banded storage ab[o, i] = A[i + o, i], o = 0..width, of a symmetric matrix."""
-    a = a.tocsr()
-    m = a.shape[0]
-    ab = np.zeros((width + 1, m))
-    for o in range(min(width + 1, m)):
-        ab[o, :m - o] = a.diagonal(-o)
-    return ab
-
-
-def _inverse_band(factor: np.ndarray) -> np.ndarray:
-    """S (m, w+1) with S[i, o] = (A^-1)[i, i + o], from the lower banded Cholesky factor of A
-    (Takahashi: with A = L D L^T, L unit lower, Sigma_ij = delta_ij / d_i - sum_{k>i} L_ki
-    Sigma_kj, only ever inside the band)."""
-    w, m = factor.shape[0] - 1, factor.shape[1]
-    diag = factor[0]
-    lower = factor[1:] / diag[None, :]            # L[i + o, i] = lower[o - 1, i]
-    inv_d = 1.0 / diag ** 2
-    band = np.zeros((m, w + 1))
-    offsets = np.arange(w)
-    for i in range(m - 1, -1, -1):
-        n = min(w, m - 1 - i)
-        if n == 0:
-            band[i, 0] = inv_d[i]
-            continue
-        l = lower[:n, i]                          # L[i+1..i+n, i]
-        ks = i + 1 + offsets[:n]
-        # Sigma[k, j] for k, j in i+1..i+n, from the band of the later rows
-        a, b = np.minimum.outer(ks, ks), np.abs(np.subtract.outer(ks, ks))
-        block = band[a, b]
-        row = -l @ block                          # Sigma[i, i+1..i+n]
-        band[i, 1:n + 1] = row
-        band[i, 0] = inv_d[i] - l @ row
-    return band
+def _tied_band(ab: np.ndarray, rhs: np.ndarray, tie: sp.csr_matrix) -> tuple[np.ndarray, np.ndarray]:
+    """P^T A P and P^T b in lower banded storage, for the normal equations ``ab`` (lower band),
+    ``rhs`` and the tie matrix P (c = P c_free; ties merge end coefficients, the band stays)."""
+    width, n = ab.shape
+    if tie.shape[1] == n:
+        return ab, rhs
+    offsets = list(range(width))
+    a = sp.diags([ab[o, :n - o] for o in offsets] + [ab[o, :n - o] for o in offsets[1:]],
+                 offsets + [-o for o in offsets[1:]], shape=(n, n), format="csr")
+    reduced = (tie.T @ a @ tie).tocsr()
+    m = reduced.shape[0]
+    out = np.zeros((width, m))
+    for o in range(min(width, m)):
+        out[o, :m - o] = reduced.diagonal(-o)
+    return out, tie.T @ rhs
 
 
 @dataclass
@@ -184,47 +165,49 @@ class SplineFit:
 
 def fit_spline(t: np.ndarray, y: np.ndarray, sigma: np.ndarray, spacing: float, degree: int,
                rest: tuple[bool, bool] = (False, False),
-               breaks: tuple[tuple[float, int], ...] = (), knots: np.ndarray | None = None) -> SplineFit:
+               breaks: tuple[tuple[float, int], ...] = (), knots: np.ndarray | None = None,
+               covariance: bool = True) -> SplineFit:
     """Least-squares spline of ``degree`` with knot ``spacing`` [s] (and ``breaks``, see
     :func:`knot_vector`; or the given clamped ``knots``) through samples t (T,), y (T, G+1, N)
-    (orders 0..G given), each column weighted by 1/``sigma`` (G+1, N)."""
+    (orders 0..G given), each column weighted by 1/``sigma`` (G+1, N). The normal equations
+    are accumulated in banded form by a compiled kernel, factored by LAPACK's banded Cholesky;
+    ``covariance``: also the band of their inverse (Takahashi, compiled)."""
     t = np.asarray(t, dtype=float)
     G, n_joints = y.shape[1] - 1, y.shape[2]
     if knots is None:
         knots = knot_vector(t[0], t[-1], spacing, degree, breaks)
     n = len(knots) - degree - 1
     tie = _tie(n, degree, rest)
-    mats = [(d @ tie).tocsc() for d in designs(t, knots, degree, G)]
     m = tie.shape[1]
     if m > len(t) * (G + 1):
         raise InputError(f"knot spacing {spacing:g} s is too fine for {len(t)} samples")
+    first, values = bspline_basis(t, knots, degree, G)
     sigma = np.maximum(np.asarray(sigma, dtype=float), 1e-300)
     ratios = sigma / sigma[:1]                                   # weights relative to q's
     keys, group = np.unique(np.round(np.log(ratios.T), 9), axis=0, return_inverse=True)
     group = np.asarray(group).ravel()
-    grams = [(d.T @ d).tocsr() for d in mats]
     coeffs = np.empty((n, n_joints))
-    cov = np.empty((len(keys), m, degree + 1))
+    cov = np.empty((len(keys), m, degree + 1)) if covariance else np.empty((len(keys), 0, degree + 1))
     residual = np.empty((G + 1, n_joints))
     for g_index in range(len(keys)):
         joints = np.flatnonzero(group == g_index)
         w = 1.0 / ratios[:, joints[0]] ** 2                      # unit weight for q
-        a = _banded(sum(w[g] * grams[g] for g in range(G + 1)), degree)
-        b = sum(w[g] * (mats[g].T @ (y[:, g, joints] / sigma[0, joints])) for g in range(G + 1))
+        ab, rhs = normal_band(first, values, y[:, :, joints] / sigma[0, joints], w, n)
+        a, b = _tied_band(ab, rhs, tie)
         scale = np.sqrt(np.maximum(a[0], 1e-300))              # equilibrate: unit diagonal
         for o in range(min(degree + 1, m)):
             a[o, :m - o] /= scale[:m - o] * scale[o:]
         a[0] += 1e-13
         factor = cholesky_banded(a, lower=True)
         c = cho_solve_banded((factor, True), b / scale[:, None]) / scale[:, None] * sigma[0, joints]
-        band = _inverse_band(factor)
-        for o in range(min(degree + 1, m)):
-            band[:m - o, o] /= scale[:m - o] * scale[o:]
-        cov[g_index] = band
+        if covariance:
+            band = inverse_band(factor)
+            for o in range(min(degree + 1, m)):
+                band[:m - o, o] /= scale[:m - o] * scale[o:]
+            cov[g_index] = band
         coeffs[:, joints] = tie @ c
-        for g in range(G + 1):
-            r = (mats[g] @ c - y[:, g, joints]) / sigma[g, joints]
-            residual[g, joints] = np.sqrt(np.mean(r ** 2, axis=0))
+    fitted = bspline_sum(first, values, coeffs)                  # (T, G+1, N)
+    residual = np.sqrt(np.mean(((fitted - y) / sigma[None]) ** 2, axis=0))
     return SplineFit(knots, degree, coeffs, float(spacing), sigma, tie, cov, group,
                      sigma[0].copy(), residual, rest)
 

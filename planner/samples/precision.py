@@ -40,3 +40,47 @@ def column_precision(cells: Sequence[str], values: np.ndarray) -> tuple[int, flo
     digits = min(digits, 17)
     unit = 10.0 ** (np.floor(np.log10(top)) - digits + 1)
     return digits, float(max(unit, 10.0 ** -finest, 1.1e-16 * top))
+
+
+#: the grids a binary column is tested for (coarsest first): decimal places 10^-d and the
+#: steps 2 pi / 2^b of b-bit encoders (a link-side reading of a motor encoder is finer still:
+#: then the values show no grid and count as float precision)
+DECIMAL_GRIDS = tuple(10.0 ** -d for d in range(0, 13))
+ENCODER_GRIDS = tuple(2 * np.pi / 2.0 ** b for b in range(8, 33))
+GRID_TOLERANCE = 1e-3  # a multiple of the step to this fraction of it
+GRID_MIN_STEPS = 8     # distinct differences needed to claim a grid
+
+
+def grid_quantum(values: np.ndarray) -> tuple[float, str] | None:
+    """(u, description) of the coarsest grid -- a decimal place or an encoder step -- on which
+    every value of ``values`` lies (up to a common offset: an encoder's zero), or None: every
+    difference between distinct values is a whole multiple of u, to GRID_TOLERANCE of u plus
+    the values' float rounding. Finer than the values' float precision is no grid."""
+    x = np.unique(np.asarray(values, dtype=float).ravel())
+    if x.size <= GRID_MIN_STEPS:
+        return None
+    d = np.diff(x)
+    rounding = 4.0 * np.spacing(np.abs(x).max())
+    grids = sorted([(u, f"decimal grid {u:.0e}") for u in DECIMAL_GRIDS]
+                   + [(u, f"encoder grid 2 pi / 2^{b}") for b, u in zip(range(8, 33), ENCODER_GRIDS)],
+                   reverse=True)
+    for u, what in grids:
+        if u <= 8.0 * rounding:
+            break
+        r = d / u
+        if np.all(np.abs(r - np.round(r)) <= GRID_TOLERANCE + rounding / u) and np.all(np.round(r) >= 1):
+            return u, what
+    return None
+
+
+def float32_quantum(values: np.ndarray, unit: float = 0.0) -> float | None:
+    """The float32 spacing at the largest |value| when every value is a float32 (rounded to
+    ``unit``, the print precision, for printed numbers), else None."""
+    x = np.asarray(values, dtype=float).ravel()
+    if not x.size:
+        return None
+    single = x.astype(np.float32).astype(float)
+    spacing = float(np.spacing(np.float32(np.abs(x).max())))
+    if unit >= 0.25 * spacing:  # printed coarser than float32: nothing to tell
+        return None
+    return spacing if np.all(np.abs(single - x) <= 0.5 * unit + 1e-300) else None

@@ -39,11 +39,9 @@ from .. import _validate
 from .._validate import InputError
 from ..trajectories.base import Trajectory
 from ..trajectories.pieces import PolynomialPieces
+from .noise import NoiseModel, noise_model
 
-if TYPE_CHECKING:
-    from dynamics.robot import ElasticRobot
-
-__all__ = ["CONSISTENCY", "EXTRA_ORDERS", "Comparison", "SampledTrajectory", "derivative_name",
+__all__ = ["CONSISTENCY", "EXTRA_ORDERS", "Comparison", "SampledTrajectory", "derivative_name", "validate_samples",
            "hermite_pieces", "mid_points", "spline_pieces"]
 
 
@@ -135,20 +133,23 @@ class Comparison:
 
 
 class SampledTrajectory(Trajectory):
-    """A motion given by samples t (T,) [s], qd (T, G+1, N); time shifted to start at 0.
+    """A motion given by samples t (T,) [s], qd (T, G+1, N); time shifted to start at 0. It
+    needs no robot: ``order`` K is the smoothness its interpolant is built to (a check passes
+    the robot's ``required_order``; default 2 N + 3, what any robot of N joints can need, as
+    :func:`planner.smooth`), ``joint_names`` name its columns.
 
-    ``derivatives(t, order)`` is exact for the interpolant (C^K, K = robot.required_order,
-    see the module docstring). It is not extrapolated: ``default_tail`` is 0 and times
-    outside [0, duration] are refused.
+    ``derivatives(t, order)`` is exact for the interpolant (C^K, see the module docstring). It
+    is not extrapolated: ``default_tail`` is 0 and times outside [0, duration] are refused.
 
-    Attributes (besides those of :class:`Trajectory`): ``times`` (T,) [s] from 0,
-    ``start_time`` [s] (the first sample's time in the file), ``samples`` (T, G+1, N) the
-    derivatives used, ``given_order`` G, ``required_order`` K, ``robot_name``,
-    ``joint_names``, ``labels[k][j]`` (names the data of order k and joint j in messages),
-    ``notes`` (reordered columns, ... for the report), ``source`` (the file, or None),
-    ``position`` (the interpolant, :class:`PolynomialPieces`), ``alternative`` (the other
-    admissible interpolant it is compared with), ``hermite_order`` m (None for splines),
-    ``method`` (what was done) and ``compared`` (what the uncertainty compares).
+    Attributes (besides those of :class:`Trajectory`): ``times`` (T,) [s] from 0 (the time base
+    of the noise model: the clock behind the stamps or the stamps), ``start_time`` [s] (the
+    first stamp in the file), ``samples`` (T, G+1, N) the derivatives used, ``given_order`` G,
+    ``required_order`` K, ``joint_names``, ``labels[k][j]`` (names the data of order k and
+    joint j in messages), ``notes`` (reordered columns, ... for the report), ``source`` (the
+    file, or None), ``noise`` (the :class:`~planner.samples.noise.NoiseModel`), ``position``
+    (the interpolant, :class:`PolynomialPieces`), ``alternative`` (the other admissible
+    interpolant it is compared with), ``hermite_order`` m (None for splines), ``method``
+    (what was done) and ``compared`` (what the uncertainty compares).
     """
 
     times: np.ndarray
@@ -156,37 +157,35 @@ class SampledTrajectory(Trajectory):
     samples: np.ndarray
     given_order: int
     required_order: int
-    robot_name: str
     joint_names: list[str]
     labels: list[list[str]]
     notes: list[str]
     source: str | None
-    units: np.ndarray | None
-    time_unit: float | None
-    digits: list[int] | None
+    noise: NoiseModel
     hermite_order: int | None
     method: str
     compared: str
 
-    def __init__(self, t: np.ndarray, qd: np.ndarray, robot: ElasticRobot, *,
+    def __init__(self, t: np.ndarray, qd: np.ndarray, *, order: int | None = None,
+                 joint_names: Sequence[str] | None = None,
                  labels: Sequence[Sequence[str]] | None = None, notes: Sequence[str] = (),
-                 source: str | None = None, units: np.ndarray | None = None,
-                 time_unit: float | None = None, digits: Sequence[int] | None = None) -> None:
+                 source: str | None = None, noise: NoiseModel | None = None) -> None:
         t = np.asarray(t, dtype=float)
         qd = np.asarray(qd, dtype=float)
-        joints = list(robot.joint_names)
+        if qd.ndim == 2:
+            qd = qd[:, None, :]
+        joints = list(joint_names) if joint_names is not None else [
+            f"j{j + 1}" for j in range(qd.shape[2] if qd.ndim == 3 else 0)]
         self.labels = [list(row) for row in labels] if labels else [
             [f"{derivative_name(k)} of joint {j}" for j in joints]
             for k in range(qd.shape[1] if qd.ndim == 3 else 1)]
-        _validate_samples(t, qd, joints, self.labels)
+        validate_samples(t, qd, self.labels, joints)
         self.notes, self.source = list(notes), source
-        self.units = None if units is None else np.asarray(units, dtype=float)
-        self.time_unit = time_unit
-        self.digits = None if digits is None else [int(d) for d in digits]
-        self.robot_name, self.joint_names = robot.name, joints
+        self.joint_names = joints
         self.start_time = float(t[0])
-        self.times = t - t[0]
-        K = self.required_order = robot.required_order
+        self.noise = noise if noise is not None else noise_model(t, qd)
+        self.times = self.noise.times_of(t)
+        K = self.required_order = 2 * len(joints) + 3 if order is None else int(order)
         super().__init__(qd[0, 0].copy(), qd[-1, 0].copy(), float(self.times[-1]), K + 1)
         if qd.shape[1] - 1 > K + EXTRA_ORDERS:
             self.notes.append(f"derivatives above order {K + EXTRA_ORDERS} in the file are not used")
@@ -205,19 +204,13 @@ class SampledTrajectory(Trajectory):
             self.compared = f"Hermite pieces of orders {first}..{G} and {G - other}..{G} compared"
         else:
             degree = K - G + 1 + (K - G) % 2
-            if len(t) < degree + 3:
-                raise InputError(
-                    f"{len(t)} samples are too few: robot {robot.name} needs derivatives up to "
-                    f"order {K}; from {derivative_name(G)} they come from a degree-{degree} spline "
-                    f"checked against a degree-{degree + 2} one, which needs at least {degree + 3} "
-                    f"samples (or give the derivatives up to {derivative_name(K)})")
             self.hermite_order = None
-            self._position = self._alternative = None  # built on first use (a long log may
-            self._degree = degree                      # never need them: its check fits)
+            self._position = self._alternative = None  # built on first use (a log's check
+            self._degree = degree                      # reconstructs it instead)
             first = G
             self.method = (f"interpolated {derivative_name(G)} by an exact natural degree-{degree} "
                            f"spline (q is C^{G + degree - 1}): the file gives derivatives up to order "
-                           f"{G}, robot {robot.name} needs {K}")
+                           f"{G}, {K} are needed")
             self.compared = f"natural splines of degree {degree} and {degree + 2} compared"
         self._first = first
         if G >= K or len(t) <= CONSISTENCY_SAMPLES:
@@ -233,6 +226,7 @@ class SampledTrajectory(Trajectory):
     def position(self) -> PolynomialPieces:
         """The interpolant (:class:`PolynomialPieces`)."""
         if self._position is None:
+            self._require_enough(self._degree)
             self._position = spline_pieces(self.times, self.samples, self._degree)
         return self._position
 
@@ -240,6 +234,7 @@ class SampledTrajectory(Trajectory):
     def alternative(self) -> PolynomialPieces:
         """The other admissible interpolant the uncertainty compares it with."""
         if self._alternative is None:
+            self._require_enough(self._degree)
             self._alternative = spline_pieces(self.times, self.samples, self._degree + 2)
         return self._alternative
 
@@ -305,6 +300,15 @@ class SampledTrajectory(Trajectory):
 
     # -- choices and checks ----------------------------------------------------------
 
+    def _require_enough(self, degree: int) -> None:
+        if len(self.times) < degree + 3:
+            K, G = self.required_order, self.given_order
+            raise InputError(
+                f"{len(self.times)} samples are too few: derivatives up to order {K} come from "
+                f"{derivative_name(G)} by a degree-{degree} spline checked against a degree-"
+                f"{degree + 2} one, which needs at least {degree + 3} samples (or give the "
+                f"derivatives up to {derivative_name(K)})")
+
     def _hermite_order(self, qd: np.ndarray, K: int) -> tuple[int, int]:
         """m for the Hermite pieces, and its neighbour: where the pieces of m and m + 1
         agree best (orders 0..K at the mid-points, relative to each order's scale)."""
@@ -332,9 +336,10 @@ class SampledTrajectory(Trajectory):
         scale = _scales(qd)
         step = np.diff(self.times)[:, None, None]
         allowed = CONSISTENCY * step * scale[None, 1:first + 1] + 1e-11 * scale[None, :first]
-        if self.units is not None:  # the rounding of the printed values: both ends, and the
-            # derivative's rounding integrated over one step
-            allowed = allowed + 2 * self.units[None, :first] + step * self.units[None, 1:first + 1]
+        units = self.noise.units  # the quantum of the values: both ends, the derivative's
+        # quantum integrated over one step, and the time error of both ends
+        allowed = (allowed + 2 * units[None, :first] + step * units[None, 1:first + 1]
+                   + 4 * self.noise.time_error * scale[None, 1:first + 1])
         ratio = residual / allowed
         if not np.all(ratio <= 1):
             i, k, j = np.unravel_index(np.nanargmax(np.where(np.isnan(ratio), np.inf, ratio)), ratio.shape)
@@ -348,7 +353,11 @@ class SampledTrajectory(Trajectory):
                 f"time derivatives of q")
 
 
-def _validate_samples(t: np.ndarray, qd: np.ndarray, joints: list[str], labels) -> None:
+def validate_samples(t: np.ndarray, qd: np.ndarray, labels, joints: list[str] | None = None) -> None:
+    """Samples t (T,) [s], qd (T, G+1, N) (``labels[k][j]`` names order k of joint j): at least
+    two, finite, t strictly increasing, magnitudes within the input limits."""
+    t, qd = np.asarray(t, dtype=float), np.asarray(qd, dtype=float)
+    joints = joints if joints is not None else labels[0]
     if t.ndim != 1 or len(t) < 2:
         raise InputError(f"need at least 2 time samples, got {t.size}")
     if qd.ndim != 3 or qd.shape[0] != len(t) or qd.shape[2] != len(joints):

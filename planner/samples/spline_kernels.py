@@ -6,10 +6,12 @@
 * :func:`bspline_sum` -- the spline's derivatives from those values and its coefficients;
 * :func:`bspline_variance` -- the variance d^T Sigma d of each derivative from the band of a
   coefficient covariance (tied coefficients summed);
-* :func:`lsq_residual` -- the least-squares residual sum of squares of a spline fit to samples,
-  by Givens rotations of each sample's row into the banded triangular factor (FITPACK's scheme,
-  O(samples p^2), no design matrix built): the model comparisons of :mod:`.jumps` make thousands
-  of such fits per log; tested equal to ``numpy.linalg.lstsq``.
+* :func:`lsq_residual` -- the least-squares residual sum of squares of a spline fit to samples
+  (of q and its given derivatives), by Givens rotations of each sample's rows into the banded
+  triangular factor (FITPACK's scheme, O(samples p^2), no design matrix built): the model
+  comparisons of :mod:`.jumps` make many such fits; tested equal to ``numpy.linalg.lstsq``;
+* :func:`normal_band`, :func:`inverse_band` -- the banded normal equations of a least-squares
+  spline, and the band of their inverse (Takahashi's recursion) from its banded Cholesky factor.
 
 The basis, the sums and the variances (independent per sample) run on one thread per core from
 512 samples on (``dynamics.compiled.split_over_threads``); the residual is one sequential pass
@@ -25,7 +27,8 @@ from numba import njit
 
 from dynamics.compiled import split_over_threads
 
-__all__ = ["bspline_basis", "bspline_variance", "bspline_sum", "lsq_residual"]
+__all__ = ["bspline_basis", "bspline_variance", "bspline_sum", "inverse_band", "lsq_residual",
+           "normal_band"]
 
 _JIT = dict(cache=True, nogil=True, error_model="numpy")
 
@@ -171,56 +174,135 @@ def bspline_variance(first: np.ndarray, values: np.ndarray, free: np.ndarray, ba
 
 
 @njit(**_JIT)
-def _lsq_residual(x, y, knots, p):
+def _lsq_residual(x, y, weights, knots, p):
     n = len(knots) - p - 1
     w = p + 1
+    orders = y.shape[1]
     ndu = np.empty((w, w))
     a = np.empty((2, w))
     left = np.empty(w)
     right = np.empty(w)
-    values = np.empty((1, w))
-    row = values[0]
+    values = np.empty((orders, w))
+    row = np.empty(w)
     R = np.zeros(n * w)  # R[c * w + o]: the triangular factor's entry (c, c + o)
     z = np.zeros(n)
     used = np.zeros(n, dtype=np.bool_)
     chi2 = 0.0
     for i in range(len(x)):
         u = min(max(x[i], knots[p]), knots[n])
-        first = _basis_at(u, knots, p, 0, ndu, a, left, right, values) - p
-        rest = y[i]
-        for j in range(w):
-            if row[j] != 0.0:
-                used[first + j] = True
-        for j in range(w):  # rotate the row (row | y_i) into R, column by column
-            piv = row[j]
-            if piv == 0.0:
+        first = _basis_at(u, knots, p, orders - 1, ndu, a, left, right, values) - p
+        for g in range(orders):
+            scale = weights[g]
+            if scale == 0.0:
                 continue
-            base = (first + j) * w
-            diag = R[base]
-            if diag == 0.0:  # an empty row of R takes the sample's row
-                for o in range(w - j):
-                    R[base + o] = row[j + o]
-                z[first + j] = rest
-                rest = 0.0
-                break
-            r = math.sqrt(diag * diag + piv * piv)  # B-spline values are in [0, 1]: no overflow
-            cos, sin = diag / r, piv / r
-            R[base] = r
-            for o in range(1, w - j):
-                upper, lower = R[base + o], row[j + o]
-                R[base + o] = cos * upper + sin * lower
-                row[j + o] = cos * lower - sin * upper
-            upper = z[first + j]
-            z[first + j] = cos * upper + sin * rest
-            rest = cos * rest - sin * upper
-        chi2 += rest * rest
+            for j in range(w):
+                row[j] = values[g, j] * scale
+                if g == 0 and row[j] != 0.0:
+                    used[first + j] = True
+            rest = y[i, g] * scale
+            for j in range(w):  # rotate the row (row | y) into R, column by column
+                piv = row[j]
+                if piv == 0.0:
+                    continue
+                base = (first + j) * w
+                diag = R[base]
+                if diag == 0.0:  # an empty row of R takes the sample's row
+                    for o in range(w - j):
+                        R[base + o] = row[j + o]
+                    z[first + j] = rest
+                    rest = 0.0
+                    break
+                r = math.sqrt(diag * diag + piv * piv)
+                cos, sin = diag / r, piv / r
+                R[base] = r
+                for o in range(1, w - j):
+                    upper, lower = R[base + o], row[j + o]
+                    R[base + o] = cos * upper + sin * lower
+                    row[j + o] = cos * lower - sin * upper
+                upper = z[first + j]
+                z[first + j] = cos * upper + sin * rest
+                rest = cos * rest - sin * upper
+            chi2 += rest * rest
     return chi2, np.count_nonzero(used)
 
 
-def lsq_residual(x: np.ndarray, y: np.ndarray, knots: np.ndarray, degree: int) -> tuple[float, int]:
-    """min_c sum_i (s_c(x_i) - y_i)^2 over splines s_c of ``degree`` on ``knots`` (x clipped to
-    their span), and the number of B-splines nonzero at some x (the fit's parameters)."""
-    chi2, used = _lsq_residual(np.ascontiguousarray(x, dtype=np.float64),
-                               np.ascontiguousarray(y, dtype=np.float64),
-                               np.ascontiguousarray(knots, dtype=np.float64), int(degree))
+def lsq_residual(x: np.ndarray, y: np.ndarray, knots: np.ndarray, degree: int,
+                 weights: np.ndarray | None = None) -> tuple[float, int]:
+    """min_c sum_i sum_g w_g^2 (s_c^(g)(x_i) - y_(i,g))^2 over splines s_c of ``degree`` on
+    ``knots`` (x clipped to their span), y (n,) or (n, G+1) the values of orders 0..G with
+    ``weights`` (G+1,) (default 1), and the number of B-splines nonzero at some x (the fit's
+    parameters)."""
+    y = np.asarray(y, dtype=np.float64)
+    y = y[:, None] if y.ndim == 1 else y
+    weights = np.ones(y.shape[1]) if weights is None else np.asarray(weights, dtype=np.float64)
+    chi2, used = _lsq_residual(np.ascontiguousarray(x, dtype=np.float64), np.ascontiguousarray(y),
+                               np.ascontiguousarray(weights), np.ascontiguousarray(knots, dtype=np.float64),
+                               int(degree))
     return float(chi2), int(used)
+
+
+@njit(**_JIT)
+def _normal_band(first, values, y, weights, n, ab, rhs):
+    """ab[o, i] += sum over samples and orders g of w_g B_i B_(i+o); rhs[i, c] += w_g B_i y_g,c."""
+    width = values.shape[2]
+    for s in range(len(first)):
+        f = first[s]
+        for g in range(values.shape[1]):
+            w = weights[g]
+            if w == 0.0:
+                continue
+            for a in range(width):
+                va = values[s, g, a] * w
+                if va == 0.0:
+                    continue
+                for c in range(y.shape[2]):
+                    rhs[f + a, c] += va * y[s, g, c]
+                for b in range(a, width):
+                    ab[b - a, f + a] += va * values[s, g, b]
+
+
+def normal_band(first: np.ndarray, values: np.ndarray, y: np.ndarray, weights: np.ndarray,
+                n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The least-squares normal equations of a spline with n coefficients through samples whose
+    basis is (``first``, ``values``) of :func:`bspline_basis` (orders 0..G): y (T, G+1, C) the
+    data of C columns sharing the weights (G+1,) per order. Returns (the lower band
+    ab (p+1, n): ab[o, i] = A[i + o, i], the right-hand sides (n, C))."""
+    width = values.shape[2]
+    ab = np.zeros((width, n))
+    rhs = np.zeros((n, y.shape[2]))
+    _normal_band(np.ascontiguousarray(first, dtype=np.int64), np.ascontiguousarray(values, dtype=np.float64),
+                 np.ascontiguousarray(y, dtype=np.float64), np.ascontiguousarray(weights, dtype=np.float64),
+                 int(n), ab, rhs)
+    return ab, rhs
+
+
+@njit(**_JIT)
+def _inverse_band(factor, band):
+    w = factor.shape[0] - 1
+    m = factor.shape[1]
+    for i in range(m - 1, -1, -1):
+        d = factor[0, i]
+        inv_d = 1.0 / (d * d)
+        n = min(w, m - 1 - i)
+        # Sigma[i, i+o] = -sum_k L[i+k, i] Sigma[i+k, i+o] (k = 1..n), L unit lower
+        for o in range(1, n + 1):
+            acc = 0.0
+            for k in range(1, n + 1):
+                a, b = i + k, i + o
+                s = band[a, b - a] if b >= a else band[b, a - b]
+                acc += factor[k, i] / d * s
+            band[i, o] = -acc
+        acc = 0.0
+        for k in range(1, n + 1):
+            acc += factor[k, i] / d * band[i, k]
+        band[i, 0] = inv_d - acc
+
+
+def inverse_band(factor: np.ndarray) -> np.ndarray:
+    """S (m, w+1) with S[i, o] = (A^-1)[i, i + o] from the lower banded Cholesky factor
+    ``factor`` (w+1, m) of A (Takahashi's recursion: with A = L D L^T, L unit lower,
+    Sigma_ij = delta_ij / d_i - sum_(k>i) L_ki Sigma_kj, only ever inside the band)."""
+    factor = np.ascontiguousarray(factor, dtype=np.float64)
+    band = np.zeros((factor.shape[1], factor.shape[0]))
+    _inverse_band(factor, band)
+    return band

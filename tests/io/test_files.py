@@ -242,5 +242,5 @@ def test_reading_a_file_runs_no_dynamics(robots, tmp_path, monkeypatch):
         sampled = io.load_trajectory(path, robot)
     report = planner.check_limits(robot, sampled)  # the check reconstructs it, with bands
     exact = planner.check_limits(robot, motion, tail=0.1)
-    assert report.uncertainty is None and report.verdict == exact.verdict == "violated"
+    assert report.uncertainty.kind == "reconstruction" and report.verdict == exact.verdict == "violated"
     assert any("least-squares spline" in note for note in report.notes)

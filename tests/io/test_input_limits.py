@@ -114,12 +114,10 @@ def late(t, q):
 ODD = {  # how a file goes wrong -> (its samples, the message: literal text)
     "a value of 1e300": (spike, "q of joint j1 (column j1) is 1e+300 rad at sample 436 (t = 0.436 s): "
                                 "beyond the 1e+05 rad"),
-    "a last time stamp of 1e300 s": (late, "t[2000] = 1e+300 s: time stamps beyond 1e+07 s"),
+    "a last time stamp of 1e300 s": (late, "t[2000] = 1e+300 s, 1e+300 s after the first stamp: a log "
+                                           "may span at most 1e+07 s"),
     "t in milliseconds": (lambda t, q: (1234567.0 + 1000 * t, q),
                           "t advances by 1 per sample (median step, from t = 1234567)"),
-    "seconds since an epoch": (lambda t, q: (1234567.0 + t, q),  # rounded to 2.3e-10 s
-                               "time stamps up to 1234569 s are stored to 2.3e-10 s, 2.3e-07 of "
-                               "the smallest step 0.001 s"),
 }
 
 

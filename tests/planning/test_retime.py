@@ -86,7 +86,7 @@ def test_retime_without_smoothing(planar2, tmp_path):
     slow = planner.filtered_step([0.0, 0.0], GOAL, order=16, duration=3.0)
     log = io.load_trajectory(write_log(tmp_path / "slow.csv", slow), planar2)
     plan = planner.retime(planar2, log, smooth=False)
-    assert plan.feasible and type(plan.trajectory.unit).__name__ == "LogFit"
+    assert plan.feasible and type(plan.trajectory.unit).__name__ == "SplineTrajectory"
     kinked = io.load_trajectory(write_log(tmp_path / "kink.csv", planner.trajectories.PiecewiseTrajectory(
         np.zeros(2), np.array(GOAL), planner.trajectories.PolynomialPieces(
             [0.0, 1.0], np.array([[[0.0, 0.0], GOAL]])), 1)), planar2)

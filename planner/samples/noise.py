@@ -1,0 +1,191 @@
+"""The noise model of a log: what its numbers can tell, stated in every report.
+
+A log gives stamps s_i and values y_(g,i) of q^(g), g = 0..G. The model:
+
+* **quantization**: y_(g,i) = q^(g)(tau_i) + e_(g,i) with e uniform in +-u_g/2, Var e = u_g^2 / 12,
+  independent between samples (the motion dithers the rounding); u_g per column is the printed
+  unit (:func:`planner.samples.precision.column_precision`), or the coarser decimal or encoder
+  grid the values lie on, or the float32 spacing where they are float32 numbers, else the
+  float64 spacing (:func:`quantization`);
+* **time**: the values were latched at tau_i, either on the controller's clock behind the
+  stamps (:mod:`planner.samples.clock`) or at the stamps themselves; which of the two the
+  values follow is decided by the values (:func:`time_base`: the least-squares residual of a
+  smooth fit under either). A time error dt_i of a value moves it by q'(tau_i) dt_i (errors in
+  variables): the stamps' own rounding (where the values follow the stamps) and a stated
+  jitter S (``time_jitter``, std [s]) add (max |q'|)^2 (rounding^2 / 12 + S^2) to Var e_0;
+* **excess**: scatter beyond this model (sensor noise) seen in the reconstruction's residual
+  at every knot spacing scales the noise of that joint (``excess``; the report says so).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+
+from .clock import Clock, _seconds, fit_clock
+from .precision import float32_quantum, grid_quantum
+
+__all__ = ["EPOCH", "NoiseModel", "noise_model", "quantization", "time_base"]
+
+EPOCH = 1e8  # [s] a first stamp beyond this (1973) counts from the epoch
+_BASE_SAMPLES = 200_000  # the time base is decided on this many samples at most
+_BASE_SPACINGS = (6, 12, 24)  # knot spacings [samples] of the fits that decide it
+_BASE_DEGREE = 7
+
+
+@dataclass(frozen=True)
+class NoiseModel:
+    """The noise of a log's samples (module docstring).
+
+    ``units`` (G+1, N) the quantum of every column [rad/s^g], ``kinds`` how each order's was
+    found, ``digits`` the significant digits of the q columns (printed logs; else None),
+    ``stamp_unit`` [s] the stamps' own rounding, ``clock`` the clock behind the stamps (None:
+    they follow none), ``time_base`` ("clock" or "stamps") the times the values follow,
+    ``time_jitter`` [s] a stated std of the values' times about them, ``speed`` (N,) the
+    largest |q'| [rad/s] of each joint, ``excess`` (N,) the scatter beyond the model (1: none),
+    ``epoch`` the first stamp [s] where the stamps count from the epoch."""
+
+    units: np.ndarray
+    kinds: tuple[str, ...]
+    digits: tuple[int, ...] | None
+    stamp_unit: float
+    clock: Clock | None
+    time_base: str
+    speed: np.ndarray
+    time_jitter: float = 0.0
+    excess: np.ndarray | None = None
+    epoch: float | None = None
+
+    @property
+    def time_error(self) -> float:
+        """Std [s] of the time at which each value is placed (module docstring)."""
+        rounding = self.stamp_unit ** 2 / 12.0 if self.time_base == "stamps" else 0.0
+        return float(np.sqrt(rounding + self.time_jitter ** 2))
+
+    @property
+    def sigma(self) -> np.ndarray:
+        """(G+1, N): the std of every column's error [rad/s^g]."""
+        sigma = self.units ** 2 / 12.0
+        sigma[0] = sigma[0] + (self.speed * self.time_error) ** 2
+        sigma = np.sqrt(np.maximum(sigma, 1e-300))
+        return sigma if self.excess is None else sigma * self.excess[None, :]
+
+    def times_of(self, stamps: np.ndarray) -> np.ndarray:
+        """The times [s] from 0 the values follow, for their ``stamps``."""
+        if self.time_base == "clock" and self.clock is not None and not self.clock.exact:
+            return self.clock.times
+        return np.asarray(stamps, dtype=float) - float(stamps[0])
+
+    def with_excess(self, excess: np.ndarray) -> NoiseModel:
+        return dataclasses.replace(self, excess=np.maximum(np.asarray(excess, float), 1.0))
+
+    def describe(self) -> str:
+        """One line for the report."""
+        values = "; ".join(f"{name} {kind} (u = {np.max(u):.2g})" for name, kind, u in
+                           zip(("q", "q_dot", "q_ddot", "q_d3"), self.kinds, self.units))
+        if self.time_base == "clock" and self.clock is not None:
+            time = f"times from {self.clock.describe()}, the values follow it"
+        elif self.clock is not None:
+            time = (f"times from the stamps (the values follow them, not {self.clock.describe()}); "
+                    f"stamp rounding {_seconds(self.stamp_unit)}")
+        else:
+            time = f"times from the stamps (no uniform clock behind them; rounding {_seconds(self.stamp_unit)})"
+        extra = [f"stated time jitter {_seconds(self.time_jitter)} rms"] if self.time_jitter else []
+        if self.excess is not None and np.any(self.excess > 1.0):
+            extra.append(f"scatter beyond it x{np.max(self.excess):.3g} (from the fit's residual)")
+        if self.epoch is not None:
+            extra.append(f"stamps since the epoch, from {self.epoch:.6f} s on")
+        return "noise model: " + "; ".join([values, time, *extra]) + " (uniform rounding, std u/sqrt(12))"
+
+    def __repr__(self) -> str:
+        return f"NoiseModel({', '.join(self.kinds)}; {self.time_base})"
+
+
+def quantization(values: np.ndarray, printed: np.ndarray | None = None, digits=None,
+                 single: bool = False) -> tuple[np.ndarray, tuple[str, ...]]:
+    """(units (G+1, N), kinds per order) of columns ``values`` (T, G+1, N): ``printed`` (G+1, N)
+    the print precision of a text log (None: binary floats; ``single``: stored as float32)."""
+    _, orders, joints = values.shape
+    units = np.zeros((orders, joints))
+    kinds = []
+    for g in range(orders):
+        found = set()
+        for j in range(joints):
+            x = values[:, g, j]
+            unit = float(printed[g, j]) if printed is not None else 0.0
+            kind = (f"{digits[j]} significant digits" if g == 0 and digits else "printed") if printed is not None else "float64"
+            single_unit = float32_quantum(x, unit) if (single or printed is not None) else None
+            if single_unit is not None and single_unit > unit:
+                unit, kind = single_unit, "float32"
+            grid = grid_quantum(x)
+            if grid is not None and grid[0] > unit * (1 + 1e-9):
+                unit, kind = grid
+            if unit == 0.0:
+                unit = float(np.spacing(np.abs(x).max() + 1e-300))
+            units[g, j] = unit
+            found.add(kind)
+        kinds.append(" / ".join(sorted(found)))
+    return units, tuple(kinds)
+
+
+def _chi2(t: np.ndarray, q: np.ndarray, sigma: np.ndarray) -> float:
+    """Least chi^2 per sample of smooth fits of q (T, N) at the _BASE_SPACINGS."""
+    from .lsq_spline import fit_spline
+
+    step = float(np.median(np.diff(t)))
+    best = np.inf
+    for spacing in _BASE_SPACINGS:
+        h = spacing * step
+        if (t[-1] - t[0]) / h < 2 * _BASE_DEGREE + 2:
+            continue
+        fit = fit_spline(t, q[:, None, :], sigma[None, :], h, _BASE_DEGREE)
+        best = min(best, float(np.mean(fit.residual[0] ** 2)))
+    return best
+
+
+def time_base(stamps: np.ndarray, q: np.ndarray, units: np.ndarray, stamp_unit: float
+              ) -> tuple[np.ndarray, Clock | None, str]:
+    """(times from 0 [s], the clock behind ``stamps`` or None, "clock" or "stamps"): the
+    clock's times where the values q (T, N) (quanta ``units`` (N,)) fit them at least as well
+    as the stamps (module docstring)."""
+    stamps = np.asarray(stamps, dtype=float)
+    clock = fit_clock(stamps)
+    relative = stamps - stamps[0]
+    if clock is None:
+        return relative, None, "stamps"
+    if clock.exact:
+        return relative, clock, "clock"  # the stamps are the clock (kept as given: exact values)
+    times = clock.times
+    n = min(len(times), _BASE_SAMPLES)
+    sigma = np.maximum(units / np.sqrt(12.0), 1e-300)
+    speed = np.abs(np.diff(q[:n], axis=0) / np.diff(relative[:n])[:, None]).max(axis=0)
+    stamped = np.sqrt(sigma ** 2 + (speed * stamp_unit) ** 2 / 12.0)  # the stamps' rounding too
+    on_clock = _chi2(times[:n], q[:n], sigma)
+    on_stamps = _chi2(relative[:n], q[:n], stamped)
+    return (times, clock, "clock") if on_clock <= on_stamps else (relative, clock, "stamps")
+
+
+def largest_speed(t: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """(N,) the largest |q'| [rad/s] of the samples' differences (per joint)."""
+    if len(t) < 2:
+        return np.zeros(q.shape[1])
+    return np.abs(np.diff(q, axis=0) / np.diff(t)[:, None]).max(axis=0)
+
+
+def noise_model(stamps: np.ndarray, qd: np.ndarray, *, printed: np.ndarray | None = None,
+                digits=None, single: bool = False, stamp_unit: float = 0.0,
+                time_jitter: float = 0.0) -> NoiseModel:
+    """The noise model of samples ``qd`` (T, G+1, N) at ``stamps`` (T,) [s] (module docstring):
+    ``printed`` (G+1, N) the print precision of a text log (None: binary floats, ``single``:
+    float32), ``stamp_unit`` [s] the stamps' printed precision, ``time_jitter`` [s] a stated
+    std of the values' times."""
+    stamps = np.asarray(stamps, dtype=float)
+    units, kinds = quantization(qd, printed, digits, single)
+    stamp_unit = max(float(stamp_unit), float(np.spacing(np.abs(stamps).max())))
+    times, clock, base = time_base(stamps, qd[:, 0], units[0], stamp_unit)
+    epoch = float(stamps[0]) if stamps[0] > EPOCH else None
+    return NoiseModel(units, kinds, None if digits is None else tuple(int(d) for d in digits),
+                      stamp_unit, clock, base, largest_speed(times, qd[:, 0]), float(time_jitter),
+                      None, epoch)
