@@ -18,8 +18,11 @@ q^(K). Its check (:class:`Reconstruction`, an :class:`~planner.limits.uncertaint
      change (2^m - 1) times the H fit's error), scaled up to the largest such change of any
      finer spacing beyond both fits' noise (a feature shorter than H that both coarse fits miss
      would pass unseen);
-   * e = Z std + bias, and the band [max_i (rho_i - e_i), max_i (rho_i + e_i)] over the
-     candidates, its lower end at least 0 (utilisations are magnitudes);
+   * quantum: half a quantum of every given column, carried by a (the rounding of a motion at
+     rest is one offset, not averaged out); time scale: the clock's period error eps moves
+     q^(k) by k eps q^(k) (its std joins the variance);
+   * e = Z std + bias + quantum, and the band [max_i (rho_i - e_i), max_i (rho_i + e_i)] over
+     the candidates, its lower end at least 0 (utilisations are magnitudes);
 3. **chooses H** as the candidate with the fewest bands straddling their allowed value, then the
    narrowest widest band, from the same quantities linearized (no dynamics per candidate).
 
@@ -236,9 +239,10 @@ class Reconstruction:
             rho.append(np.array(xs))
         times, owner = np.array(times) + start, np.array(owner)
         centres, index = _cluster(times)
-        grad = _sensitivities(robot, self.ranges, fit.derivatives(centres, K), fit.std(centres, K))
-        std = _std(fit, centres, grad)                                           # (M, C)
-        change = self._change(robot, centres)                                    # (M, C)
+        qd = fit.derivatives(centres, K)
+        grad = _sensitivities(robot, self.ranges, qd, fit.std(centres, K))
+        std = np.hypot(_std(fit, centres, grad), self._time_scale(grad, qd))   # (M, C)
+        change = self._change(robot, centres) + self._quantum(grad)             # (M, C)
         e, stds = [], []
         for c in range(len(report.checks)):
             mine = index[owner == c]
@@ -256,6 +260,19 @@ class Reconstruction:
         notes = self._notes(robot, bands)
         decide = what_decides(robot, self, bands) if any(b.verdict == "undecided" for b in bands) and not jumps else None
         return Bands(bands, jumps, notes + ([decide] if decide else []), self.fits.noise.describe(), decide)
+
+    def _time_scale(self, grad: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """(M, C) std of rho from the clock's time scale error eps (q^(k) -> (1 + eps)^k q^(k)):
+        |sum_(l,k) a_(c,l,k) k q_l^(k)| std(eps)."""
+        k = np.arange(qd.shape[1])[None, :, None]
+        return np.abs(np.einsum("mckl,mkl->mc", grad, k * qd)) * self.fits.noise.time_scale
+
+    def _quantum(self, grad: np.ndarray) -> np.ndarray:
+        """(M, C) the effect of half a quantum of every given column: the rounding of a motion at
+        rest (or slower than a quantum per sample) is one offset, not averaged out."""
+        units = self.fits.noise.units[:self.fits.columns.shape[1]]
+        orders = units.shape[0]
+        return 0.5 * np.einsum("mckl,kl->mc", np.abs(grad[:, :, :orders]), units)
 
     def _change(self, robot: ElasticRobot, centres: np.ndarray) -> np.ndarray:
         """(M, C) max over t_m + H BIAS_POINTS of |rho(fit H) - rho(fit 2H)|, by the dynamics."""

@@ -27,7 +27,9 @@ MAX_OFFSET = 0.25  # periods: a stamp farther from the clock's line means there 
 class Clock:
     """A uniform clock tau_i = ``start`` + ``ticks``_i ``period`` [s] (relative to the first
     stamp); ``jitter`` [s] the std of the stamps about it, ``largest`` [s] their largest
-    distance from it, ``dropped`` the ticks without a sample."""
+    distance from it, ``dropped`` the ticks without a sample, ``period_std`` [s] the
+    standard error of the period (jitter / sqrt(sum (n_i - mean n)^2)): the clock's times
+    are then off by a time scale of relative std period_std / period."""
 
     period: float
     start: float
@@ -35,6 +37,7 @@ class Clock:
     jitter: float
     largest: float
     dropped: int
+    period_std: float = 0.0
 
     @property
     def exact(self) -> bool:
@@ -86,5 +89,7 @@ def fit_clock(stamps: np.ndarray) -> Clock | None:
     largest = float(np.abs(residual).max())
     if largest > MAX_OFFSET * period:
         return None
-    return Clock(float(period), float(start), ticks, float(np.sqrt(np.mean(residual ** 2))),
-                 largest, int(ticks[-1] - ticks[0] + 1 - len(ticks)))
+    jitter = float(np.sqrt(np.sum(residual ** 2) / max(len(s) - 2, 1)))
+    return Clock(float(period), float(start), ticks, jitter, largest,
+                 int(ticks[-1] - ticks[0] + 1 - len(ticks)),
+                 jitter / float(np.sqrt(np.sum((n - n.mean()) ** 2))))

@@ -15,10 +15,13 @@ of q hides):
   largest first, in the variable u = (t - t_c) / L; where no single break fits the samples
   (TOPP-RA's jumps lie a few samples apart) the next smaller one, and after a jump the smaller
   ones too while they show it (two jumps close together look like one of a lower order from
-  afar); a window a test explained (a jump, or smooth) takes the candidates inside it;
+  afar), and a closer window where the smooth model fits must agree on its size (else the far
+  one's polynomial was too short for the motion there); a window a test explained (a jump,
+  or smooth) takes the candidates inside it;
 * **models**, least squares on the window, weighted by the noise model: smooth -- a polynomial
-  of degree d (the best BIC = chi^2 + parameters log n over d); a break of order k at tau -- a
-  polynomial of degree d plus one-sided terms (u - tau)_+^m / m!, m = k..d (every derivative
+  of degree d (the best BIC = chi^2 + parameters log n over d), or the least-squares spline of
+  the finest knot spacing (a window longer than a polynomial follows); a break of order k at tau -- a
+  polynomial of degree d (Legendre basis) plus one-sided terms (u - tau)_+^m / m!, m = k..d (every derivative
   from the k-th may jump; the velocity rows use their derivatives), d the least BIC of the
   break of order 0 (as few parameters as the samples need: more would absorb the jump);
 * **order**: tau is located by the most flexible break (k = 0), then refined for each k; the
@@ -39,8 +42,12 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.polynomial import legendre
 from scipy.optimize import minimize_scalar
 from scipy.stats import chi2 as chi2_distribution
+
+from .lsq_spline import knot_vector
+from .spline_kernels import lsq_residual
 
 __all__ = ["FIT", "MARGIN", "SIGNIFICANCE", "Jump", "find_jumps"]
 
@@ -48,8 +55,9 @@ MARGIN = 40.0         # BIC units a break must win by
 SIGNIFICANCE = 8.0    # |jump| / its standard error at least this
 ORDER_QUANTILE = 0.9999
 FIT = 2.0             # chi^2 per degree of freedom of a break that fits the samples
+AGREE = 3.0           # standard errors within which a closer window must agree on a jump
 CANDIDATE = 12.0      # local mean of the standardized squared residual that makes a candidate
-WINDOWS = (8, 4, 2, 0)  # window half-widths, in units of ``width`` samples (at least _MIN_HALF)
+WINDOWS = (16, 8, 4, 2, 0)  # window half-widths, in units of ``width`` samples (at least _MIN_HALF)
 _CANDIDATES = 3       # per joint
 _MAX_DEGREE = 11      # of the local polynomials
 _MIN_HALF = 5         # samples: the smallest half-width tested
@@ -68,109 +76,158 @@ class Jump:
     z: float
 
 
-def _rows(u: np.ndarray, degree: int, breaks: tuple[int, ...], tau: float, orders: int) -> list[np.ndarray]:
-    """Per given order g: the design (n, degree + 1 + len(breaks)) of the polynomial u^i / i!
-    and the one-sided terms (u - tau)_+^m / m! (m in ``breaks``), differentiated g times."""
-    out = []
-    side = np.maximum(u - tau, 0.0)
-    step = (u >= tau).astype(float)
-    for g in range(orders):
-        cols = [u ** (i - g) / math.factorial(i - g) if i >= g else np.zeros_like(u) for i in range(degree + 1)]
-        for m in breaks:
-            if m > g:
-                cols.append(side ** (m - g) / math.factorial(m - g))
-            elif m == g:
-                cols.append(step)
-            else:
-                cols.append(np.zeros_like(u))
-        out.append(np.stack(cols, axis=1))
-    return out
+class _Window:
+    """The samples of one window in u = (t - centre) / half (derivatives scaled to u), their
+    weights, and the smooth part of every model projected out once per degree: a break's
+    residual is then a least-squares problem in its few one-sided terms only."""
+
+    def __init__(self, x: np.ndarray, y: np.ndarray, sigma: np.ndarray) -> None:
+        self.centre, self.half = 0.5 * (x[0] + x[-1]), 0.5 * (x[-1] - x[0])
+        self.u = (x - self.centre) / self.half
+        powers = self.half ** np.arange(y.shape[1])
+        self.y = (y * powers[None, :]).T.ravel() / np.repeat(sigma * powers, len(x))  # weighted
+        self.w = 1.0 / (sigma * powers)
+        self.orders, self.size = y.shape[1], y.size
+        self._smooth: dict[int, tuple[np.ndarray, np.ndarray, float]] = {}
+        self.spacing = float(np.median(np.diff(self.u)))
+
+    def smooth_design(self, degree: int) -> np.ndarray:
+        """The weighted design of the Legendre polynomials P_0..P_degree(u) (well conditioned
+        on [-1, 1]) and their derivatives, all orders stacked."""
+        vander = legendre.legvander(self.u, degree)
+        eye = np.eye(degree + 1)
+        rows = [vander] + [vander @ np.array([np.pad(legendre.legder(row, g), (0, g)) for row in eye]).T
+                           for g in range(1, self.orders)]
+        return np.concatenate([r * wg for r, wg in zip(rows, self.w)])
+
+    def break_design(self, breaks: tuple[int, ...], tau: float) -> np.ndarray:
+        """The weighted design of the one-sided terms (u - tau)_+^m / m!, m in ``breaks``."""
+        side = np.maximum(self.u - tau, 0.0)
+        rows = []
+        for g in range(self.orders):
+            cols = [side ** (m - g) / math.factorial(m - g) if m > g else
+                    (self.u >= tau).astype(float) if m == g else np.zeros_like(self.u) for m in breaks]
+            rows.append(np.stack(cols, axis=1) * self.w[g])
+        return np.concatenate(rows)
+
+    def _projection(self, degree: int) -> tuple[np.ndarray, np.ndarray, float]:
+        if degree not in self._smooth:
+            q, _ = np.linalg.qr(self.smooth_design(degree))
+            rest = self.y - q @ (q.T @ self.y)
+            self._smooth[degree] = (q, rest, float(rest @ rest))
+        return self._smooth[degree]
+
+    def chi2(self, degree: int, breaks: tuple[int, ...] = (), tau: float = 0.0) -> float:
+        """The least-squares residual of the polynomial of ``degree`` plus the one-sided terms."""
+        q, rest, smooth = self._projection(degree)
+        if not breaks:
+            return smooth
+        b = self.break_design(breaks, tau)
+        b = b - q @ (q.T @ b)
+        scale = np.maximum(np.abs(b).max(axis=0), 1e-300)
+        coef, *_ = np.linalg.lstsq(b / scale, rest, rcond=None)
+        r = rest - (b / scale) @ coef
+        return float(r @ r)
+
+    def jump(self, degree: int, k: int, tau: float) -> tuple[float, float]:
+        """(size, standard error) of the jump of order k at tau [in u units]."""
+        breaks = tuple(range(k, degree + 1))
+        a = np.column_stack([self.smooth_design(degree), self.break_design(breaks, tau)])
+        scale = np.maximum(np.abs(a).max(axis=0), 1e-300)
+        coef, *_ = np.linalg.lstsq(a / scale, self.y, rcond=None)
+        cov = np.linalg.pinv((a / scale).T @ (a / scale))
+        j = degree + 1  # the coefficient of (u - tau)_+^k / k!
+        return float(coef[j] / scale[j]), math.sqrt(max(cov[j, j], 1e-300)) / scale[j]
 
 
-def _fit(u, y, w, degree, breaks=(), tau=0.0):
-    """(chi^2, coefficients, design (rows stacked, weighted)) of the least-squares model."""
-    mats = _rows(u, degree, breaks, tau, y.shape[1])
-    a = np.concatenate([m * wg for m, wg in zip(mats, w)])
-    b = np.concatenate([y[:, g] * w[g] for g in range(y.shape[1])])
-    scale = np.maximum(np.abs(a).max(axis=0), 1e-300)
-    coef, *_ = np.linalg.lstsq(a / scale, b, rcond=None)
-    r = a @ (coef / scale) - b
-    return float(r @ r), coef / scale, a
+def _smooth(window: _Window, top: int) -> float:
+    """The best BIC of the smooth polynomials of degree 1..top."""
+    return min(window.chi2(d) + (d + 1) * math.log(window.size) for d in range(1, top + 1))
 
 
-def _smooth(u, y, w, top):
-    """(best BIC, its chi^2, degree) of the smooth polynomials of degree 1..top."""
-    n = y.size
-    best = None
-    for d in range(1, top + 1):
-        chi2 = _fit(u, y, w, d)[0]
-        bic = chi2 + (d + 1) * math.log(n)
-        if best is None or bic < best[0]:
-            best = (bic, chi2, d)
-    return best
-
-
-def _locate(u, y, w, degree, k, lo, hi, inside):
+def _locate(window: _Window, degree: int, k: int, inside: np.ndarray) -> tuple[float, float]:
     """(chi^2, tau) of the break of order k: the best sample interval among ``inside`` (u
-    values of the samples), then the best tau within it."""
+    between samples), then the best tau within one sample interval of it."""
     breaks = tuple(range(k, degree + 1))
-    chi = [_fit(u, y, w, degree, breaks, tau)[0] for tau in inside]
+    chi = [window.chi2(degree, breaks, tau) for tau in inside]
     i = int(np.argmin(chi))
-    a, b = inside[max(i - 1, 0)], inside[min(i + 1, len(inside) - 1)]
+    a, b = max(inside[i] - window.spacing, -1.0), min(inside[i] + window.spacing, 1.0)
     if k == 0 or b <= a:
         return chi[i], float(inside[i])
-    found = minimize_scalar(lambda tau: _fit(u, y, w, degree, breaks, tau)[0], bounds=(a, b),
-                            method="bounded", options={"xatol": 1e-6 * (hi - lo)})
+    found = minimize_scalar(lambda tau: window.chi2(degree, breaks, tau), bounds=(a, b),
+                            method="bounded", options={"xatol": 1e-12})
     return (float(found.fun), float(found.x)) if found.fun < chi[i] else (chi[i], float(inside[i]))
 
 
-def _test(x, y, sigma, max_order):
+def _spline_bic(x, y, sigma, spacing: float, degree: int) -> float:
+    """The best BIC of the least-squares splines of ``degree`` with knots every ``spacing`` [s]
+    x 2^j on the window (the smooth model a long window needs: a C-infinity motion no single
+    polynomial follows)."""
+    best = np.inf
+    while (x[-1] - x[0]) / spacing >= 2:  # the spacing and its doublings: the best BIC
+        chi2, params = lsq_residual(x, y, knot_vector(x[0], x[-1], spacing, degree), degree, 1.0 / sigma)
+        best = min(best, chi2 + params * math.log(y.size))
+        spacing *= 2.0
+    return best
+
+
+def _test(x, y, sigma, max_order, spacing=None, degree=None):
     """("jump", (order, tau [s], size [rad/s^k], z)), "smooth" (a break fits but does not win)
     or "unfit" (no break fits the samples at this scale) for one window (module docstring);
-    x (n,) [s], y (n, G+1), sigma (G+1,)."""
-    n = len(x)
-    centre, half = 0.5 * (x[0] + x[-1]), 0.5 * (x[-1] - x[0])
-    u = (x - centre) / half
-    scaled = y * half ** np.arange(y.shape[1])[None, :]           # derivatives in u
-    w = 1.0 / (sigma * half ** np.arange(y.shape[1]))
+    x (n,) [s], y (n, G+1), sigma (G+1,); ``spacing`` [s] and ``degree`` of the smooth spline
+    that competes too."""
+    window = _Window(x, y, sigma)
     top = int(min(_MAX_DEGREE, y.size // 4 - 1))  # a break has 2 (d + 1) parameters: at most half the data
     if top < 1:
         return "unfit", None
-    smooth_bic, _, _ = _smooth(u, scaled, w, top)
+    smooth_bic = _smooth(window, top)
+    if spacing is not None:
+        smooth_bic = min(smooth_bic, _spline_bic(x, y, sigma, spacing, degree))
+    u = window.u
     inside = u[(u > -0.5) & (u < 0.5)]
     if inside.size < 2:
         return "unfit", None
     inside = 0.5 * (inside[:-1] + inside[1:])                     # between samples
-    _, tau0 = _locate(u, scaled, w, min(top, 5), 0, -1.0, 1.0, inside)
-    near = inside[np.abs(inside - tau0) <= 2.5 * (inside[1] - inside[0]) + 1e-12] \
-        if inside.size > 1 else np.array([tau0])
+    _, tau0 = _locate(window, min(top, 5), 0, inside)
+    near = inside[np.abs(inside - tau0) <= 2.5 * window.spacing + 1e-12]
     # the break's polynomial degree: the least BIC of the most flexible break near tau0
     scores = []
     for d in range(1, top + 1):
-        chi_d, tau_d = _locate(u, scaled, w, d, 0, -1.0, 1.0, near)
+        chi_d, tau_d = _locate(window, d, 0, near)
         scores.append((chi_d + 2 * (d + 1) * math.log(y.size), d, chi_d, tau_d))
     _, degree, chi0, tau0 = min(scores)
     best = (0, chi0, tau0)
     for k in range(1, min(max_order, degree) + 1):
-        chi_k, tau_k = _locate(u, scaled, w, degree, k, -1.0, 1.0, np.union1d(near, [tau0]))
+        chi_k, tau_k = _locate(window, degree, k, np.union1d(near, [tau0]))
         if chi_k - chi0 <= chi2_distribution.ppf(ORDER_QUANTILE, k):
             best = (k, chi_k, tau_k)
         else:
             break
     k, chi_k, tau = best
-    breaks = tuple(range(k, degree + 1))
-    params = degree + 1 + len(breaks)
+    params = degree + 1 + (degree + 1 - k)
     if chi_k / max(y.size - params, 1) > FIT:
         return "unfit", None  # no single break fits at this scale: try a smaller window
     if chi_k + params * math.log(y.size) >= smooth_bic - MARGIN:
         return "smooth", None
-    _, coef, a = _fit(u, scaled, w, degree, breaks, tau)
-    cov = np.linalg.pinv(a.T @ a)
-    j = degree + 1  # the coefficient of (u - tau)_+^k / k!
-    size, se = coef[j], math.sqrt(max(cov[j, j], 1e-300))
+    size, se = window.jump(degree, k, tau)
     if abs(size) <= SIGNIFICANCE * se:
         return "smooth", None
-    return "jump", (k, float(centre + tau * half), float(size / half ** k), float(abs(size) / se))
+    return "jump", (k, float(window.centre + tau * window.half), float(size / window.half ** k),
+                    float(abs(size) / se))
+
+
+def _agrees(x, y, sigma, k: int, tau: float, size: float) -> bool:
+    """Whether a smaller window, where the smooth model fits, estimates the jump of order k at
+    tau [s] as ``size`` (within AGREE standard errors or 10 %): else the jump a longer window
+    showed was the misfit of a polynomial too short for it, not a jump."""
+    window = _Window(x, y, sigma)
+    top = int(min(_MAX_DEGREE, y.size // 4 - 1))
+    if top < k:
+        return True
+    degree = min(range(k, top + 1), key=lambda d: window.chi2(d) + (d + 1) * math.log(window.size))
+    estimate, se = window.jump(degree, k, (tau - window.centre) / window.half)
+    scale = window.half ** k
+    return abs(estimate / scale - size) <= AGREE * se / scale + 0.1 * abs(size)
 
 
 def _candidates(energy: np.ndarray, width: int) -> list[int]:
@@ -188,22 +245,26 @@ def _candidates(energy: np.ndarray, width: int) -> list[int]:
     return taken
 
 
-def find_jumps(t: np.ndarray, columns: np.ndarray, fit, sigma: np.ndarray, spacing: float,
+def find_jumps(t: np.ndarray, columns: np.ndarray, fits, sigma: np.ndarray, spacing: float,
                degree: int, max_order: int) -> list[Jump]:
     """Jumps of q^(k), k = 0..``max_order``, in the samples t (T,) [s], ``columns`` (T, G+1, N)
-    (q and its given derivatives) with noise ``sigma`` (G+1, N), given the smooth least-squares
-    ``fit`` of knot spacing [s] ``spacing`` (candidates where it misses most; any object with
-    ``derivatives(t, order)``). At most _CANDIDATES per joint, the most significant first."""
+    (q and its given derivatives) with noise ``sigma`` (G+1, N), given smooth least-squares
+    ``fits`` (candidates where they miss most: a fine one finds low orders, a coarse one the
+    high orders a fine spline follows; any objects with ``derivatives(t, order)``), the finest
+    of knot spacing [s] ``spacing``. At most _CANDIDATES per joint, the most significant first."""
     orders = columns.shape[1]
     h = float(np.median(np.diff(t)))
     width = max(int(round(spacing / h)), 4)
-    fitted = np.concatenate([fit.derivatives(t[a:a + 100_000], orders - 1)
-                             for a in range(0, len(t), 100_000)])
+    fitted = [np.concatenate([fit.derivatives(t[a:a + 100_000], orders - 1)
+                              for a in range(0, len(t), 100_000)]) for fit in fits]
     jumps: list[Jump] = []
     for j in range(columns.shape[2]):
-        r = np.sum(((columns[:, :, j] - fitted[:, :, j]) / sigma[None, :, j]) ** 2, axis=1) / orders
-        energy = np.convolve(r, np.ones(width) / width, mode="same")
-        candidates = _candidates(energy, width)
+        candidates: list[int] = []
+        for values in fitted:
+            r = np.sum(((columns[:, :, j] - values[:, :, j]) / sigma[None, :, j]) ** 2, axis=1) / orders
+            energy = np.convolve(r, np.ones(width) / width, mode="same")
+            candidates += [c for c in _candidates(energy, width)
+                           if all(abs(c - other) >= 2 * width for other in candidates)]
         found_here: list[Jump] = []
         done: list[tuple[int, int]] = []  # sample ranges a test has explained
         for c in candidates:
@@ -218,14 +279,16 @@ def find_jumps(t: np.ndarray, columns: np.ndarray, fit, sigma: np.ndarray, spaci
                 if b - a < 2 * _MIN_HALF:
                     continue
                 every = max(int(np.ceil((b - a + 1) / _WINDOW)), 1)
-                outcome, found = _test(t[a:b + 1:every], columns[a:b + 1:every, :, j], sigma[:, j],
-                                       max_order)
+                x, y = t[a:b + 1:every], columns[a:b + 1:every, :, j]
+                outcome, found = _test(x, y, sigma[:, j], max_order, spacing, degree)
                 if outcome == "jump":
                     local, explained = found, explained or (a, b)
-                elif outcome == "smooth" and local is None:
-                    explained = (a, b)
-                    break
                 elif local is not None:
+                    if outcome == "smooth" and not _agrees(x, y, sigma[:, j], *local[:3]):
+                        local = None  # a window closer in disagrees: the far one misfit
+                    break
+                elif outcome == "smooth":
+                    explained = (a, b)
                     break
             if explained is not None:
                 done.append(explained)

@@ -72,6 +72,14 @@ class NoiseModel:
         sigma = np.sqrt(np.maximum(sigma, 1e-300))
         return sigma if self.excess is None else sigma * self.excess[None, :]
 
+    @property
+    def time_scale(self) -> float:
+        """The relative std of the time scale of the times the values follow (the clock's
+        period error; 0 for stamps, which carry their rounding per sample instead)."""
+        if self.time_base == "clock" and self.clock is not None and not self.clock.exact:
+            return self.clock.period_std / self.clock.period
+        return 0.0
+
     def times_of(self, stamps: np.ndarray) -> np.ndarray:
         """The times [s] from 0 the values follow, for their ``stamps``."""
         if self.time_base == "clock" and self.clock is not None and not self.clock.exact:

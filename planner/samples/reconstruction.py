@@ -210,7 +210,10 @@ def fit_log(times: np.ndarray, columns: np.ndarray, noise: NoiseModel, degree: i
         fit_spline(times, columns, noise.sigma[:orders], candidates[0], degree, rest, covariance=False)
     # jumps are tested against the scatter the samples show, not against detail finer than the
     # knots (a smooth misfit, which a break would fit better than a polynomial)
-    jumps = find_jumps(times, columns, finest, sigma if detail else noise.sigma[:orders], candidates[0],
-                       degree, max_jump_order)
+    coarse = candidates[min(6, len(candidates) - 1)]  # 8 x the finest spacing
+    coarser = fits[coarse][0] if len(probes) == 1 else \
+        fit_spline(times, columns, noise.sigma[:orders], coarse, degree, rest, covariance=False)
+    jumps = find_jumps(times, columns, [finest, coarser], sigma if detail else noise.sigma[:orders],
+                       candidates[0], degree, max_jump_order)
     return LogFits(np.asarray(times, float), columns, degree, candidates, fits, probes, rest,
                    noise, detail, jumps)
