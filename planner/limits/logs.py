@@ -10,8 +10,8 @@ q^(K). Its check (:class:`Reconstruction`, an :class:`~planner.limits.uncertaint
 2. **propagates** the uncertainty to the utilisations rho_c (motor torque, motor velocity,
    spring torque, deflection, position) at the candidate peaks t_i of every check c:
    * variance: rho_c(t_i) linearized in the derivatives, a_(c,l,k) = d rho_c / d q_l^(k) by
-     central differences of the elastic inverse dynamics with steps of one standard deviation of
-     the fit (their secant over the noise); Var rho_c = sum_l d_l^T Cov(c_l) d_l with
+     differences of the elastic inverse dynamics over one standard deviation of the fit (their
+     secant over the noise); Var rho_c = sum_l d_l^T Cov(c_l) d_l with
      d_l = sum_k a_(c,l,k) B^(k)(t_i) (the basis and its derivatives; Cov the banded
      coefficient covariance): correlations between the orders are kept;
    * bias: max over |t - t_i| <= H of |rho_c(fit H) - rho_c(fit 2H)| (for an error ~ H^m, the
@@ -24,7 +24,9 @@ q^(K). Its check (:class:`Reconstruction`, an :class:`~planner.limits.uncertaint
    * e = Z std + bias + quantum, and the band [max_i (rho_i - e_i), max_i (rho_i + e_i)] over
      the candidates, its lower end at least 0 (utilisations are magnitudes);
 3. **chooses H** as the candidate with the fewest bands straddling their allowed value, then the
-   narrowest widest band, from the same quantities linearized (no dynamics per candidate).
+   narrowest widest band, from the same quantities linearized (no dynamics per candidate), at
+   the highest local maximum of every check on a fit of a middle candidate; finest first,
+   until STOP_AFTER candidates in a row are wider than the narrowest.
 
 Verdicts: ``feasible`` every band below its allowed value, ``violated`` some band above it or a
 jump, ``undecided`` a band straddles it -- then :func:`what_decides` says what would decide it.
@@ -57,6 +59,7 @@ Z = 3.0  # standard deviations in the variance part of a band
 MAX_JUMP_ORDER = 6  # derivatives tested for jumps: 0..min(K - 1, this)
 SELECTION_POINTS = 2000  # grid on which the candidate peaks for the choice of H are found
 CLUSTER = 5e-3  # [s] candidate times this close share their sensitivities
+STOP_AFTER = 4  # candidates past the narrowest, all wider, end the choice of H
 BIAS_POINTS = np.linspace(-1.0, 1.0, 5)  # times t_i + H x these for the bias
 
 
@@ -81,19 +84,18 @@ def _cluster(times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _sensitivities(robot: ElasticRobot, ranges, qd: np.ndarray, std: np.ndarray) -> np.ndarray:
-    """a (M, C, K+1, N) = d rho_c / d q_l^(k) at M states qd (M, K+1, N), by central differences
-    with steps ``std`` (M, K+1, N) (floored)."""
+    """a (M, C, K+1, N) = d rho_c / d q_l^(k) at M states qd (M, K+1, N), by differences over
+    steps of ``std`` (M, K+1, N) (floored): the secant over one standard deviation."""
     m, orders, n = qd.shape
     step = np.maximum(std, 1e-7 * (np.abs(qd) + np.abs(qd).max(axis=0, keepdims=True)) + 1e-12)
     batch = [qd]
     for k in range(orders):
         for l in range(n):
-            for sign in (1.0, -1.0):
-                moved = qd.copy()
-                moved[:, k, l] += sign * step[:, k, l]
-                batch.append(moved)
-    rho = utilization(signals(robot, np.concatenate(batch)), ranges).reshape(1 + 2 * orders * n, m, -1)
-    grad = (rho[1::2] - rho[2::2]) / (2.0 * np.moveaxis(step, 0, -1).reshape(orders * n, m)[:, :, None])
+            moved = qd.copy()
+            moved[:, k, l] += step[:, k, l]
+            batch.append(moved)
+    rho = utilization(signals(robot, np.concatenate(batch)), ranges).reshape(1 + orders * n, m, -1)
+    grad = (rho[1:] - rho[:1]) / np.moveaxis(step, 0, -1).reshape(orders * n, m)[:, :, None]
     return np.moveaxis(grad.reshape(orders, n, m, -1), (2, 3), (0, 1))  # (M, C, K+1, N)
 
 
@@ -101,7 +103,7 @@ def _std(fit, t: np.ndarray, grad: np.ndarray) -> np.ndarray:
     """(M, C) std of rho_c(t_m), linearized: grad (M, C, K+1, N) at the times t (M,)."""
     orders = grad.shape[2]
     first, values = bspline_basis(t, fit.knots, fit.degree, orders - 1)       # (M,), (M, K+1, p+1)
-    free = np.asarray(fit.tie.argmax(axis=1), dtype=np.int64).ravel()
+    free = fit.free
     combined = np.einsum("mckl,mkw->mclw", grad, values)                       # (M, C, N, p+1)
     m, c, n, width = combined.shape
     var = np.zeros((m, c))
@@ -171,20 +173,20 @@ class Reconstruction:
         K = robot.required_order
         spacings = self.fits.spacings
         middle = spacings[len(spacings) // 3]
-        found = []  # (check, time, probe, rho): each check's two highest local maxima per probe
-        for probe, fit in enumerate(self.fits.fits[middle]):
+        found = []  # (check, time, probe, rho): each check's highest local maximum per probe
+        for probe, fit in enumerate(self.fits.at(middle)):
             lo, hi = fit.span
             grid = np.linspace(lo, hi, min(SELECTION_POINTS, len(self.fits.times)))
             rho = utilization(evaluate(robot, fit.derivatives, grid).signals(), self.ranges)
             for c, maxima in enumerate(candidates(rho)):
-                found += [(c, grid[i], probe, rho[i, c]) for i in maxima[:2]]
+                found += [(c, grid[i], probe, rho[i, c]) for i in maxima[:1]]
         check, times, probe_of, values = (np.array(column) for column in zip(*found))
         centres, index = _cluster(times)
         probe = np.array([probe_of[np.flatnonzero(index == m)[0]] for m in range(len(centres))])
 
         def per_probe(function, h):  # (M, C) of function(fit, cluster indices) on each probe's fit
             out = np.zeros((len(centres), len(_labels(self.ranges))))
-            for p, fit in enumerate(self.fits.fits[h]):
+            for p, fit in enumerate(self.fits.at(h)):
                 inside = np.flatnonzero(probe == p)
                 if inside.size:
                     out[inside] = function(p, fit, inside)
@@ -192,31 +194,39 @@ class Reconstruction:
 
         qd = np.empty((len(centres), K + 1, self.fits.columns.shape[2]))
         std = np.empty_like(qd)
-        for p, fit in enumerate(self.fits.fits[middle]):
+        for p, fit in enumerate(self.fits.at(middle)):
             inside = np.flatnonzero(probe == p)
             if inside.size:
                 qd[inside], std[inside] = fit.derivatives(centres[inside], K), fit.std(centres[inside], K)
         grad = _sensitivities(robot, self.ranges, qd, std)                    # (M, C, K+1, N)
         own = [index[check == c] for c in range(len(_labels(self.ranges)))]   # clusters per check
         rho = [values[check == c] for c in range(len(own))]
-        std_of = {h: per_probe(lambda p, f, ms: _std(f, centres[ms], grad[ms]), h) for h in spacings}
-        change_of = {h: per_probe(lambda p, f, ms: _linear_change(f, self.fits.fits[self._double(h)][p],
-                                                                   centres[ms], grad[ms], h), h)
-                     for h in spacings[:-2]}
+        std_of: dict[float, np.ndarray] = {}
+
+        def std_at(h):
+            if h not in std_of:
+                std_of[h] = per_probe(lambda p, f, ms: _std(f, centres[ms], grad[ms]), h)
+            return std_of[h]
+
         allowed = np.array([r.allowed for r, _ in _labels(self.ranges)])
         largest = np.zeros(len(own))
         scores, inflations, widths = {}, {}, {}
         for h in spacings[:-2]:  # finest first: the running maximum of the changes beyond noise
             double = self._double(h)
-            change = np.array([np.max(change_of[h][o, c]) for c, o in enumerate(own)])
-            noise = np.array([np.max(Z * (std_of[h][o, c] + std_of[double][o, c])) for c, o in enumerate(own)])
+            changes = per_probe(lambda p, f, ms: _linear_change(f, self.fits.at(double)[p], centres[ms],
+                                                                 grad[ms], h), h)
+            change = np.array([np.max(changes[o, c]) for c, o in enumerate(own)])
+            noise = np.array([np.max(Z * (std_at(h)[o, c] + std_at(double)[o, c])) for c, o in enumerate(own)])
             largest = np.maximum(largest, change - noise)
             inflation = np.where(change > 0, np.maximum(largest / np.maximum(change, 1e-300), 1.0), 1.0)
-            e = [Z * std_of[h][o, c] + inflation[c] * change_of[h][o, c] for c, o in enumerate(own)]
+            e = [Z * std_at(h)[o, c] + inflation[c] * changes[o, c] for c, o in enumerate(own)]
             lo, hi = _band(rho, e)
             straddle = int(np.sum((lo <= allowed) & (hi > allowed)))
             widths[h] = float(np.max(hi - lo))
             scores[h], inflations[h] = (straddle, widths[h], -h), inflation
+            leader = min(scores, key=lambda x: scores[x])
+            if spacings.index(h) - spacings.index(leader) >= STOP_AFTER:
+                break  # wider at every one of the last candidates: the bias has taken over
         best = min(scores, key=lambda h: scores[h])
         return best, inflations[best], widths
 

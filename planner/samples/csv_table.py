@@ -6,9 +6,9 @@ the size of the text), and only a block that numpy refuses -- quoted cells, a ba
 short row -- goes through the ``csv`` module, which names the line and column of what is
 wrong. Blank lines and lines starting with '#' are skipped, a UTF-8 byte-order mark is fine.
 
-The print precision (:mod:`planner.io.precision`) is read from the text of the first
-BLOCK_LINES rows and of every SAMPLE_EVERY-th row after them (the most digits any cell shows:
-with 100,000 rows the chance that every one of them ends in a dropped trailing zero is nil).
+The print precision (:mod:`planner.samples.precision`) is read from the text of the first
+PRECISION_LINES rows and of every SAMPLE_EVERY-th row after them (the most digits any cell
+shows: with 500 rows the chance that every one of them ends in a dropped trailing zero is nil).
 """
 
 from __future__ import annotations
@@ -25,11 +25,20 @@ from .._validate import InputError, is_number
 __all__ = ["BLOCK_LINES", "SAMPLE_EVERY", "read_table"]
 
 BLOCK_LINES = 100_000
+PRECISION_LINES = 500
 SAMPLE_EVERY = 50
 
 
 def _cells(line: str) -> list[str]:
+    if '"' not in line:  # no quoting: the csv module would split it the same way
+        return [c.strip() for c in line.rstrip("\r\n").split(",")]
     return [c.strip() for c in next(csv.reader([line]))]
+
+
+def _sample(lines: list[str], first: bool) -> list[str]:
+    """The lines of a block the precision is read from."""
+    start = PRECISION_LINES if first else 0
+    return lines[:start] + lines[start::SAMPLE_EVERY]
 
 
 def _slow_block(path: Path, lines: list[str], first_line: int, header: list[str]) -> np.ndarray:
@@ -92,11 +101,11 @@ def read_table(path: Path, check_header: Callable[[list[str]], None] | None = No
                 lines.append(line)
                 if len(lines) == BLOCK_LINES:
                     blocks.append(_block(path, lines, first, header))
-                    samples.append(lines if not samples else lines[::SAMPLE_EVERY])
+                    samples.append(_sample(lines, not samples))
                     lines, first = [], line_number + 1
             if lines:
                 blocks.append(_block(path, lines, first, header))
-                samples.append(lines if not samples else lines[::SAMPLE_EVERY])
+                samples.append(_sample(lines, not samples))
     except UnicodeDecodeError:
         raise InputError(f"{path}: not a text CSV file (binary, or not UTF-8)") from None
     values = np.concatenate(blocks) if blocks else np.empty((0, len(header)))

@@ -15,9 +15,9 @@ of q hides):
   largest first, in the variable u = (t - t_c) / L; where no single break fits the samples
   (TOPP-RA's jumps lie a few samples apart) the next smaller one, and after a jump the smaller
   ones too while they show it (two jumps close together look like one of a lower order from
-  afar), and a closer window where the smooth model fits must agree on its size (else the far
-  one's polynomial was too short for the motion there); a window a test explained (a jump,
-  or smooth) takes the candidates inside it;
+  afar); a closer window that could hold the far one's model must fit it, or fit the smooth
+  model and agree on the jump's size (else the far one's polynomial was too short for the
+  motion there); a window a test explained (a jump, or smooth) takes the candidates inside it;
 * **models**, least squares on the window, weighted by the noise model: smooth -- a polynomial
   of degree d (the best BIC = chi^2 + parameters log n over d), or the least-squares spline of
   the finest knot spacing (a window longer than a polynomial follows); a break of order k at tau -- a
@@ -52,7 +52,7 @@ from .spline_kernels import lsq_residual
 __all__ = ["FIT", "MARGIN", "SIGNIFICANCE", "Jump", "find_jumps"]
 
 MARGIN = 40.0         # BIC units a break must win by
-SIGNIFICANCE = 8.0    # |jump| / its standard error at least this
+SIGNIFICANCE = 20.0   # |jump| / its standard error at least this
 ORDER_QUANTILE = 0.9999
 FIT = 2.0             # chi^2 per degree of freedom of a break that fits the samples
 AGREE = 3.0           # standard errors within which a closer window must agree on a jump
@@ -140,9 +140,10 @@ class _Window:
         return float(coef[j] / scale[j]), math.sqrt(max(cov[j, j], 1e-300)) / scale[j]
 
 
-def _smooth(window: _Window, top: int) -> float:
-    """The best BIC of the smooth polynomials of degree 1..top."""
-    return min(window.chi2(d) + (d + 1) * math.log(window.size) for d in range(1, top + 1))
+def _smooth(window: _Window, top: int) -> tuple[float, float]:
+    """(best BIC, its chi^2 per degree of freedom) of the smooth polynomials of degree 1..top."""
+    return min((window.chi2(d) + (d + 1) * math.log(window.size), window.chi2(d) / max(window.size - d - 1, 1))
+               for d in range(1, top + 1))
 
 
 def _locate(window: _Window, degree: int, k: int, inside: np.ndarray) -> tuple[float, float]:
@@ -159,14 +160,14 @@ def _locate(window: _Window, degree: int, k: int, inside: np.ndarray) -> tuple[f
     return (float(found.fun), float(found.x)) if found.fun < chi[i] else (chi[i], float(inside[i]))
 
 
-def _spline_bic(x, y, sigma, spacing: float, degree: int) -> float:
-    """The best BIC of the least-squares splines of ``degree`` with knots every ``spacing`` [s]
-    x 2^j on the window (the smooth model a long window needs: a C-infinity motion no single
-    polynomial follows)."""
-    best = np.inf
-    while (x[-1] - x[0]) / spacing >= 2:  # the spacing and its doublings: the best BIC
+def _spline_bic(x, y, sigma, spacing: float, degree: int) -> tuple[float, float]:
+    """(best BIC, its chi^2 per degree of freedom) of the least-squares splines of ``degree``
+    with knots every ``spacing`` [s] x 2^j on the window (the smooth model a long window needs:
+    a C-infinity motion no single polynomial follows)."""
+    best = (np.inf, np.inf)
+    while (x[-1] - x[0]) / spacing >= 2:  # the spacing and its doublings
         chi2, params = lsq_residual(x, y, knot_vector(x[0], x[-1], spacing, degree), degree, 1.0 / sigma)
-        best = min(best, chi2 + params * math.log(y.size))
+        best = min(best, (chi2 + params * math.log(y.size), chi2 / max(y.size - params, 1)))
         spacing *= 2.0
     return best
 
@@ -180,9 +181,9 @@ def _test(x, y, sigma, max_order, spacing=None, degree=None):
     top = int(min(_MAX_DEGREE, y.size // 4 - 1))  # a break has 2 (d + 1) parameters: at most half the data
     if top < 1:
         return "unfit", None
-    smooth_bic = _smooth(window, top)
+    smooth_bic, smooth_fit = _smooth(window, top)
     if spacing is not None:
-        smooth_bic = min(smooth_bic, _spline_bic(x, y, sigma, spacing, degree))
+        smooth_bic, smooth_fit = min((smooth_bic, smooth_fit), _spline_bic(x, y, sigma, spacing, degree))
     u = window.u
     inside = u[(u > -0.5) & (u < 0.5)]
     if inside.size < 2:
@@ -205,15 +206,15 @@ def _test(x, y, sigma, max_order, spacing=None, degree=None):
             break
     k, chi_k, tau = best
     params = degree + 1 + (degree + 1 - k)
-    if chi_k / max(y.size - params, 1) > FIT:
-        return "unfit", None  # no single break fits at this scale: try a smaller window
+    if chi_k / max(y.size - params, 1) > FIT:  # no single break fits at this scale
+        return ("smooth" if smooth_fit <= FIT else "unfit"), None
     if chi_k + params * math.log(y.size) >= smooth_bic - MARGIN:
         return "smooth", None
     size, se = window.jump(degree, k, tau)
     if abs(size) <= SIGNIFICANCE * se:
         return "smooth", None
     return "jump", (k, float(window.centre + tau * window.half), float(size / window.half ** k),
-                    float(abs(size) / se))
+                    float(abs(size) / se), degree)
 
 
 def _agrees(x, y, sigma, k: int, tau: float, size: float) -> bool:
@@ -273,9 +274,12 @@ def find_jumps(t: np.ndarray, columns: np.ndarray, fits, sigma: np.ndarray, spac
             if any(a <= c <= b for a, b in done):
                 continue
             local, explained = None, None
+            centre = c
             for factor in WINDOWS:  # largest first; after a jump, the most local one that shows it
                 half = max(factor * width, _MIN_HALF)
-                a, b = max(c - half, 0), min(c + half, len(t) - 1)
+                if local is not None:  # closer windows around the jump found
+                    centre = int(np.clip(np.searchsorted(t, local[1]), 0, len(t) - 1))
+                a, b = max(centre - half, 0), min(centre + half, len(t) - 1)
                 if b - a < 2 * _MIN_HALF:
                     continue
                 every = max(int(np.ceil((b - a + 1) / _WINDOW)), 1)
@@ -293,7 +297,7 @@ def find_jumps(t: np.ndarray, columns: np.ndarray, fits, sigma: np.ndarray, spac
             if explained is not None:
                 done.append(explained)
             if local is not None:
-                k, tau, size, z = local
+                k, tau, size, z, _ = local
                 found_here.append(Jump(k, tau, j, size, z))
         jumps += found_here
     return sorted(jumps, key=lambda jump: (jump.order, -jump.z))

@@ -11,28 +11,31 @@ place any cell shows; the rounding unit of a cell x is max(10^(floor(log10|x|) -
 
 from __future__ import annotations
 
-import re
 from typing import Sequence
 
 import numpy as np
 
 __all__ = ["column_precision"]
 
-_NUMBER = re.compile(r"^[+-]?(\d*)(?:\.(\d*))?(?:[eE]([+-]?\d+))?$")
+
+
+def _cell_precision(cell: str) -> tuple[int, int]:
+    """(significant digits, finest decimal place) a number's text shows; (0, -400) for text
+    that is no plain number."""
+    text = cell.strip().lstrip("+-").lower()
+    mantissa, _, exponent = text.partition("e")
+    whole, _, fraction = mantissa.partition(".")
+    if not (whole + fraction).isdigit() or (exponent and not exponent.lstrip("+-").isdigit()):
+        return 0, -400
+    return len((whole + fraction).lstrip("0")), len(fraction) - int(exponent or 0)
 
 
 def column_precision(cells: Sequence[str], values: np.ndarray) -> tuple[int, float]:
     """(significant digits d, rounding unit of the column) of text ``cells`` whose numbers
     are ``values``; (17, float precision) where no cell says more."""
-    digits, finest = 0, -400
-    for cell in cells:
-        match = _NUMBER.match(cell.strip())
-        if not match:
-            continue
-        whole, fraction, exponent = match.group(1) or "", match.group(2) or "", int(match.group(3) or 0)
-        mantissa = (whole + fraction).lstrip("0")
-        digits = max(digits, len(mantissa))
-        finest = max(finest, len(fraction) - exponent)
+    found = [_cell_precision(cell) for cell in cells]
+    digits = max((d for d, _ in found), default=0)
+    finest = max((f for _, f in found), default=-400)
     values = np.abs(np.asarray(values, dtype=float))
     top = float(values.max()) if values.size else 0.0
     if digits == 0 or top == 0.0:

@@ -12,8 +12,8 @@ limited signals, :mod:`planner.limits.logs`); this module provides the fits:
   1..p-1 vanish there) when tying does not worsen the finest fit beyond the 99.99 % quantile of
   chi^2 with p - 1 degrees of freedom -- the samples' own say, however short the rest;
 * **excess**: where the residual of every fit exceeds the noise model (the mean squared
-  standardized residual of q over its lowest 99 % above EXCESS at the best H: a jump does not
-  move it), the noise of that joint is scaled by its square root, and the
+  standardized residual of q over its lowest 99 %, ``SplineFit.trimmed``, above EXCESS at the
+  best H: a jump does not move it), the noise of that joint is scaled by its square root, and the
   fit says whether the samples scatter (the residual is flat in H) or carry detail finer than
   the finest spacing resolves (it falls with H: a precise export of a fast motion);
 * **jumps** (:mod:`planner.samples.jumps`): candidates where the fit misses most, tested by
@@ -46,7 +46,7 @@ __all__ = ["EXCESS", "MIN_SPACING", "PROBE_SPAN", "SPACINGS", "LogFits", "Spline
 SPACINGS = 1e-3 * 2.0 ** (np.arange(0, 24) / 2.0)  # candidate knot spacings H [s]
 MIN_SPACING = 4e-3  # [s] (the same candidates at 1 and 10 kHz: more samples only narrow)
 EXCESS = 1.5       # chi^2 per sample of the best fit beyond which the noise is scaled
-TRIM = 0.99        # ... counted over this lower share of the samples
+EXCESS_CANDIDATES = 7  # ... and the finest this many candidates (up to 8 x the finest spacing)
 REST_QUANTILE = 0.9999
 REST_INTERVALS = 40  # knot intervals at each end on which rest is tested
 PROBE_SAMPLES = 60_000  # logs longer than this choose H on probes ...
@@ -79,21 +79,31 @@ class SplineTrajectory(OwnSpan):
 @dataclass
 class LogFits:
     """The fits of a log (module docstring): ``times`` (T,) [s], ``columns`` (T, G+1, N) the
-    given orders used, ``degree`` p, ``spacings`` [s] the candidates, ``fits`` {H: SplineFit}
-    (on the probes for a long log: ``probes`` their (start, stop) sample ranges, else one
-    range), ``rest`` (start, end) tied, ``noise`` the noise model (with the excess), ``detail``
-    whether the excess is finer detail rather than scatter, ``jumps`` found."""
+    given orders used, ``degree`` p, ``spacings`` [s] the candidates, ``probes`` the (start,
+    stop) sample ranges the candidates are fitted on (one range, all samples, unless the log is
+    long), ``rest`` (start, end) tied, ``noise`` the noise model (with the excess), ``detail``
+    whether the excess is finer detail rather than scatter, ``jumps`` found; :meth:`at` the
+    fits of a candidate (computed on first use)."""
 
     times: np.ndarray
     columns: np.ndarray
     degree: int
     spacings: list[float]
-    fits: dict[float, list[SplineFit]]
     probes: list[tuple[int, int]]
     rest: tuple[bool, bool]
     noise: NoiseModel
-    detail: bool
-    jumps: list[Any]
+    detail: bool = False
+    jumps: list[Any] = dataclasses.field(default_factory=list)
+    _fits: dict[float, list[SplineFit]] = dataclasses.field(default_factory=dict, repr=False)
+
+    def at(self, spacing: float) -> list[SplineFit]:
+        """The fits at candidate ``spacing``, one per probe."""
+        if spacing not in self._fits:
+            n = len(self.times)
+            self._fits[spacing] = [
+                fit_spline(self.times[a:b], self.columns[a:b], self.sigma, spacing, self.degree,
+                           (self.rest[0] and a == 0, self.rest[1] and b == n)) for a, b in self.probes]
+        return self._fits[spacing]
 
     @property
     def sigma(self) -> np.ndarray:
@@ -105,8 +115,8 @@ class LogFits:
 
     def global_fit(self, spacing: float) -> SplineFit:
         """The fit of all samples at ``spacing`` (the probes' fit where it is that)."""
-        if not self.long and spacing in self.fits:
-            return self.fits[spacing][0]
+        if not self.long:
+            return self.at(spacing)[0]
         return fit_spline(self.times, self.columns, self.sigma, spacing, self.degree, self.rest)
 
     def trajectory(self, spacing: float) -> SplineTrajectory:
@@ -145,15 +155,6 @@ def _probes(times: np.ndarray, q: np.ndarray) -> list[tuple[int, int]]:
     return out
 
 
-def _robust(times: np.ndarray, columns: np.ndarray, fit: SplineFit) -> np.ndarray:
-    """(N,) the mean squared standardized residual of q over its lower TRIM share: about 1 where
-    the samples scatter as the noise model says (uniform rounding or Gaussian), and a jump,
-    which misses on a few samples, does not move it."""
-    r2 = ((fit.derivatives(times, 0)[:, 0] - columns[:, 0]) / fit.sigma[0][None, :]) ** 2
-    keep = max(int(TRIM * len(r2)), 1)
-    return np.mean(np.partition(r2, keep - 1, axis=0)[:keep], axis=0)
-
-
 def _chi2(fit: SplineFit, samples: int) -> np.ndarray:
     """(N,) chi^2 of a fit per joint, summed over its columns."""
     return np.sum(fit.residual ** 2, axis=0) * samples
@@ -190,30 +191,27 @@ def fit_log(times: np.ndarray, columns: np.ndarray, noise: NoiseModel, degree: i
     sigma = noise.sigma[:orders]
     probes = _probes(times, columns[:, 0])
     rest = _rest(times, columns, sigma, candidates[0], degree)
-    fits = {h: [fit_spline(times[a:b], columns[a:b], sigma, h, degree,
-                           rest if (a, b) == (0, len(times)) else (rest[0] and a == 0, rest[1] and b == len(times)))
-                for a, b in probes] for h in candidates}
-    per_sample = {h: np.max([_robust(times[a:b], columns[a:b], f) for f, (a, b) in zip(fs, probes)], axis=0)
-                  for h, fs in fits.items()}
+    fits = LogFits(np.asarray(times, float), columns, degree, candidates, probes, rest, noise)
+    first = candidates[:EXCESS_CANDIDATES]
+    per_sample = {h: np.max([f.trimmed for f in fits.at(h)], axis=0) for h in first}
     best = np.min(np.array(list(per_sample.values())), axis=0)  # (N,) over the candidates
     excess = np.where(best > EXCESS, np.sqrt(best), 1.0)
-    fine, coarse = per_sample[candidates[0]], per_sample[candidates[min(2, len(candidates) - 1)]]
+    fine, coarse = per_sample[first[0]], per_sample[first[min(2, len(first) - 1)]]
     detail = bool(np.any(excess > 1.0) and np.all(coarse[excess > 1.0] > 4.0 * fine[excess > 1.0]))
     if np.any(excess > 1.0):
-        noise = noise.with_excess(excess)
+        fits.noise = noise = noise.with_excess(excess)
         scaled = noise.sigma[:orders]
-        for fs in fits.values():
+        for fs in fits._fits.values():
             for f in fs:
                 f.scale = f.scale * excess
                 f.sigma = scaled
-    finest = fits[candidates[0]][0] if len(probes) == 1 else \
-        fit_spline(times, columns, noise.sigma[:orders], candidates[0], degree, rest, covariance=False)
+    whole = (lambda h: fits.at(h)[0]) if len(probes) == 1 else (
+        lambda h: fit_spline(times, columns, noise.sigma[:orders], h, degree, rest, covariance=False))
     # jumps are tested against the scatter the samples show, not against detail finer than the
-    # knots (a smooth misfit, which a break would fit better than a polynomial)
-    coarse = candidates[min(6, len(candidates) - 1)]  # 8 x the finest spacing
-    coarser = fits[coarse][0] if len(probes) == 1 else \
-        fit_spline(times, columns, noise.sigma[:orders], coarse, degree, rest, covariance=False)
-    jumps = find_jumps(times, columns, [finest, coarser], sigma if detail else noise.sigma[:orders],
-                       candidates[0], degree, max_jump_order)
-    return LogFits(np.asarray(times, float), columns, degree, candidates, fits, probes, rest,
-                   noise, detail, jumps)
+    # knots (a smooth misfit, which a break would fit better than a polynomial); candidates
+    # from the finest fit and one of 8 x its spacing
+    coarse_spacing = candidates[min(6, len(candidates) - 1)]
+    fits.detail = detail
+    fits.jumps = find_jumps(times, columns, [whole(candidates[0]), whole(coarse_spacing)],
+                            sigma if detail else noise.sigma[:orders], candidates[0], degree, max_jump_order)
+    return fits

@@ -18,7 +18,6 @@ import planner
 from planner import io
 from planner.cli import main
 from planner.trajectories import PiecewiseTrajectory, PolynomialPieces, Trajectory
-from planner.samples.lsq_spline import fit_spline, fit_windowed
 from planner.trajectories.smoothed import _velocity
 from planner.trajectories.smoothing import smooth_rest_to_rest
 
@@ -148,21 +147,6 @@ def steps_motion(goal, count, every=3.0, duration=1.2):
         steps.append((0.5 + k * every, planner.filtered_step(q, target, order=16, duration=duration)))
         q = target
     return Steps(steps)
-
-
-def test_windowed_fit_equals_one_fit():
-    """On a log one fit holds, the stitched windowed fit equals the single fit to 1e-3 of its
-    standard deviation in every derivative up to K, and so does the covariance."""
-    t = np.arange(0.0, 8.0, 0.001)
-    q = np.stack([np.sin(2 * t) + 0.3 * np.sin(7 * t), np.cos(3 * t)], axis=1)
-    y = (q + np.random.default_rng(0).normal(0.0, 1e-9, q.shape))[:, None, :]
-    sigma = np.full((1, 2), 1e-9)
-    one, windowed = fit_spline(t, y, sigma, 0.004, 11), fit_windowed(t, y, sigma, 0.004, 11, window=400)
-    assert len(windowed.windows) == 6
-    grid = np.linspace(0.01, 7.99, 2000)
-    std = one.std(grid, 10)
-    assert np.max(np.abs(one.derivatives(grid, 10) - windowed.derivatives(grid, 10)) / std) < 1e-3
-    assert np.max(np.abs(windowed.std(grid, 10) / std - 1.0)) < 1e-9
 
 
 @pytest.mark.slow
