@@ -20,7 +20,7 @@ if TYPE_CHECKING:
     from dynamics.errors import InfeasibleError, InputError, SearchError, UnknownNameError
 
     from .limits.check import check_limits
-    from .limits.check_file import check_file
+    from .limits.files import check_file
     from .limits.report import LimitCheck, LimitReport
     from .planning.request import plan
     from .planning.retime import retime
@@ -47,7 +47,7 @@ _EXPORTS = {
     "LimitCheck": "limits.report",
     "LimitReport": "limits.report",
     "check_limits": "limits.check",
-    "check_file": "limits.check_file",
+    "check_file": "limits.files",
     "Plan": "planning.search",
     "plan": "planning.request",
     "retime": "planning.retime",

@@ -252,7 +252,7 @@ class _Library:
         elif name == "read_joint_vectors": from .io import read_joint_vectors as value
         elif name == "export_feedforward": from .io import export_feedforward as value
         elif name == "check_limits": from .limits import check_limits as value
-        elif name == "check_file": from .limits.check_file import check_file as value
+        elif name == "check_file": from .limits.files import check_file as value
         elif name == "plan": from .planning import plan as value
         elif name == "retime": from .planning.retime import retime as value
         elif name == "smooth": from .trajectories import smooth as value
@@ -298,7 +298,7 @@ def _load(args: argparse.Namespace, path: str, robot: ElasticRobot, lib: _Librar
 
 
 def _check(args: argparse.Namespace, robot: ElasticRobot, lib: _Library) -> tuple[Any, Any, dict]:
-    with _input(f"trajectory file {args.trajectory}"):
+    with _input("the check request", (InputError,)):  # the file's errors are check_file's
         report = lib.check_file(robot, args.trajectory, margin=args.margin, rate=args.rate,
                                 smooth=args.smooth, smooth_width=args.smooth_width, topic=args.topic,
                                 time_jitter=args.time_jitter, progress=True)

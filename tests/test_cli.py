@@ -132,8 +132,8 @@ def test_argument_errors_are_one_line(run, args, words):
 def test_rate_limited_by_memory(run, files, tmp_path):
     t = np.linspace(0, 200, 401)
     path = write_csv(tmp_path / "long.csv", t, np.column_stack([0.1 * np.sin(t / 50), 0 * t]))
-    assert_bad_input(run("check", path, "--robot", "planar2", "--rate", "20000"),
-                     ["--rate 20000 Hz over 200 s", "2,000,000", "--rate <= 1e+04"])
+    assert_bad_input(run("check", path, "--robot", "planar2", "--rate", "30000"),
+                     ["rate=30000 Hz over 200 s", "4,000,000", "rate <= 2e+04"])
     assert_bad_input(run("plan", "--robot", "planar2", "--goal", "1,1", "--rate", "50000"),
                      ["--max-duration", "2,000,000"])
 
@@ -145,10 +145,10 @@ def test_rate_limited_by_memory(run, files, tmp_path):
 def test_internal_errors_exit_3_not_bad_input(run, files, monkeypatch):
     def broken(*args, **kwargs):
         raise ValueError("a bug deep inside")
-    monkeypatch.setattr(planner.limits, "check_limits", broken)
+    monkeypatch.setattr(planner.limits.files, "check_limits", broken)
     assert_bad_input(run("check", files / "slow.csv", "--robot", "planar2"),
                      ["ValueError: a bug deep inside"], status=3, kind="internal error")
-    monkeypatch.setattr(planner.limits, "check_limits", lambda *a, **k: 1 / 0)
+    monkeypatch.setattr(planner.limits.files, "check_limits", lambda *a, **k: 1 / 0)
     assert_bad_input(run("check", files / "slow.csv", "--robot", "planar2"),
                      ["ZeroDivisionError"], status=3, kind="internal error")
 
@@ -255,9 +255,9 @@ def test_export_plot_and_reload(run, files, tmp_path, planar2):
         assert all(z[k].shape == (1001, 2) for k in FEEDFORWARD)
         assert list(z["joint_names"]) == ["j1", "j2"]
         reference = dynamics.inverse_dynamics(planar2, motion(t, 2.0))
-        # natural spline ends: the motion is cut mid-way at t = 2 s; the error stays far
-        # below the uncertainty the check reports (and the limit)
-        assert "uncertainty" in uncertainty
+        # a log (positions only): its reconstruction is checked and exported; the motion is
+        # cut mid-way at t = 2 s, the error stays far below the limit
+        assert "reconstructed" in uncertainty
         limit = np.asarray(planar2.max_motor_torque)
         assert np.max(np.abs(z["tau"] - reference.tau) / limit) < 1e-4
         np.testing.assert_allclose(z["q"], motion(t, 2.0)[:, 0], atol=1e-9)

@@ -110,7 +110,7 @@ def add_batch_parser(subparsers: Any) -> argparse.ArgumentParser:
                 "/joint_states)", "--topic /robot/joint_states", default=None, metavar="TOPIC")
     parser.add_argument("--smooth", action="store_true",
                         help="check every file smoothed exactly to the robot's required order + 1 "
-                             "(as check --smooth)")
+                             "(as check --smooth), e.g. batch logs/ --robot lbr2 --smooth")
     options.add(parser, "--csv", "write the rows as CSV to OUT ('-': stdout)", "--csv rows.csv", metavar="OUT")
     options.add(parser, "--json", "write the rows as a JSON array to OUT ('-': stdout)", "--json rows.json",
                 metavar="OUT")

@@ -17,7 +17,7 @@ from typing import Any
 
 from .._commandline import input_message, one_line
 from ..limits.check import check_limits
-from ..limits.check_file import check_file
+from ..limits.files import check_file
 from ..limits.ranges import QUANTITIES
 from ..limits.report import VERDICTS as CHECK_VERDICTS
 from ..samples.sampled import derivative_name
@@ -83,7 +83,7 @@ def check_task(robot: Any, motion: Any, label: str, margin: float, rate: float,
     robot itself. ``motion``: an absolute file path (``label`` is the path as the user gave
     it, used in messages as ``limit-check check`` would) or a trajectory object. ``detail``:
     also return every check (the drive sizing needs them); ``smooth``: a file is checked
-    smoothed (:func:`~planner.limits.check_file.check_file`)."""
+    smoothed (:func:`~planner.limits.files.check_file`)."""
     try:
         try:
             robot = load_robot(robot) if isinstance(robot, RobotSpec) else robot

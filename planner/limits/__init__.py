@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING
 from .._lazy import lazy_namespace
 
 if TYPE_CHECKING:
-    from .check_file import check_file
+    from .files import check_file
     from .check import MIN_RATE, AtRest, add_rigid_model, check_at_rest, check_grid, check_limits
     from .evaluation import CHUNK, Evaluation, evaluate, signals
     from .peaks import violation_intervals
@@ -20,7 +20,7 @@ if TYPE_CHECKING:
 
 _EXPORTS = {
     "MIN_RATE": "check", "AtRest": "check", "add_rigid_model": "check", "check_at_rest": "check",
-    "check_grid": "check", "check_limits": "check", "check_file": "check_file",
+    "check_grid": "check", "check_limits": "check", "check_file": "files",
     "CHUNK": "evaluation", "Evaluation": "evaluation", "evaluate": "evaluation", "signals": "evaluation",
     "violation_intervals": "peaks",
     "QUANTITIES": "ranges", "AdmissibleRange": "ranges", "admissible_ranges": "ranges", "quantity_key": "ranges",
@@ -29,7 +29,7 @@ _EXPORTS = {
     "UNCERTAINTY": "uncertainty", "Interpolation": "uncertainty",
     "Uncertainty": "uncertainty", "uncertainty_of": "uncertainty",
 }
-_MODULES = ("check", "check_file", "evaluation", "logs", "peaks", "ranges", "report",
+_MODULES = ("check", "evaluation", "files", "logs", "peaks", "ranges", "report",
             "smoothed_logs", "streamed", "uncertainty")
 __all__ = sorted(_EXPORTS)
 __getattr__, __dir__ = lazy_namespace(__name__, globals(), _EXPORTS, _MODULES)

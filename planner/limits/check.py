@@ -21,7 +21,7 @@ from typing import TYPE_CHECKING, Any, Sequence
 
 import numpy as np
 
-from .._validate import (InputError, margin_fraction, non_negative_time, number,
+from .._validate import (MAX_LOG_SAMPLES, MAX_SAMPLES, InputError, margin_fraction, non_negative_time, number,
                          positive_number, require_robot, require_sample_budget)
 from ..trajectories.adapters import as_trajectory
 from ..trajectories.base import Trajectory, default_tail, uniform_grid
@@ -148,6 +148,11 @@ def check_limits(robot: ElasticRobot, trajectory: Trajectory, *, margin: float =
         rate = MIN_RATE
     if isinstance(trajectory, Smoothed):
         notes.append(trajectory.describe_smoothing())
+    span = float(trajectory.duration) + (default_tail(trajectory) if tail is None else tail)
+    budget = MAX_LOG_SAMPLES if getattr(trajectory, "is_log", False) else MAX_SAMPLES
+    if span * rate > budget:  # before any work
+        raise InputError(f"rate={rate:g} Hz over {span:g} s gives {span * rate:.3g} samples, more than "
+                         f"the {budget:,} allowed: use a lower rate (rate <= {budget / max(span, 1e-300):.4g})")
     uncertainty = uncertainty_of(robot, trajectory, margin)  # None: known exactly
     checked = trajectory if uncertainty is None else uncertainty.trajectory
     report = _check(robot, checked, margin, rate, tail, bool(refine), bool(rigid), notes,
@@ -190,13 +195,16 @@ def _check(robot: ElasticRobot, trajectory: Any, margin: float, rate: float,
            tail: float | None, refine: bool, rigid: bool, notes: Sequence[str] = (),
            progress: bool = False) -> LimitReport:
     """check_limits on validated arguments, at any grid ``rate`` (also below MIN_RATE);
-    ``notes`` come first in the report. A uniform grid (no breakpoints) of more than STREAMED
-    samples (a long log's reconstruction) is streamed (:mod:`planner.limits.streamed`;
-    ``progress`` on stderr)."""
+    ``notes`` come first in the report. The grid of a trajectory that declares ``streamed`` (a
+    log's reconstruction) of more than STREAMED samples is streamed, up to MAX_LOG_SAMPLES
+    (:mod:`planner.limits.streamed`; ``progress`` on stderr)."""
     ranges = admissible_ranges(robot, margin)
     tail = default_tail(trajectory) if tail is None else float(tail)
     end = float(trajectory.duration) + tail
-    if end * rate > STREAMED and not len(getattr(trajectory, "breakpoints", [])):
+    if end * rate > STREAMED and getattr(trajectory, "streamed", False):
+        if end * rate > MAX_LOG_SAMPLES:
+            raise InputError(f"rate={rate:g} Hz over the log's {end:g} s gives {end * rate:.3g} samples, "
+                             f"more than the {MAX_LOG_SAMPLES:,} a log's check may have: use a lower rate")
         from .streamed import streamed_check
 
         return streamed_check(robot, trajectory, ranges, margin, end, rate, refine, rigid, notes, progress)

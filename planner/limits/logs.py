@@ -211,7 +211,7 @@ class Reconstruction:
         allowed = np.array([r.allowed for r, _ in _labels(self.ranges)])
         largest = np.zeros(len(own))
         scores, inflations, widths = {}, {}, {}
-        for h in spacings[:-2]:  # finest first: the running maximum of the changes beyond noise
+        for h in spacings[:max(len(spacings) - 2, 1)]:  # finest first: the running maximum of the changes beyond noise
             double = self._double(h)
             changes = per_probe(lambda p, f, ms: _linear_change(f, self.fits.at(double)[p], centres[ms],
                                                                  grad[ms], h), h)

@@ -96,7 +96,11 @@ class _Window:
         on [-1, 1]) and their derivatives, all orders stacked."""
         vander = legendre.legvander(self.u, degree)
         eye = np.eye(degree + 1)
-        rows = [vander] + [vander @ np.array([np.pad(legendre.legder(row, g), (0, g)) for row in eye]).T
+        def derivative(row, g):  # Legendre coefficients of the g-th derivative, padded
+            d = legendre.legder(row, g)
+            return np.pad(d, (0, degree + 1 - len(d)))
+
+        rows = [vander] + [vander @ np.array([derivative(row, g) for row in eye]).T
                            for g in range(1, self.orders)]
         return np.concatenate([r * wg for r, wg in zip(rows, self.w)])
 

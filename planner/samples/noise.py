@@ -3,10 +3,10 @@
 A log gives stamps s_i and values y_(g,i) of q^(g), g = 0..G. The model:
 
 * **quantization**: y_(g,i) = q^(g)(tau_i) + e_(g,i) with e uniform in +-u_g/2, Var e = u_g^2 / 12,
-  independent between samples (the motion dithers the rounding); u_g per column is the printed
-  unit (:func:`planner.samples.precision.column_precision`), or the coarser decimal or encoder
-  grid the values lie on, or the float32 spacing where they are float32 numbers, else the
-  float64 spacing (:func:`quantization`);
+  independent between samples (the motion dithers the rounding); u_g per column is the decimal
+  or encoder grid its values lie on (the rounding unit of printed numbers however their text
+  reads), else the print precision (:func:`planner.samples.precision.column_precision`), the
+  float32 spacing where they are float32 numbers, else the float64 spacing (:func:`quantization`);
 * **time**: the values were latched at tau_i, either on the controller's clock behind the
   stamps (:mod:`planner.samples.clock`) or at the stamps themselves; which of the two the
   values follow is decided by the values (:func:`time_base`: the least-squares residual of a
@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .clock import Clock, _seconds, fit_clock
-from .precision import float32_quantum, grid_quantum
+from .precision import GRID_MIN_STEPS, float32_quantum, grid_quantum
 
 __all__ = ["EPOCH", "NoiseModel", "noise_model", "quantization", "time_base"]
 
@@ -111,10 +111,38 @@ class NoiseModel:
         return f"NoiseModel({', '.join(self.kinds)}; {self.time_base})"
 
 
-def quantization(values: np.ndarray, printed: np.ndarray | None = None, digits=None,
-                 single: bool = False) -> tuple[np.ndarray, tuple[str, ...]]:
-    """(units (G+1, N), kinds per order) of columns ``values`` (T, G+1, N): ``printed`` (G+1, N)
-    the print precision of a text log (None: binary floats; ``single``: stored as float32)."""
+def _kind(x: np.ndarray, unit: float, what: str) -> str:
+    """How a column's quantum reads: "9 significant digits", "5 decimals", an encoder grid."""
+    if what.startswith("decimal grid"):
+        decimals = int(round(-np.log10(unit)))
+        if grid_quantum(x) == (unit, what):  # every value on it: fixed-point
+            return f"{decimals} decimals"
+        top = float(np.abs(x).max())
+        return f"{int(np.floor(np.log10(top))) + decimals + 1} significant digits"
+    return what
+
+
+def _decade_grid(x: np.ndarray, top: float) -> tuple[float, str] | None:
+    """The grid of the values of the highest decade (10^k <= |x| < 10^(k+1), printed alike by
+    %g) that has enough distinct values to show one."""
+    if not top > 0:
+        return None
+    decade = 10.0 ** np.floor(np.log10(top))
+    for _ in range(3):
+        part = x[(np.abs(x) >= decade) & (np.abs(x) < 10 * decade)]
+        if np.unique(part).size > GRID_MIN_STEPS:
+            return grid_quantum(part)
+        decade /= 10.0
+    return None
+
+
+def quantization(values: np.ndarray, printed: np.ndarray | None = None, single: bool = False
+                 ) -> tuple[np.ndarray, tuple[str, ...]]:
+    """(units (G+1, N), kinds per order) of columns ``values`` (T, G+1, N) (module docstring):
+    the decimal or encoder grid the values of each column's top decade (10^k <= |x|) lie on (the rounding
+    unit of printed numbers, whatever their text shows: trailing zeros dropped, or more digits
+    than the sensor has), else ``printed`` (G+1, N) the print precision of a text log, the
+    float32 spacing for float32 numbers (``single``: stored so), else the float64 spacing."""
     _, orders, joints = values.shape
     units = np.zeros((orders, joints))
     kinds = []
@@ -122,16 +150,19 @@ def quantization(values: np.ndarray, printed: np.ndarray | None = None, digits=N
         found = set()
         for j in range(joints):
             x = values[:, g, j]
-            unit = float(printed[g, j]) if printed is not None else 0.0
-            kind = (f"{digits[j]} significant digits" if g == 0 and digits else "printed") if printed is not None else "float64"
+            top = float(np.abs(x).max())
+            grid = _decade_grid(x, top)
+            if grid is not None:
+                unit, kind = grid[0], _kind(x, *grid)
+            elif printed is not None:
+                unit, kind = float(printed[g, j]), "printed"
+            else:
+                unit, kind = 0.0, "float64"
             single_unit = float32_quantum(x, unit) if (single or printed is not None) else None
             if single_unit is not None and single_unit > unit:
                 unit, kind = single_unit, "float32"
-            grid = grid_quantum(x)
-            if grid is not None and grid[0] > unit * (1 + 1e-9):
-                unit, kind = grid
             if unit == 0.0:
-                unit = float(np.spacing(np.abs(x).max() + 1e-300))
+                unit = float(np.spacing(top + 1e-300))
             units[g, j] = unit
             found.add(kind)
         kinds.append(" / ".join(sorted(found)))
@@ -190,7 +221,7 @@ def noise_model(stamps: np.ndarray, qd: np.ndarray, *, printed: np.ndarray | Non
     float32), ``stamp_unit`` [s] the stamps' printed precision, ``time_jitter`` [s] a stated
     std of the values' times."""
     stamps = np.asarray(stamps, dtype=float)
-    units, kinds = quantization(qd, printed, digits, single)
+    units, kinds = quantization(qd, printed, single)
     stamp_unit = max(float(stamp_unit), float(np.spacing(np.abs(stamps).max())))
     times, clock, base = time_base(stamps, qd[:, 0], units[0], stamp_unit)
     epoch = float(stamps[0]) if stamps[0] > EPOCH else None

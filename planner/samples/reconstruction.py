@@ -57,7 +57,10 @@ PROBE_SPAN = 8.0        # ... of this many seconds
 class SplineTrajectory(OwnSpan):
     """The reconstruction of a log: its least-squares B-spline ``fit`` (a
     :class:`~planner.samples.lsq_spline.SplineFit`), evaluated directly (compiled); the exact
-    pieces on demand (``exact_pieces``, for pydrake and exports). Not extrapolated."""
+    pieces on demand (``exact_pieces``, for pydrake and exports). Not extrapolated; a long one
+    is checked in one streamed pass (``streamed``)."""
+
+    streamed = True
 
     def __init__(self, fit: SplineFit) -> None:
         ends = fit.derivatives(np.array(fit.span), 0)[:, 0]
@@ -123,12 +126,16 @@ class LogFits:
         return SplineTrajectory(self.global_fit(spacing))
 
 
-def spacings(times: np.ndarray, degree: int, orders: int) -> list[float]:
-    """The candidate knot spacings [s] for samples at ``times`` with ``orders`` given columns."""
+def spacings(times: np.ndarray, degree: int, orders: int, resting: bool = False) -> list[float]:
+    """The candidate knot spacings [s] for samples at ``times`` with ``orders`` given columns
+    (at least three; a log that rests throughout, whose every fit is the same, may have one:
+    the smallest that fits)."""
     step, span = float(np.median(np.diff(times))), float(times[-1] - times[0])
     least = max(3.0 * step / orders, MIN_SPACING)
     ok = [float(h) for h in SPACINGS if h >= least * (1 - 1e-9) and span / h >= 2 * degree + 2]
-    if len(ok) < 3:
+    if resting and not ok:
+        ok = [max(least, span / (2 * degree + 2))]
+    if len(ok) < (1 if resting else 3):
         raise InputError(f"{len(times)} samples over {span:g} s are too coarse (or too few) to "
                          f"reconstruct the derivatives the robot needs (knot spacings of at least "
                          f"{1e3 * least:.3g} ms, at least {2 * degree + 2} knot intervals)")
@@ -187,7 +194,8 @@ def fit_log(times: np.ndarray, columns: np.ndarray, noise: NoiseModel, degree: i
     from .jumps import find_jumps
 
     orders = columns.shape[1]
-    candidates = spacings(times, degree, orders)
+    resting = bool(np.all(np.ptp(columns[:, 0], axis=0) <= 2.0 * noise.units[0] + 1e-12 * np.abs(columns[:, 0]).max(axis=0)))
+    candidates = spacings(times, degree, orders, resting)
     sigma = noise.sigma[:orders]
     probes = _probes(times, columns[:, 0])
     rest = _rest(times, columns, sigma, candidates[0], degree)

@@ -30,7 +30,7 @@ def test_hermite_reproduces_a_smooth_trajectory(robots, name, rate, tmp_path):
     sampled = from_file(tmp_path, t, exact.derivatives(t, K), robot)
     dense = np.linspace(0, t[-1], 7919)  # between the samples
     assert signal_error(robot, sampled, exact, dense) < 1e-9
-    assert limits.interpolation_uncertainty(robot, sampled).value < 1e-9 and "Hermite" in sampled.method
+    assert limits.Interpolation(robot, sampled).value < 1e-9 and "Hermite" in sampled.method
     reference = planner.check_limits(robot, exact, tail=0.0)
     np.testing.assert_allclose(peaks(planner.check_limits(robot, sampled)), peaks(reference), rtol=1e-6)
 
@@ -65,7 +65,7 @@ def test_hermite_too_coarse_for_unresolved_features_is_refused(robots, tmp_path)
     assert exact.box_widths.max() < 4e-3
     t = grid(exact.duration, 1000.0)
     with pytest.raises(ValueError, match="too coarse .*every other sample"):
-        limits.interpolation_uncertainty(robot, from_file(tmp_path, t, exact.derivatives(t, robot.required_order), robot))
+        limits.Interpolation(robot, from_file(tmp_path, t, exact.derivatives(t, robot.required_order), robot))
 
 
 # ---------------------------------------------------------------------------------------
@@ -190,7 +190,7 @@ def test_messages_name_the_array_column_and_joint(robots, tmp_path):
     coarse = "t,j1,j2\n" + "".join(f"{k / 10},{float(k > 6)},0\n" for k in range(14))
     (tmp_path / "coarse.csv").write_text(coarse)
     with pytest.raises(ValueError, match="too coarse .*of joint j[12] that differ by"):
-        limits.interpolation_uncertainty(robot, io.load_trajectory(tmp_path / "coarse.csv", robot))
+        limits.Interpolation(robot, io.load_trajectory(tmp_path / "coarse.csv", robot))
 
 
 # ---------------------------------------------------------------------------------------

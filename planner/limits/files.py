@@ -14,6 +14,7 @@ import dataclasses
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from .._commandline import input_message
 from .._validate import InputError, margin_fraction
 from ..samples.files import load_trajectory
 from ..trajectories.smoothed import smooth as smooth_motion
@@ -36,9 +37,14 @@ def check_file(robot: ElasticRobot, path: str | Path, *, margin: float = 0.0, ra
     ``progress``: a long log's check prints progress lines on stderr. Bad input raises
     :class:`InputError` naming the file and what is wrong."""
     if smooth_width is not None and not smooth:
-        raise InputError("smooth_width (--smooth-width) needs smooth (--smooth)")
+        raise InputError("--smooth-width needs --smooth (check_file: smooth_width needs smooth=True)")
     margin = margin_fraction(margin)
-    samples = load_trajectory(path, robot, topic=topic, time_jitter=time_jitter)
+    try:  # a file that cannot be read is bad input, whatever the reader raised
+        samples = load_trajectory(path, robot, topic=topic, time_jitter=time_jitter)
+    except (ValueError, OSError, KeyError) as err:
+        if isinstance(err, InputError):
+            raise
+        raise InputError(input_message(err, f"trajectory file {path}")) from err
     motion = smooth_motion(samples, robot.required_order + 1, width=smooth_width) if smooth else samples
     report = check_limits(robot, motion, margin=margin, rate=rate, progress=progress)
     model = report.uncertainty
