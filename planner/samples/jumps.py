@@ -14,8 +14,11 @@ of q hides):
 * **window**: around a candidate, half-widths of WINDOWS x width samples (at least _MIN_HALF),
   largest first, in the variable u = (t - t_c) / L; where no single break fits the samples
   (TOPP-RA's jumps lie a few samples apart) the next smaller one, and after a jump the smaller
-  ones too while they show it (two jumps close together look like one of a lower order from
-  afar); a closer window that could hold the far one's model must fit it, or fit the smooth
+  ones too while they show it (two jumps close together look like one of another order from
+  afar) -- but a lower order from a window whose polynomial is too short to hold the far one's
+  break is that window's truncation, not the jump's order; and a jump larger than PLAUSIBLE
+  times the largest value of its derivative in the smooth fit is several seen as one (the next
+  window decides); a closer window that could hold the far one's model must fit it, or fit the smooth
   model and agree on the jump's size (else the far one's polynomial was too short for the
   motion there); a window a test explained (a jump, or smooth) takes the candidates inside it;
 * **models**, least squares on the window, weighted by the noise model: smooth -- a polynomial
@@ -56,6 +59,7 @@ SIGNIFICANCE = 20.0   # |jump| / its standard error at least this
 ORDER_QUANTILE = 0.9999
 FIT = 2.0             # chi^2 per degree of freedom of a break that fits the samples
 AGREE = 3.0           # standard errors within which a closer window must agree on a jump
+PLAUSIBLE = 4.0       # a jump at most this many times its derivative's largest smooth value
 CANDIDATE = 12.0      # local mean of the standardized squared residual that makes a candidate
 WINDOWS = (16, 8, 4, 2, 0)  # window half-widths, in units of ``width`` samples (at least _MIN_HALF)
 _CANDIDATES = 3       # per joint
@@ -262,6 +266,8 @@ def find_jumps(t: np.ndarray, columns: np.ndarray, fits, sigma: np.ndarray, spac
     width = max(int(round(spacing / h)), 4)
     fitted = [np.concatenate([fit.derivatives(t[a:a + 100_000], orders - 1)
                               for a in range(0, len(t), 100_000)]) for fit in fits]
+    scale = np.max([np.abs(fits[0].derivatives(t[a:a + 100_000], max_order)).max(axis=0)
+                    for a in range(0, len(t), 100_000)], axis=0)  # (max_order + 1, N)
     jumps: list[Jump] = []
     for j in range(columns.shape[2]):
         candidates: list[int] = []
@@ -289,11 +295,15 @@ def find_jumps(t: np.ndarray, columns: np.ndarray, fits, sigma: np.ndarray, spac
                 every = max(int(np.ceil((b - a + 1) / _WINDOW)), 1)
                 x, y = t[a:b + 1:every], columns[a:b + 1:every, :, j]
                 outcome, found = _test(x, y, sigma[:, j], max_order, spacing, degree)
+                if outcome == "jump" and abs(found[2]) > PLAUSIBLE * scale[found[0], j]:
+                    outcome = "unfit"  # larger than the derivative ever is: several jumps seen as one
+                if outcome == "jump" and local is not None and found[0] < local[0] and found[4] <= local[0]:
+                    break  # a lower order closer in, whose polynomial cannot hold the far one's break
                 if outcome == "jump":
                     local, explained = found, explained or (a, b)
-                elif local is not None:
+                elif local is not None:  # a smooth window closer in that disagrees: the far one misfit
                     if outcome == "smooth" and not _agrees(x, y, sigma[:, j], *local[:3]):
-                        local = None  # a window closer in disagrees: the far one misfit
+                        local = None
                     break
                 elif outcome == "smooth":
                     explained = (a, b)
