@@ -16,9 +16,9 @@ of q hides):
   (TOPP-RA's jumps lie a few samples apart) the next smaller one, and after a jump the smaller
   ones too while they show it (two jumps close together look like one of another order from
   afar) -- but a lower order from a window whose polynomial is too short to hold the far one's
-  break is that window's truncation, not the jump's order; and a jump larger than PLAUSIBLE
-  times the largest value of its derivative in the smooth fit is several seen as one (the next
-  window decides); a closer window that could hold the far one's model must fit it, or fit the smooth
+  break is that window's truncation, not the jump's order; and a jump J_k that would move the
+  derivative below over the window (J_k L) by more than PLAUSIBLE times twice its largest value
+  in the smooth fit is several jumps seen as one (the next window decides); a closer window that could hold the far one's model must fit it, or fit the smooth
   model and agree on the jump's size (else the far one's polynomial was too short for the
   motion there); a window a test explained (a jump, or smooth) takes the candidates inside it;
 * **models**, least squares on the window, weighted by the noise model: smooth -- a polynomial
@@ -59,7 +59,7 @@ SIGNIFICANCE = 20.0   # |jump| / its standard error at least this
 ORDER_QUANTILE = 0.9999
 FIT = 2.0             # chi^2 per degree of freedom of a break that fits the samples
 AGREE = 3.0           # standard errors within which a closer window must agree on a jump
-PLAUSIBLE = 4.0       # a jump at most this many times its derivative's largest smooth value
+PLAUSIBLE = 4.0       # J_k L at most this many times twice the largest |q^(k-1)| of the smooth fit
 CANDIDATE = 12.0      # local mean of the standardized squared residual that makes a candidate
 WINDOWS = (16, 8, 4, 2, 0)  # window half-widths, in units of ``width`` samples (at least _MIN_HALF)
 _CANDIDATES = 3       # per joint
@@ -295,9 +295,10 @@ def find_jumps(t: np.ndarray, columns: np.ndarray, fits, sigma: np.ndarray, spac
                 every = max(int(np.ceil((b - a + 1) / _WINDOW)), 1)
                 x, y = t[a:b + 1:every], columns[a:b + 1:every, :, j]
                 outcome, found = _test(x, y, sigma[:, j], max_order, spacing, degree)
-                if outcome == "jump" and abs(found[2]) > PLAUSIBLE * scale[found[0], j]:
-                    outcome = "unfit"  # larger than the derivative ever is: several jumps seen as one
-                if outcome == "jump" and local is not None and found[0] < local[0] and found[4] <= local[0]:
+                if outcome == "jump" and found[0] >= 1 and \
+                        abs(found[2]) * (x[-1] - x[0]) > PLAUSIBLE * 2.0 * scale[found[0] - 1, j]:
+                    outcome = "unfit"  # would move the derivative below more than it ever moves: several jumps seen as one
+                if outcome == "jump" and local is not None and found[0] < local[0] and found[4] < local[4]:
                     break  # a lower order closer in, whose polynomial cannot hold the far one's break
                 if outcome == "jump":
                     local, explained = found, explained or (a, b)
