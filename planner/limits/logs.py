@@ -21,8 +21,12 @@ q^(K). Its check (:class:`Reconstruction`, an :class:`~planner.limits.uncertaint
    * quantum: half a quantum of every given column, carried by a (the rounding of a motion at
      rest is one offset, not averaged out); time scale: the clock's period error eps moves
      q^(k) by k eps q^(k) (its std joins the variance);
-   * e = Z std + bias + quantum, and the band [max_i (rho_i - e_i), max_i (rho_i + e_i)] over
-     the candidates, its lower end at least 0 (utilisations are magnitudes);
+   * e = Z std + bias + quantum, at most the physical prior's bound (a motion without content
+     above the drives' bandwidth omega_l = max motor torque / (rotor inertia max motor
+     velocity) has |q_l^(k)| <= omega_l^(k-1) max|q_l'| by Bernstein's inequality: no
+     derivative of order k >= 1 is off by more than twice that), and the band
+     [max_i (rho_i - e_i), max_i (rho_i + e_i)] over the candidates, its lower end at least 0
+     (utilisations are magnitudes);
 3. **chooses H** as the candidate with the fewest bands straddling their allowed value, then the
    narrowest widest band, from the same quantities linearized (no dynamics per candidate), at
    the highest local maximum of every check on a fit of a middle candidate; finest first,
@@ -253,10 +257,15 @@ class Reconstruction:
         grad = _sensitivities(robot, self.ranges, qd, fit.std(centres, K))
         std = np.hypot(_std(fit, centres, grad), self._time_scale(grad, qd))   # (M, C)
         change = self._change(robot, centres) + self._quantum(grad)             # (M, C)
-        e, stds = [], []
+        q_error = 2.0 * (Z * fit.std(centres, 0)[:, 0] + float(np.max(self.inflation)) * np.abs(
+            fit.derivatives(centres, 0)[:, 0] - self._coarse.derivatives(centres, 0)[:, 0]))
+        prior = self._prior(robot, grad, np.abs(report.motion[:, 1]).max(axis=0), q_error)  # (M, C)
+        e, stds, capped = [], [], 0
         for c in range(len(report.checks)):
             mine = index[owner == c]
-            e.append(Z * std[mine, c] + self.inflation[c] * change[mine, c])
+            raw = Z * std[mine, c] + self.inflation[c] * change[mine, c]
+            e.append(np.minimum(raw, prior[mine, c]))
+            capped += bool(np.any(raw > prior[mine, c]))
             stds.append(Z * std[mine, c])
         lo, hi = _band(rho, e)
         bands = []
@@ -268,8 +277,33 @@ class Reconstruction:
                               check.allowed_percent / 100.0, float(reach.min()), float(reach.max()), share))
         jumps = [jump_message(robot, j) for j in self.fits.jumps]
         notes = self._notes(robot, bands)
+        if capped:
+            notes.append(f"{capped} band(s) reach the physical prior (a motion slower than the drives' "
+                         f"bandwidth, omega = max motor torque / (rotor inertia x max motor velocity) = "
+                         f"{np.min(self._bandwidth(robot)):.3g}..{np.max(self._bandwidth(robot)):.3g} rad/s: "
+                         f"|q^(k)| <= omega^(k-1) max|q'|) and are bounded by it")
         decide = what_decides(robot, self, bands) if any(b.verdict == "undecided" for b in bands) and not jumps else None
         return Bands(bands, jumps, notes + ([decide] if decide else []), self.fits.noise.describe(), decide)
+
+    @staticmethod
+    def _bandwidth(robot: ElasticRobot) -> np.ndarray:
+        """omega (N,) [rad/s]: the fastest reversal at full motor speed the motor torque allows
+        its own rotor, max_motor_torque / (rotor_inertia max_motor_velocity)."""
+        inertia = np.maximum(np.asarray(robot.rotor_inertia, float), 1e-300)
+        return np.asarray(robot.max_motor_torque, float) / (inertia * np.asarray(robot.max_motor_velocity, float))
+
+    def _prior(self, robot: ElasticRobot, grad: np.ndarray, speed: np.ndarray,
+               q_error: np.ndarray) -> np.ndarray:
+        """(M, C) the physical prior's bound on a band's half width: a motion without content
+        above the drives' bandwidth omega has |q^(k)| <= omega^(k-1) max|q'| (Bernstein's
+        inequality), so no derivative of order k >= 1 is off by more than twice that; q itself
+        by ``q_error`` (M, N) (twice its own band: Z std and the change H to 2H) and half a quantum;
+        carried by the sensitivities a."""
+        omega = np.minimum(self._bandwidth(robot), 1e6)                       # (N,)
+        k = np.arange(grad.shape[2])[:, None]
+        bound = np.where(k >= 1, 2.0 * omega[None, :] ** np.maximum(k - 1, 0) * speed[None, :], 0.0)
+        position = np.einsum("mcl,ml->mc", np.abs(grad[:, :, 0]), q_error)
+        return np.einsum("mckl,kl->mc", np.abs(grad), bound) + position + self._quantum(grad)
 
     def _time_scale(self, grad: np.ndarray, qd: np.ndarray) -> np.ndarray:
         """(M, C) std of rho from the clock's time scale error eps (q^(k) -> (1 + eps)^k q^(k)):
