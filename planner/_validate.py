@@ -30,7 +30,7 @@ if TYPE_CHECKING:
     from dynamics.robot import ElasticRobot
 
 __all__ = ["InputError", "MAX_DERIVATIVE", "MAX_INPUT_BYTES", "MAX_LOG_SAMPLES", "MAX_POSITION", "MAX_SAMPLES",
-           "MAX_SAMPLE_STEP", "MAX_TIME", "POSITION_ROUNDING", "TIME_PRECISION",
+           "MAX_SAMPLE_STEP", "MAX_TIME", "POSITION_ROUNDING", "TIME_PRECISION", "degrees_hint",
            "UnknownNameError", "integer", "is_number", "joint_positions", "joint_vector",
            "margin_fraction", "max_rate", "non_negative_time", "number", "parse_number",
            "parse_vector", "positive_limit", "positive_number", "range_violation",
@@ -379,6 +379,23 @@ def sample_values(t: np.ndarray, qd: np.ndarray, labels: Sequence[Sequence[str]]
                          f"it in degrees, encoder counts or another unit, or corrupt?")
     raise InputError(f"{sample}: beyond {MAX_DERIVATIVE:.0e}, where the inverse dynamics would "
                      f"overflow double precision; is the column in the right unit, or corrupt?")
+
+
+def degrees_hint(robot: ElasticRobot, q: np.ndarray, what: str = "the log") -> str | None:
+    """A hint for joint positions ``q`` (T, N) [rad] that only make sense in degrees: some
+    sample outside its joint's range (or |q| > 2 pi), and every sample within its range once
+    divided by 57.3 -- the whole log, not its start and goal only; else None."""
+    q = np.asarray(q, dtype=float)
+    lower, upper = np.asarray(robot.joint_lower), np.asarray(robot.joint_upper)
+    low, high = q.min(axis=0), q.max(axis=0)
+    outside = (low < lower) | (high > upper) | (np.maximum(-low, high) > 2 * np.pi)
+    radians_low, radians_high = low / 57.29577951308232, high / 57.29577951308232
+    if not np.any(outside) or not np.all((radians_low >= lower) & (radians_high <= upper)):
+        return None
+    j = int(np.flatnonzero(outside)[0])
+    return (f"{what} looks like degrees: joint {robot.joint_names[j]} reaches {low[j]:.4g}..{high[j]:.4g}, "
+            f"outside its range [{lower[j]:.4g}, {upper[j]:.4g}] rad, while in radians every joint of "
+            f"every sample is within its range; give the positions (and derivatives) in radians")
 
 
 def range_violation(robot: ElasticRobot, label: str, q: np.ndarray) -> str | None:

@@ -5,7 +5,10 @@ noise model), smooths it exactly where asked (``smooth``: :func:`planner.smooth`
 ``required_order + 1``, boxes of ``smooth_width``), checks it (:func:`check_limits`: whether it
 is interpolated, reconstructed or smoothed is the uncertainty model's to say) and returns the
 report with its :class:`~planner.limits.report.Source` (the file, its samples, how it became
-the checked trajectory, which ``report.source.trajectory`` is: what an export writes).
+the checked trajectory, which ``report.source.trajectory`` is: what an export writes), and a
+units hint first among its notes where the whole log only makes sense in degrees
+(:func:`planner._validate.degrees_hint`; time stamps in milliseconds are refused with their
+hint, stamps since the epoch count from the first, the noise model says so).
 """
 
 from __future__ import annotations
@@ -15,7 +18,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from .._commandline import input_message
-from .._validate import InputError, margin_fraction
+from .._validate import InputError, degrees_hint, margin_fraction
 from ..samples.files import load_trajectory
 from ..trajectories.smoothed import smooth as smooth_motion
 from .check import check_limits
@@ -47,8 +50,9 @@ def check_file(robot: ElasticRobot, path: str | Path, *, margin: float = 0.0, ra
         raise InputError(input_message(err, f"trajectory file {path}")) from err
     motion = smooth_motion(samples, robot.required_order + 1, width=smooth_width) if smooth else samples
     report = check_limits(robot, motion, margin=margin, rate=rate, progress=progress)
+    hints = [h for h in (degrees_hint(robot, samples.samples[:, 0], f"{path}: the log"),) if h]
     model = report.uncertainty
     source = Source(str(path), len(samples.times), model.method if model is not None else samples.method,
                     float(getattr(motion, "smoothing_time", 0.0)),
                     model.trajectory if model is not None else motion)
-    return dataclasses.replace(report, notes=[*report.notes, *samples.notes], source=source)
+    return dataclasses.replace(report, notes=[*hints, *report.notes, *samples.notes], source=source)

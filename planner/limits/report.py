@@ -22,6 +22,7 @@ __all__ = ["VERDICTS", "Band", "Bands", "LimitCheck", "LimitReport", "Source"]
 
 #: the verdicts of a check, and the exit status the command line gives each
 VERDICTS = {"feasible": 0, "violated": 1, "undecided": 4}
+SHOWN_JUMPS = 3  # jumps the table lists (the JSON has every one)
 
 
 @dataclass(frozen=True)
@@ -294,7 +295,9 @@ class LimitReport:
         widths = [max(len(r[k]) for r in rows) for k in range(len(columns))]
         lines = ["  ".join(s.ljust(w) for s, w in zip(r, widths)).rstrip() for r in rows]
         lines.insert(1, "  ".join("-" * w for w in widths))
-        return "\n".join([head, *self.notes, *self.jumps, "", *lines, "", self.summary()])
+        jumps = self.jumps[:SHOWN_JUMPS] + ([f"... and {len(self.jumps) - SHOWN_JUMPS} more jump(s) (--json "
+                                              f"lists every one)"] if len(self.jumps) > SHOWN_JUMPS else [])
+        return "\n".join([head, *self.notes, *jumps, "", *lines, "", self.summary()])
 
     def __str__(self) -> str:
         return self.table()

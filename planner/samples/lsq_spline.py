@@ -7,9 +7,11 @@ coarser than the samples, minimising
 
     sum_g sum_i ((s^(g)(t_i) - y_g,i) / sigma_g)^2        (g = 0 .. G: the orders given)
 
-per joint. The normal equations A c = b are banded (bandwidth p) and solved by a banded
-Cholesky factorisation; the band of their inverse (the coefficient covariance, sigma-weighted,
-Cov(c) = A^-1) follows from the factor by the Takahashi recursion in O(n p^2), and gives the
+per joint. The problem is banded (bandwidth p) and solved by Givens rotations of the samples'
+rows into its triangular factor R (conditioned as the problem is, not squared as the normal
+equations A = R^T R would be: logs printed to 17 digits are fitted to their own precision);
+the band of A^-1 (the coefficient covariance, sigma-weighted, Cov(c) = A^-1) follows from the
+factor by the Takahashi recursion in O(n p^2), and gives the
 standard deviation of every derivative of the fit at any t: std(s^(k)(t)) =
 sqrt(d_k(t)^T A^-1 d_k(t)), d_k(t) the k-th derivative of the basis at t, which has at most
 p + 1 nonzeros (:meth:`SplineFit.std`). Memory and time are linear in the samples. Nothing here knows about dynamics; how
@@ -30,10 +32,9 @@ from typing import Any
 
 import numpy as np
 from scipy.interpolate import BSpline
-from scipy.linalg import cho_solve_banded, cholesky_banded
 
 from .._validate import InputError
-from .spline_kernels import bspline_basis, bspline_sum, bspline_variance, inverse_band, normal_band
+from .spline_kernels import band_qr, bspline_basis, bspline_sum, bspline_variance, inverse_band
 from ..trajectories.pieces import PolynomialPieces
 
 __all__ = ["TRIM", "SplineFit", "fit_spline", "knot_vector"]
@@ -65,25 +66,6 @@ def _tie(n: int, degree: int, rest: tuple[bool, bool]) -> np.ndarray:
         columns = np.where(columns >= n - degree, n - degree, columns)
     _, free = np.unique(columns, return_inverse=True)
     return np.asarray(free, dtype=np.int64).ravel()
-
-
-def _tied_band(ab: np.ndarray, rhs: np.ndarray, free: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """P^T A P and P^T b in lower banded storage, for the normal equations ``ab`` (lower band:
-    ab[o, i] = A[i + o, i]), ``rhs`` and the tie ``free`` (n,) (c_i = c_free[free_i]: ties merge
-    end coefficients, the band stays)."""
-    width, n = ab.shape
-    m = int(free[-1]) + 1
-    if m == n:
-        return ab, rhs
-    o, i = np.nonzero(np.arange(n)[None, :] + np.arange(width)[:, None] < n)
-    new_i, new_j = free[i], free[i + o]
-    new_o = new_j - new_i
-    factor = np.where((o > 0) & (new_o == 0), 2.0, 1.0)  # both halves of a pair merged onto the diagonal
-    out = np.zeros((width, m))
-    np.add.at(out, (new_o, new_i), factor * ab[o, i])
-    merged = np.zeros((m, rhs.shape[1]))
-    np.add.at(merged, free, rhs)
-    return out, merged
 
 
 @dataclass
@@ -171,20 +153,11 @@ def fit_spline(t: np.ndarray, y: np.ndarray, sigma: np.ndarray, spacing: float, 
     residual = np.empty((G + 1, n_joints))
     for g_index in range(len(keys)):
         joints = np.flatnonzero(group == g_index)
-        w = 1.0 / ratios[:, joints[0]] ** 2                      # unit weight for q
-        ab, rhs = normal_band(first, values, y[:, :, joints] / sigma[0, joints], w, n)
-        a, b = _tied_band(ab, rhs, free)
-        scale = np.sqrt(np.maximum(a[0], 1e-300))              # equilibrate: unit diagonal
-        for o in range(min(degree + 1, m)):
-            a[o, :m - o] /= scale[:m - o] * scale[o:]
-        a[0] += 1e-13
-        factor = cholesky_banded(a, lower=True)
-        c = cho_solve_banded((factor, True), b / scale[:, None]) / scale[:, None] * sigma[0, joints]
+        w = 1.0 / ratios[:, joints[0]]                           # unit weight for q
+        c, factor, _ = band_qr(first, values, y[:, :, joints] / sigma[0, joints], w, free, m)
+        c = c * sigma[0, joints]
         if covariance:
-            band = inverse_band(factor)
-            for o in range(min(degree + 1, m)):
-                band[:m - o, o] /= scale[:m - o] * scale[o:]
-            cov[g_index] = band
+            cov[g_index] = inverse_band(factor)
         coeffs[:, joints] = c[free]
     fitted = bspline_sum(first, values, coeffs)                  # (T, G+1, N)
     squared = ((fitted - y) / sigma[None]) ** 2

@@ -9,12 +9,14 @@ A log gives stamps s_i and values y_(g,i) of q^(g), g = 0..G. The model:
   float32 spacing where they are float32 numbers, else the float64 spacing (:func:`quantization`);
 * **time**: the values were latched at tau_i, either on the controller's clock behind the
   stamps (:mod:`planner.samples.clock`) or at the stamps themselves; which of the two the
-  values follow is decided by the values (:func:`time_base`: the least-squares residual of a
-  smooth fit under either). A time error dt_i of a value moves it by q'(tau_i) dt_i (errors in
+  values follow is decided by the values (:func:`time_base`: the likelihood of a smooth fit
+  under either, each with its own errors). A time error dt_i of a value moves it by q'(tau_i) dt_i (errors in
   variables): the stamps' own rounding (where the values follow the stamps) and a stated
   jitter S (``time_jitter``, std [s]) add (max |q'|)^2 (rounding^2 / 12 + S^2) to Var e_0;
 * **excess**: scatter beyond this model (sensor noise) seen in the reconstruction's residual
-  at every knot spacing scales the noise of that joint (``excess``; the report says so).
+  at every knot spacing scales the noise of that joint (``excess``; the report says so);
+* **floor**: no std is below 10^-RESOLVED of its column's largest value (a float64
+  reconstruction resolves about 12 significant digits: 17-digit exports are fitted to that).
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ from .precision import GRID_MIN_STEPS, float32_quantum, grid_quantum
 __all__ = ["EPOCH", "NoiseModel", "noise_model", "quantization", "time_base"]
 
 EPOCH = 1e8  # [s] a first stamp beyond this (1973) counts from the epoch
+RESOLVED = 12  # significant digits a reconstruction resolves in float64 (a finer quantum counts as this)
 _BASE_SAMPLES = 200_000  # the time base is decided on this many samples at most
 _BASE_SPACINGS = (6, 12, 24)  # knot spacings [samples] of the fits that decide it
 _BASE_DEGREE = 7
@@ -45,7 +48,8 @@ class NoiseModel:
     they follow none), ``time_base`` ("clock" or "stamps") the times the values follow,
     ``time_jitter`` [s] a stated std of the values' times about them, ``speed`` (N,) the
     largest |q'| [rad/s] of each joint, ``excess`` (N,) the scatter beyond the model (1: none),
-    ``epoch`` the first stamp [s] where the stamps count from the epoch."""
+    ``epoch`` the first stamp [s] where the stamps count from the epoch, ``scales`` (G+1, N)
+    the largest |value| of every column (the floor of the noise: RESOLVED digits)."""
 
     units: np.ndarray
     kinds: tuple[str, ...]
@@ -57,6 +61,7 @@ class NoiseModel:
     time_jitter: float = 0.0
     excess: np.ndarray | None = None
     epoch: float | None = None
+    scales: np.ndarray | None = None
 
     @property
     def time_error(self) -> float:
@@ -69,7 +74,8 @@ class NoiseModel:
         """(G+1, N): the std of every column's error [rad/s^g]."""
         sigma = self.units ** 2 / 12.0
         sigma[0] = sigma[0] + (self.speed * self.time_error) ** 2
-        sigma = np.sqrt(np.maximum(sigma, 1e-300))
+        floor = 0.0 if self.scales is None else (10.0 ** -RESOLVED * self.scales) ** 2
+        sigma = np.sqrt(np.maximum(np.maximum(sigma, floor), 1e-300))
         return sigma if self.excess is None else sigma * self.excess[None, :]
 
     @property
@@ -169,8 +175,9 @@ def quantization(values: np.ndarray, printed: np.ndarray | None = None, single: 
     return units, tuple(kinds)
 
 
-def _chi2(t: np.ndarray, q: np.ndarray, sigma: np.ndarray) -> float:
-    """Least chi^2 per sample of smooth fits of q (T, N) at the _BASE_SPACINGS."""
+def _deviance(t: np.ndarray, q: np.ndarray, sigma: np.ndarray) -> float:
+    """-2 log-likelihood per sample (chi^2 + log sigma^2, Gaussian) of the best smooth fit of
+    q (T, N) at the _BASE_SPACINGS, errors of std ``sigma`` (N,)."""
     from .lsq_spline import fit_spline
 
     step = float(np.median(np.diff(t)))
@@ -179,16 +186,16 @@ def _chi2(t: np.ndarray, q: np.ndarray, sigma: np.ndarray) -> float:
         h = spacing * step
         if (t[-1] - t[0]) / h < 2 * _BASE_DEGREE + 2:
             continue
-        fit = fit_spline(t, q[:, None, :], sigma[None, :], h, _BASE_DEGREE)
-        best = min(best, float(np.mean(fit.residual[0] ** 2)))
+        fit = fit_spline(t, q[:, None, :], sigma[None, :], h, _BASE_DEGREE, covariance=False)
+        best = min(best, float(np.mean(fit.residual[0] ** 2 + np.log(sigma ** 2))))
     return best
 
 
 def time_base(stamps: np.ndarray, q: np.ndarray, units: np.ndarray, stamp_unit: float
               ) -> tuple[np.ndarray, Clock | None, str]:
     """(times from 0 [s], the clock behind ``stamps`` or None, "clock" or "stamps"): the
-    clock's times where the values q (T, N) (quanta ``units`` (N,)) fit them at least as well
-    as the stamps (module docstring)."""
+    clock's times where the values q (T, N) (quanta ``units`` (N,)) are at least as likely on
+    them as on the stamps with their own rounding ``stamp_unit`` [s] (module docstring)."""
     stamps = np.asarray(stamps, dtype=float)
     clock = fit_clock(stamps)
     relative = stamps - stamps[0]
@@ -201,8 +208,8 @@ def time_base(stamps: np.ndarray, q: np.ndarray, units: np.ndarray, stamp_unit: 
     sigma = np.maximum(units / np.sqrt(12.0), 1e-300)
     speed = np.abs(np.diff(q[:n], axis=0) / np.diff(relative[:n])[:, None]).max(axis=0)
     stamped = np.sqrt(sigma ** 2 + (speed * stamp_unit) ** 2 / 12.0)  # the stamps' rounding too
-    on_clock = _chi2(times[:n], q[:n], sigma)
-    on_stamps = _chi2(relative[:n], q[:n], stamped)
+    on_clock = _deviance(times[:n], q[:n], sigma)
+    on_stamps = _deviance(relative[:n], q[:n], stamped)
     return (times, clock, "clock") if on_clock <= on_stamps else (relative, clock, "stamps")
 
 
@@ -227,4 +234,4 @@ def noise_model(stamps: np.ndarray, qd: np.ndarray, *, printed: np.ndarray | Non
     epoch = float(stamps[0]) if stamps[0] > EPOCH else None
     return NoiseModel(units, kinds, None if digits is None else tuple(int(d) for d in digits),
                       stamp_unit, clock, base, largest_speed(times, qd[:, 0]), float(time_jitter),
-                      None, epoch)
+                      None, epoch, np.abs(qd).max(axis=0))

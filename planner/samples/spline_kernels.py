@@ -10,8 +10,9 @@
   (of q and its given derivatives), by Givens rotations of each sample's rows into the banded
   triangular factor (FITPACK's scheme, O(samples p^2), no design matrix built): the model
   comparisons of :mod:`.jumps` make many such fits; tested equal to ``numpy.linalg.lstsq``;
-* :func:`normal_band`, :func:`inverse_band` -- the banded normal equations of a least-squares
-  spline, and the band of their inverse (Takahashi's recursion) from its banded Cholesky factor.
+* :func:`band_qr`, :func:`inverse_band` -- a least-squares spline by Givens rotations into its
+  banded triangular factor (FITPACK's scheme again, several right-hand sides, tied coefficients),
+  and the band of the inverse normal matrix (Takahashi's recursion) from that factor.
 
 The basis, the sums and the variances (independent per sample) run on one thread per core from
 512 samples on (``dynamics.compiled.split_over_threads``); the residual is one sequential pass
@@ -27,8 +28,8 @@ from numba import njit
 
 from dynamics.compiled import split_over_threads
 
-__all__ = ["bspline_basis", "bspline_variance", "bspline_sum", "inverse_band", "lsq_residual",
-           "normal_band"]
+__all__ = ["band_qr", "bspline_basis", "bspline_variance", "bspline_sum", "inverse_band",
+           "lsq_residual"]
 
 _JIT = dict(cache=True, nogil=True, error_model="numpy")
 
@@ -242,41 +243,6 @@ def lsq_residual(x: np.ndarray, y: np.ndarray, knots: np.ndarray, degree: int,
 
 
 @njit(**_JIT)
-def _normal_band(first, values, y, weights, n, ab, rhs):
-    """ab[o, i] += sum over samples and orders g of w_g B_i B_(i+o); rhs[i, c] += w_g B_i y_g,c."""
-    width = values.shape[2]
-    for s in range(len(first)):
-        f = first[s]
-        for g in range(values.shape[1]):
-            w = weights[g]
-            if w == 0.0:
-                continue
-            for a in range(width):
-                va = values[s, g, a] * w
-                if va == 0.0:
-                    continue
-                for c in range(y.shape[2]):
-                    rhs[f + a, c] += va * y[s, g, c]
-                for b in range(a, width):
-                    ab[b - a, f + a] += va * values[s, g, b]
-
-
-def normal_band(first: np.ndarray, values: np.ndarray, y: np.ndarray, weights: np.ndarray,
-                n: int) -> tuple[np.ndarray, np.ndarray]:
-    """The least-squares normal equations of a spline with n coefficients through samples whose
-    basis is (``first``, ``values``) of :func:`bspline_basis` (orders 0..G): y (T, G+1, C) the
-    data of C columns sharing the weights (G+1,) per order. Returns (the lower band
-    ab (p+1, n): ab[o, i] = A[i + o, i], the right-hand sides (n, C))."""
-    width = values.shape[2]
-    ab = np.zeros((width, n))
-    rhs = np.zeros((n, y.shape[2]))
-    _normal_band(np.ascontiguousarray(first, dtype=np.int64), np.ascontiguousarray(values, dtype=np.float64),
-                 np.ascontiguousarray(y, dtype=np.float64), np.ascontiguousarray(weights, dtype=np.float64),
-                 int(n), ab, rhs)
-    return ab, rhs
-
-
-@njit(**_JIT)
 def _inverse_band(factor, band):
     w = factor.shape[0] - 1
     m = factor.shape[1]
@@ -306,3 +272,93 @@ def inverse_band(factor: np.ndarray) -> np.ndarray:
     band = np.zeros((factor.shape[1], factor.shape[0]))
     _inverse_band(factor, band)
     return band
+
+
+@njit(**_JIT)
+def _band_qr(first, values, y, weights, free, m, R, z, chi2):
+    """Givens rotations of every sample's rows (orders g, weight w_g; coefficients mapped to
+    free ones) into the upper band R (m, w) and the rotated right-hand sides z (m, C); chi2 (C,)
+    gathers what no coefficient can fit."""
+    w = R.shape[1]
+    width = values.shape[2]
+    columns = y.shape[2]
+    row = np.zeros(w)
+    rest = np.zeros(columns)
+    for s in range(len(first)):
+        for g in range(values.shape[1]):
+            scale = weights[g]
+            if scale == 0.0:
+                continue
+            start = free[first[s]]
+            for j in range(w):
+                row[j] = 0.0
+            for j in range(width):
+                row[free[first[s] + j] - start] += values[s, g, j] * scale
+            for c in range(columns):
+                rest[c] = y[s, g, c] * scale
+            for j in range(w):
+                piv = row[j]
+                if piv == 0.0:
+                    continue
+                i = start + j
+                if i >= m:
+                    break
+                diag = R[i, 0]
+                if diag == 0.0:  # an empty row of R takes the sample's row
+                    for o in range(w - j):
+                        R[i, o] = row[j + o]
+                    for c in range(columns):
+                        z[i, c] = rest[c]
+                        rest[c] = 0.0
+                    break
+                r = math.sqrt(diag * diag + piv * piv)
+                cos, sin = diag / r, piv / r
+                R[i, 0] = r
+                for o in range(1, w - j):
+                    upper, lower = R[i, o], row[j + o]
+                    R[i, o] = cos * upper + sin * lower
+                    row[j + o] = cos * lower - sin * upper
+                for c in range(columns):
+                    upper = z[i, c]
+                    z[i, c] = cos * upper + sin * rest[c]
+                    rest[c] = cos * rest[c] - sin * upper
+            for c in range(columns):
+                chi2[c] += rest[c] * rest[c]
+
+
+@njit(**_JIT)
+def _back_substitute(R, z, out):
+    m, w = R.shape
+    for c in range(z.shape[1]):
+        for i in range(m - 1, -1, -1):
+            acc = z[i, c]
+            for o in range(1, min(w, m - i)):
+                acc -= R[i, o] * out[i + o, c]
+            out[i, c] = acc / R[i, 0]
+
+
+def band_qr(first: np.ndarray, values: np.ndarray, y: np.ndarray, weights: np.ndarray,
+            free: np.ndarray, m: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The least-squares spline through samples with basis (``first``, ``values``) of
+    :func:`bspline_basis` (orders 0..G), data y (T, G+1, C) of C columns sharing the weights
+    (G+1,) per order, coefficients mapped to ``m`` free ones by ``free``: by Givens rotations
+    into the banded triangular factor (conditioned as the problem, not squared as normal
+    equations are). Returns (coefficients (m, C), the factor's lower band (w, m): L = R^T,
+    A = L L^T, the residual sum of squares (C,))."""
+    width = values.shape[2]
+    R = np.zeros((m, width))
+    z = np.zeros((m, y.shape[2]))
+    chi2 = np.zeros(y.shape[2])
+    _band_qr(np.ascontiguousarray(first, dtype=np.int64), np.ascontiguousarray(values, dtype=np.float64),
+             np.ascontiguousarray(y, dtype=np.float64), np.ascontiguousarray(weights, dtype=np.float64),
+             np.ascontiguousarray(free, dtype=np.int64), int(m), R, z, chi2)
+    top = np.abs(R[:, 0]).max() if m else 1.0
+    tiny = np.abs(R[:, 0]) < 1e-12 * top  # coefficients no sample reaches: a tiny prior
+    R[tiny, 0] = 1e-12 * top
+    R[tiny, 1:] = 0.0
+    coeffs = np.empty_like(z)
+    _back_substitute(R, z, coeffs)
+    lower = np.zeros((width, m))
+    for o in range(width):
+        lower[o, :m - o] = R[:m - o, o]
+    return coeffs, lower, chi2
