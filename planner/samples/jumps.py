@@ -18,7 +18,9 @@ of q hides):
   afar) -- but a lower order from a window whose polynomial is too short to hold the far one's
   break is that window's truncation, not the jump's order; and a jump J_k that would move the
   derivative below over the window (J_k L) by more than PLAUSIBLE times twice its largest value
-  in the smooth fit is several jumps seen as one (the next window decides); a closer window that could hold the far one's model must fit it, or fit the smooth
+  in the smooth fit is several jumps seen as one (the next window decides), and one below
+  RESOLVED of that derivative's largest value is none (an exact smoothing's pieces, whose
+  higher derivatives step at every sample, show such steps in the lower ones); a closer window that could hold the far one's model must fit it, or fit the smooth
   model and agree on the jump's size (else the far one's polynomial was too short for the
   motion there); a window a test explained (a jump, or smooth) takes the candidates inside it;
 * **models**, least squares on the window, weighted by the noise model: smooth -- a polynomial
@@ -32,8 +34,11 @@ of q hides):
   ORDER_QUANTILE quantile of chi^2 with k degrees of freedom): derivatives below it do not
   jump, the k-th does;
 * **decision**: at the largest window where that break fits the samples to their noise
-  (chi^2 per degree of freedom at most FIT), it must beat the smooth model by MARGIN in BIC and
-  its jump be SIGNIFICANCE standard errors from zero. A smooth (C-infinity) motion is fitted to
+  (chi^2 per degree of freedom at most FIT), it must beat the smooth model by MARGIN in BIC,
+  and its jump be SIGNIFICANCE standard errors from zero. Orders are tested TESTED_ABOVE beyond
+  the highest that is reported, so that a motion whose higher derivatives step (an exact
+  smoothing's pieces) is found to jump there, above what matters, not at the highest order
+  reported. A smooth (C-infinity) motion is fitted to
   its noise by a polynomial on a small enough window, so no break wins there.
 
 No dynamics here; the limit check names what a jump means for the robot.
@@ -60,6 +65,8 @@ ORDER_QUANTILE = 0.9999
 FIT = 2.0             # chi^2 per degree of freedom of a break that fits the samples
 AGREE = 3.0           # standard errors within which a closer window must agree on a jump
 PLAUSIBLE = 4.0       # J_k L at most this many times twice the largest |q^(k-1)| of the smooth fit
+RESOLVED = 1e-3       # a jump below this share of its derivative's largest smooth value is not one
+TESTED_ABOVE = 2      # orders tested beyond the highest reported
 CANDIDATE = 12.0      # local mean of the standardized squared residual that makes a candidate
 WINDOWS = (16, 8, 4, 2, 0)  # window half-widths, in units of ``width`` samples (at least _MIN_HALF)
 _CANDIDATES = 3       # per joint
@@ -221,6 +228,7 @@ def _test(x, y, sigma, max_order, spacing=None, degree=None):
     size, se = window.jump(degree, k, tau)
     if abs(size) <= SIGNIFICANCE * se:
         return "smooth", None
+
     return "jump", (k, float(window.centre + tau * window.half), float(size / window.half ** k),
                     float(abs(size) / se), degree)
 
@@ -266,8 +274,9 @@ def find_jumps(t: np.ndarray, columns: np.ndarray, fits, sigma: np.ndarray, spac
     width = max(int(round(spacing / h)), 4)
     fitted = [np.concatenate([fit.derivatives(t[a:a + 100_000], orders - 1)
                               for a in range(0, len(t), 100_000)]) for fit in fits]
-    scale = np.max([np.abs(fits[0].derivatives(t[a:a + 100_000], max_order)).max(axis=0)
-                    for a in range(0, len(t), 100_000)], axis=0)  # (max_order + 1, N)
+    tested = max_order + TESTED_ABOVE
+    scale = np.max([np.abs(fits[0].derivatives(t[a:a + 100_000], tested)).max(axis=0)
+                    for a in range(0, len(t), 100_000)], axis=0)  # (tested + 1, N)
     jumps: list[Jump] = []
     for j in range(columns.shape[2]):
         candidates: list[int] = []
@@ -294,10 +303,12 @@ def find_jumps(t: np.ndarray, columns: np.ndarray, fits, sigma: np.ndarray, spac
                     continue
                 every = max(int(np.ceil((b - a + 1) / _WINDOW)), 1)
                 x, y = t[a:b + 1:every], columns[a:b + 1:every, :, j]
-                outcome, found = _test(x, y, sigma[:, j], max_order, spacing, degree)
+                outcome, found = _test(x, y, sigma[:, j], tested, spacing, degree)
                 if outcome == "jump" and found[0] >= 1 and \
                         abs(found[2]) * (x[-1] - x[0]) > PLAUSIBLE * 2.0 * scale[found[0] - 1, j]:
                     outcome = "unfit"  # would move the derivative below more than it ever moves: several jumps seen as one
+                if outcome == "jump" and abs(found[2]) < RESOLVED * scale[found[0], j]:
+                    outcome = "smooth"  # a step below the resolution of the derivative's own size
                 if outcome == "jump" and local is not None and found[0] < local[0] and found[4] < local[4]:
                     break  # a lower order closer in, whose polynomial cannot hold the far one's break
                 if outcome == "jump":
@@ -311,7 +322,7 @@ def find_jumps(t: np.ndarray, columns: np.ndarray, fits, sigma: np.ndarray, spac
                     break
             if explained is not None:
                 done.append(explained)
-            if local is not None:
+            if local is not None and local[0] <= max_order:  # a step above: no jump that matters
                 k, tau, size, z, _ = local
                 found_here.append(Jump(k, tau, j, size, z))
         jumps += found_here

@@ -67,8 +67,11 @@ def test_retime_speeds_up_a_slow_log_and_exports(planar2, tmp_path, capsys):
     plan = planner.retime(planar2, log)
     assert plan.feasible and plan.parameters["time_stretch"] < 0.8 and plan.duration < 0.8 * log.duration
     assert plan.history[0].slowness == 1.0  # the search starts at the motion as given
+    # the export at 10 kHz: the stop the smoothing adds at the log's end (it is cut before the
+    # step settles) changes q^(5) by ~2,000 rad/s^5 per millisecond, which 1 kHz samples
+    # cannot tell from a jump (a check of a 1 kHz export says so)
     assert main(["plan", "--robot", "planar2", "--from", str(path), "--export", str(tmp_path / "ff.npz"),
-                 "--json", "--quiet"]) == 0
+                 "--json", "--quiet", "--rate", "10000"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert data["plan"]["method"] == "retime" and np.isclose(data["duration"], plan.duration, rtol=1e-9)
     assert "retime of" in " ".join(data["notes"])
