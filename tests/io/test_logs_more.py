@@ -150,9 +150,12 @@ def steps_motion(goal, count, every=3.0, duration=1.2):
 
 
 @pytest.mark.slow
-def test_long_log_one_pass_against_the_exact_check(robots, tmp_path, capsys):
-    """A minute of planar2 steps at 1 kHz (60,001 samples, more than one fit holds): checked in
-    one windowed pass; verdicts and bands against the generating motion's exact check."""
+def test_long_log_one_pass_against_the_exact_check(robots, tmp_path, capsys, monkeypatch):
+    """A minute of planar2 steps at 1 kHz (60,001 samples; the streamed pass made to start at
+    20,000 grid samples instead of 200,000): checked in one streamed pass, its H chosen on
+    probes; verdicts and bands against the generating motion's exact check."""
+    monkeypatch.setattr(planner.limits.check, "STREAMED", 20_000)
+    monkeypatch.setattr(planner.samples.reconstruction, "PROBE_SAMPLES", 20_000)
     robot = robots["planar2"]
     motion = steps_motion(GOALS["planar2"], 19)
     truth, exact = exact_peaks(robot, motion, span=motion.duration)
@@ -161,7 +164,7 @@ def test_long_log_one_pass_against_the_exact_check(robots, tmp_path, capsys):
     log = io.load_trajectory(path, robot)
     assert len(log.times) > 55_000
     report = planner.check_limits(robot, log, progress=True)
-    assert any(n.startswith("long log:") for n in report.notes)
+    assert any(n.startswith("long motion:") for n in report.notes)
     assert report.verdict == truth.verdict and not report.jumps
     assert_bands_hold(report, exact)
     assert "samples (100 %)" in capsys.readouterr().err
