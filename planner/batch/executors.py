@@ -179,7 +179,8 @@ def _quiet_logs() -> None:
 @contextlib.contextmanager
 def local_cluster(n_workers: int | None = None) -> Iterator[Any]:
     """A Dask ``LocalCluster`` of ``n_workers`` (default os.cpu_count()) single-threaded
-    worker processes on 127.0.0.1, no dashboard, logs silenced; yields its Client."""
+    worker processes on 127.0.0.1, each on a CPU of its own, no dashboard, logs silenced;
+    yields its Client."""
     dask, distributed = _distributed()
     _quiet_logs()
     workers = n_workers or os.cpu_count() or 1
@@ -189,7 +190,23 @@ def local_cluster(n_workers: int | None = None) -> Iterator[Any]:
                                      host="127.0.0.1", dashboard_address=None,
                                      silence_logs=logging.CRITICAL) as cluster, \
             distributed.Client(cluster) as client:
+        _pin_workers(client)
         yield client
+
+
+def _pin(cpu: int) -> None:
+    os.sched_setaffinity(0, {cpu})
+
+
+def _pin_workers(client: Any) -> None:
+    """Each worker process on a CPU of its own (in turn): a check's compiled kernels run one
+    thread per CPU they may use, so unpinned workers would share every CPU among all their
+    threads (measured: 2 workers on 2 CPUs, 2.0 checks/s unpinned, 2.9 pinned)."""
+    if not hasattr(os, "sched_setaffinity"):
+        return
+    cpus = sorted(os.sched_getaffinity(0))
+    for i, worker in enumerate(sorted(client.scheduler_info()["workers"])):
+        client.run(_pin, cpus[i % len(cpus)], workers=[worker])
 
 
 @contextlib.contextmanager

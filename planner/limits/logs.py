@@ -64,6 +64,7 @@ MAX_JUMP_ORDER = 6  # derivatives tested for jumps: 0..min(K - 1, this)
 SELECTION_POINTS = 2000  # grid on which the candidate peaks for the choice of H are found
 CLUSTER = 5e-3  # [s] candidate times this close share their sensitivities
 STOP_AFTER = 4  # candidates past the narrowest, all wider, end the choice of H
+REUSE = 10e-3  # [s] the bands reuse the choice's sensitivities this close to their times
 BIAS_POINTS = np.linspace(-1.0, 1.0, 5)  # times t_i + H x these for the bias
 
 
@@ -203,6 +204,7 @@ class Reconstruction:
             if inside.size:
                 qd[inside], std[inside] = fit.derivatives(centres[inside], K), fit.std(centres[inside], K)
         grad = _sensitivities(robot, self.ranges, qd, std)                    # (M, C, K+1, N)
+        self._known = (centres, grad)  # the bands reuse them near these times
         own = [index[check == c] for c in range(len(_labels(self.ranges)))]   # clusters per check
         rho = [values[check == c] for c in range(len(own))]
         std_of: dict[float, np.ndarray] = {}
@@ -254,7 +256,7 @@ class Reconstruction:
         times, owner = np.array(times) + start, np.array(owner)
         centres, index = _cluster(times)
         qd = fit.derivatives(centres, K)
-        grad = _sensitivities(robot, self.ranges, qd, fit.std(centres, K))
+        grad = self._gradients(robot, centres, qd, fit.std(centres, K))
         std = np.hypot(_std(fit, centres, grad), self._time_scale(grad, qd))   # (M, C)
         change = self._change(robot, centres) + self._quantum(grad)             # (M, C)
         q_error = 2.0 * (Z * fit.std(centres, 0)[:, 0] + float(np.max(self.inflation)) * np.abs(
@@ -284,6 +286,20 @@ class Reconstruction:
                          f"|q^(k)| <= omega^(k-1) max|q'|) and are bounded by it")
         decide = what_decides(robot, self, bands) if any(b.verdict == "undecided" for b in bands) and not jumps else None
         return Bands(bands, jumps, notes + ([decide] if decide else []), self.fits.noise.describe(), decide)
+
+    def _gradients(self, robot: ElasticRobot, centres: np.ndarray, qd: np.ndarray, std: np.ndarray) -> np.ndarray:
+        """The sensitivities (M, C, K+1, N) at ``centres``: those of the choice of H where it
+        had them within REUSE (they vary with the motion, not within milliseconds), else new."""
+        known, grad = self._known
+        nearest = np.clip(np.searchsorted(known, centres), 1, len(known) - 1) if len(known) > 1 else np.zeros(len(centres), int)
+        if len(known) > 1:
+            nearest = np.where(np.abs(known[nearest - 1] - centres) < np.abs(known[nearest] - centres), nearest - 1, nearest)
+        close = np.abs(known[nearest] - centres) <= REUSE
+        out = np.empty((len(centres),) + grad.shape[1:])
+        out[close] = grad[nearest[close]]
+        if np.any(~close):
+            out[~close] = _sensitivities(robot, self.ranges, qd[~close], std[~close])
+        return out
 
     @staticmethod
     def _bandwidth(robot: ElasticRobot) -> np.ndarray:

@@ -46,6 +46,7 @@ No dynamics here; the limit check names what a jump means for the robot.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -275,8 +276,11 @@ def find_jumps(t: np.ndarray, columns: np.ndarray, fits, sigma: np.ndarray, spac
     fitted = [np.concatenate([fit.derivatives(t[a:a + 100_000], orders - 1)
                               for a in range(0, len(t), 100_000)]) for fit in fits]
     tested = max_order + TESTED_ABOVE
-    scale = np.max([np.abs(fits[0].derivatives(t[a:a + 100_000], tested)).max(axis=0)
-                    for a in range(0, len(t), 100_000)], axis=0)  # (tested + 1, N)
+
+    @functools.lru_cache(maxsize=None)
+    def derivative_scales() -> np.ndarray:  # (tested + 1, N): only once a window is tested
+        return np.max([np.abs(fits[0].derivatives(t[a:a + 100_000], tested)).max(axis=0)
+                       for a in range(0, len(t), 100_000)], axis=0)
     jumps: list[Jump] = []
     for j in range(columns.shape[2]):
         candidates: list[int] = []
@@ -305,9 +309,9 @@ def find_jumps(t: np.ndarray, columns: np.ndarray, fits, sigma: np.ndarray, spac
                 x, y = t[a:b + 1:every], columns[a:b + 1:every, :, j]
                 outcome, found = _test(x, y, sigma[:, j], tested, spacing, degree)
                 if outcome == "jump" and found[0] >= 1 and \
-                        abs(found[2]) * (x[-1] - x[0]) > PLAUSIBLE * 2.0 * scale[found[0] - 1, j]:
+                        abs(found[2]) * (x[-1] - x[0]) > PLAUSIBLE * 2.0 * derivative_scales()[found[0] - 1, j]:
                     outcome = "unfit"  # would move the derivative below more than it ever moves: several jumps seen as one
-                if outcome == "jump" and abs(found[2]) < RESOLVED * scale[found[0], j]:
+                if outcome == "jump" and abs(found[2]) < RESOLVED * derivative_scales()[found[0], j]:
                     outcome = "smooth"  # a step below the resolution of the derivative's own size
                 if outcome == "jump" and local is not None and found[0] < local[0] and found[4] < local[4]:
                     break  # a lower order closer in, whose polynomial cannot hold the far one's break
