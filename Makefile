@@ -43,6 +43,7 @@ benchmark: $(STAMP) $(BENCH)
 	$(PY) examples/benchmark_dynamics.py
 	$(PY) examples/benchmark_plans.py
 	$(PY) examples/benchmark_batch.py
+	$(PY) examples/benchmark_logs.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info

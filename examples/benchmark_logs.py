@@ -31,6 +31,8 @@ import planner
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "examples"))
+from benchmark_dynamics import interleaved  # noqa: E402  (rounds that share the machine's load)
 from tests.io.test_logs_more import steps_motion  # noqa: E402  (the moves of the log tests)
 
 FOLDER = ROOT / "out" / "benchmark_logs"
@@ -62,20 +64,6 @@ def yardstick():
     return lambda: robot.rigid_joint_torque(qd[:, 0], qd[:, 1], qd[:, 2])
 
 
-def interleaved(fns: dict, repeat: int) -> list[dict]:
-    for fn in fns.values():
-        fn()
-    rounds = []
-    for _ in range(repeat):
-        times = {}
-        for name, fn in fns.items():
-            start = time.perf_counter()
-            fn()
-            times[name] = time.perf_counter() - start
-        rounds.append(times)
-    return rounds
-
-
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--hour", action="store_true", help="also check an hour of log (minutes)")
@@ -85,7 +73,7 @@ def main() -> int:
     robot = models.load("iiwa14")
     ten = write_log(FOLDER / "ten_seconds.csv", 10.0)
     drake = yardstick()
-    rounds = interleaved({"check": lambda: planner.check_file(robot, ten), "drake": drake}, args.repeat)
+    _, rounds = interleaved({"check": lambda: planner.check_file(robot, ten), "drake": drake}, args.repeat)
     check = float(np.median([r["check"] for r in rounds]))
     loop = float(np.median([r["drake"] for r in rounds]))
     ratio = float(np.median([r["check"] / r["drake"] for r in rounds]))

@@ -42,7 +42,8 @@ is not smooth enough (a jump in a derivative the robot needs continuous), or no 
 is feasible, 2 bad input: an option, robot or file that is wrong (one line on stderr:
 "limit-check: error: ..."), 3 an internal error, a bug worth reporting (one line:
 "limit-check: internal error: <type>: ..."; LIMIT_CHECK_DEBUG=1 shows the traceback),
-4 undecided: a log whose uncertainty band of some peak straddles its limit,
+4 undecided: a file whose uncertainty band of some peak straddles its limit (the report's
+"undecided:" line says what would decide it: more digits, a shorter period, --smooth),
 130 interrupted (Ctrl-C), 143 terminated (SIGTERM; 129 SIGHUP): nothing of the run is
 written, no temporary file stays ("limit-check: terminated by SIGTERM" on stderr).
 
@@ -63,6 +64,8 @@ written, no temporary file stays ("limit-check: terminated by SIGTERM" on stderr
               "time_band": [t0, t1], "allowed_percent", "verdict"}, ...] | null
             (logs reconstructed from fewer derivatives than the robot needs),
    "jumps": [str, ...] (derivatives that jump: not smooth enough),
+   "noise": str | null (a file's noise model: quantum, clock, jitter),
+   "decide": str | null (an undecided verdict: what would decide it, one line),
    "trajectory": {"file": str, "samples": int, "interpolation": str} | null,
    "plan": {"method": str, "duration": float, "evaluations": int,
             "parameters": {...}, "history": [{"duration", "utilization",
@@ -93,11 +96,14 @@ Trajectory files:
 Samples that carry every derivative the robot needs (K) are joined by Hermite
 polynomials of the highest orders, the lower ones integrated (refused when two admissible
 interpolants differ by more than 2 % of a limit). Logs with fewer derivatives (positions,
-maybe velocities, 6-17 printed digits) are reconstructed by a least-squares spline whose
-noise is the print precision; every peak gets an uncertainty band, and the verdict is
-feasible (0), violated (1; also when the samples show a jump in a derivative the robot
-needs continuous) or undecided (4: a band straddles a limit). Refused: too few samples,
-non-increasing t, derivative columns that are not the derivatives of q.
+maybe velocities) are reconstructed by a least-squares spline weighted by the file's noise
+model (printed in every report: the quantum of each column -- printed digits, a decimal or
+encoder grid, float32 -- and the controller clock behind jittered time stamps; --time-jitter
+S states a jitter of the values' times); every peak gets an uncertainty band, and the
+verdict is feasible (0), violated (1; also when the samples show a jump in a derivative the
+robot needs continuous) or undecided (4: a band straddles a limit). Refused: too few
+samples, non-increasing t, t in milliseconds, derivative columns that are not the
+derivatives of q. Time stamps since the epoch count from the first (as a bag's do).
   bag  a ROS 2 bag (rosbag2 folder, .db3 or .mcap): the sensor_msgs/JointState messages of
        --topic (default /joint_states), joints mapped by name, t from the header stamps.
 --smooth checks the motion smoothed exactly (moving averages of --smooth-width, 10 ms by
