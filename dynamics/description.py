@@ -14,12 +14,19 @@ Everything a description says about the joints is used in one way, in every plan
   Drake applies ``-d qdot`` to the joint (``CalcForceElementsContribution``), the elastic model
   adds ``d qdot`` to the spring torque (the spring supplies it).  Damping the YAML gives is set on
   the plant's joint, so Drake and the elastic model always use the same value.
-- **Coulomb friction** (``<dynamics friction>``) is refused: Drake ignores it and the elastic
-  model has none.
+- **Coulomb friction** ``<dynamics friction="C">`` [Nm] is read (``Description.friction``), but
+  Drake's continuous plant ignores it: the robot takes it as the smooth link-side friction
+  C tanh(qdot / v) of ``drives.py`` only where its YAML gives the Stribeck velocity v
+  (``joint_friction: {stribeck_velocity: v}``), and refuses it otherwise.
 - **Joints**: revolute and continuous joints are elastic joints; fixed joints are welded (their
   bodies merge into the parent link); every other kind (prismatic, planar, ball, universal,
   screw, a floating joint) is refused.  A root link the description leaves unattached is welded
   to the world; one it explicitly attaches with a ``floating`` joint is refused.
+- **Link physics**: every ``<inertial>`` must be physical -- a finite mass >= 0 and a rotational
+  inertia that is positive semidefinite and satisfies the triangle inequality -- or it is refused
+  naming the link and the value (Drake would warn and substitute values of its own, and a verdict
+  would be given for another robot than the one described). Drake parses strictly: any warning of
+  its parser is an error.
 - **Geometry** is never loaded: the plant has no SceneGraph, so visual and collision meshes,
   ``package://`` URIs included, are not resolved and cannot stop a model from loading.
 - **Payloads** (``payload.py``) are rigid bodies welded to a frame of the description.
@@ -40,6 +47,7 @@ from pydrake.multibody.tree import FrameIndex, RigidBodyFrame, RotationalInertia
 
 from .errors import InputError
 from .payload import Payload
+from .values import excerpt, inertia_problem, number
 
 __all__ = ["Description", "load_description", "frame_names", "SUPPORTED_JOINTS"]
 
@@ -56,6 +64,7 @@ class Description:
     gear_ratio, rotor_inertia   {joint name: value} where the description's transmission gives
                                 them (read before the actuators were neutralised)
     damping                     {joint name: d [Nm s/rad]} of every revolute joint, as set on the plant
+    friction                    {joint name: C [Nm]} of the joints with a nonzero <dynamics friction>
     notes                       what was read or ignored, for ``robot.notes``
     """
 
@@ -63,6 +72,7 @@ class Description:
     gear_ratio: dict[str, float] = field(default_factory=dict)
     rotor_inertia: dict[str, float] = field(default_factory=dict)
     damping: dict[str, float] = field(default_factory=dict)
+    friction: dict[str, float] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
 
 
@@ -75,9 +85,11 @@ def _attribute(tag: str, name: str) -> str | None:
     return m.group(1) if m else None
 
 
-def _check_text(description: Path, text: str) -> None:
-    """What Drake reads without a word but the toolkit cannot model: floating joints (Drake leaves
-    the child free, which would then be welded) and Coulomb friction (Drake ignores it)."""
+def _check_text(description: Path, text: str) -> dict[str, float]:
+    """What Drake reads without a word but the toolkit must see itself: floating joints (Drake
+    leaves the child free, which would then be welded: refused) and Coulomb friction (Drake ignores
+    it): returned as {joint name: C [Nm]} where nonzero."""
+    friction = {}
     urdf = description.suffix.lower() == ".urdf"
     for m in re.finditer(r"<joint\b([^>]*)>(.*?)</joint>", text, flags=re.S):
         head, body = m.group(1), m.group(2)
@@ -97,11 +109,90 @@ def _check_text(description: Path, text: str) -> None:
                 x = float(value) if value is not None else 0.0
             except ValueError:
                 x = math.nan
+            if not (math.isfinite(x) and x >= 0):
+                raise InputError(f"{description}: joint '{name}': <dynamics friction> must be a number >= 0 [Nm], "
+                                 f"got {value!r}")
             if x != 0.0:
-                raise InputError(
-                    f"{description}: joint '{name}' has Coulomb friction {value} (<dynamics friction>); "
-                    f"the elastic model has no Coulomb friction and Drake's plant would ignore it: set it to 0 "
-                    f"or remove it (viscous <dynamics damping> is modelled)")
+                friction[name] = x
+    return friction
+
+
+_INERTIA_KEYS = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+
+
+def _inertials(text: str, urdf: bool):
+    """(link name, mass text, {ixx: text, ...}) of every link's ``<inertial>`` (URDF attributes,
+    SDF elements); None where the inertial does not give it."""
+    for m in re.finditer(r"<link\b([^>]*?)(?:/>|>(.*?)</link>)", text, flags=re.S):
+        name, body = _attribute(m.group(1), "name") or "?", m.group(2) or ""
+        inertial = re.search(r"<inertial\b[^>]*>(.*?)</inertial>", body, flags=re.S)
+        if inertial is None:
+            continue
+        inner = inertial.group(1)
+        if urdf:
+            mass = re.search(r"<mass\b[^>]*>", inner)
+            inertia = re.search(r"<inertia\b[^>]*>", inner)
+            yield (name, _attribute(mass.group(0), "value") if mass else None,
+                   {k: _attribute(inertia.group(0), k) for k in _INERTIA_KEYS} if inertia else None)
+        else:
+            mass = re.search(r"<mass>\s*([^<]*?)\s*</mass>", inner)
+            inertia = re.search(r"<inertia>(.*?)</inertia>", inner, flags=re.S)
+            values = None
+            if inertia:
+                values = {k: (v.group(1) if (v := re.search(rf"<{k}>\s*([^<]*?)\s*</{k}>", inertia.group(1)))
+                              else None) for k in _INERTIA_KEYS}
+            yield name, mass.group(1) if mass else None, values
+
+
+def _check_link_physics(description: Path, text: str) -> None:
+    """Every link's inertial is physical (mass finite >= 0; rotational inertia finite, positive
+    semidefinite, triangle inequality), else InputError naming the link and the value."""
+    for name, mass, inertia in _inertials(text, description.suffix.lower() == ".urdf"):
+        if mass is not None and (number(mass) is None or number(mass) < 0):
+            raise InputError(f"{description}: link '{name}' has mass {mass[:40]} kg; a link's mass must "
+                             f"be a finite number >= 0 (Drake would put a value of its own in its place)")
+        if inertia is None:
+            continue
+        given = {k: (0.0 if v is None and k in ("ixy", "ixz", "iyz") else number(v)) for k, v in inertia.items()}
+        bad = [k for k, v in given.items() if v is None]
+        if bad:
+            raise InputError(f"{description}: link '{name}': inertia {bad[0]} = {excerpt(inertia[bad[0]])} "
+                             f"must be a finite number [kg m^2]")
+        xx, xy, xz, yy, yz, zz = (given[k] for k in _INERTIA_KEYS)
+        J = np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+        problem = inertia_problem(J)
+        if problem is None and mass is not None and number(mass) == 0 and np.any(J != 0):
+            problem = "is not zero, but the link's mass is 0 (a massless link has no inertia)"
+        if problem:
+            listing = ", ".join(f"{k}={inertia[k][:24]}" for k in _INERTIA_KEYS if inertia[k] is not None)
+            raise InputError(f"{description}: link '{name}': its inertia ({listing}) {problem}; Drake "
+                             f"would put a value of its own in its place")
+
+
+def _drake_message(err: Exception, text: str) -> str:
+    """Drake's message in one line: the link of the line it names (in ``text``, the file), its
+    first line and, where that ends mid-sentence (a matrix follows), the last one, at most 300
+    characters."""
+    lines = [line.strip() for line in str(err).splitlines() if line.strip()]
+    message = lines[0] if lines else type(err).__name__
+    if len(lines) > 1 and not message.endswith("."):
+        message += " ... " + lines[-1]
+    message = message if len(message) <= 300 else message[:297] + "..."
+    where = re.search(r":(\d+): (?:error|warning):", message)
+    if where:  # the link whose element starts last before that line
+        head = "\n".join(text.splitlines()[:int(where.group(1))])
+        links = re.findall(r"<link\b[^>]*\bname\s*=\s*[\"']([^\"']*)", head)
+        if links:
+            return f"link '{links[-1]}': {message}"
+    return message
+
+
+def _zero_friction(text: str) -> str:
+    """The description with every <dynamics> Coulomb friction set to 0 (URDF attribute, SDF
+    element; the same lines, so Drake's messages point at the file's)."""
+    text = re.sub(r"(<dynamics\b[^>]*?\bfriction\s*=\s*[\"'])[^\"']*", r"\g<1>0", text)
+    return re.sub(r"<dynamics>.*?</dynamics>", lambda m: re.sub(r"<friction>[^<]*</friction>", "<friction>0</friction>",
+                                                            m.group(0)), text, flags=re.S)
 
 
 def _root_bodies(plant: MultibodyPlant, instances) -> list:
@@ -139,16 +230,23 @@ def load_description(description: Path, gravity: np.ndarray, *, damping: dict[st
     if description.suffix.lower() not in (".urdf", ".sdf"):
         raise InputError(f"robot description '{description}' must be a .urdf or .sdf file")
     try:
-        text = _without_comments(description.read_text())
+        raw = description.read_text()
     except (OSError, UnicodeDecodeError) as err:
         raise InputError(f"robot description '{description}' cannot be read: {err}") from None
-    _check_text(description, text)
+    text = _without_comments(raw)
+    friction = _check_text(description, text)
+    _check_link_physics(description, text)
     plant = MultibodyPlant(time_step=0.0)  # no SceneGraph: geometry (and its URIs) is never loaded
+    parser = Parser(plant)
+    parser.SetStrictParsing()  # a warning (a value Drake would replace by its own) is an error
     try:
-        instances = Parser(plant).AddModels(str(description))
+        if friction:  # read above; Drake's strict parser refuses it, the toolkit models it (drives.py)
+            instances = parser.AddModelsFromString(_zero_friction(raw), description.suffix[1:].lower())
+        else:
+            instances = parser.AddModels(str(description))
     except Exception as err:  # Drake raises RuntimeError with a long message
-        raise InputError(f"{description}: Drake cannot parse it: {str(err).splitlines()[0]}") from None
-    out = Description(plant)
+        raise InputError(f"{description}: Drake cannot parse it: {_drake_message(err, raw)}") from None
+    out = Description(plant, friction=friction)
     for index in plant.GetJointIndices():
         joint = plant.get_joint(index)
         if joint.num_positions() > 0 and joint.type_name() != "revolute":

@@ -14,7 +14,6 @@ from pathlib import Path
 from typing import Sequence
 
 import numpy as np
-import yaml
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import MultibodyForces_
 
@@ -23,59 +22,88 @@ from .errors import InputError
 from .model import ChainModel, extract_chain
 from .payload import Payload, make_payload
 from .structure import analyse
-from .values import number
+from .values import cubic_stiffness, drive_value, excerpt, number, read_yaml
 
-__all__ = ["ElasticRobot", "parse_description"]
+__all__ = ["ElasticRobot", "parse_description", "parse_friction", "tip_links"]
 
 _REQUIRED = ("name", "stiffness", "max_motor_torque", "max_motor_velocity")
 _DRIVE = ("reduction", "rotor_inertia")  # required unless the description's transmission gives them
-_OPTIONAL = _DRIVE + ("rotor_axis", "max_joint_torque", "max_deflection", "damping")
+_OPTIONAL = _DRIVE + ("rotor_axis", "max_joint_torque", "max_deflection", "damping", "stiffness_cubic",
+                      "motor_friction", "joint_friction")
+#: the friction mappings of a joint entry: key -> (its keys, ChainModel fields of coulomb, stribeck_velocity)
+_FRICTION = {"motor_friction": ("viscous", "coulomb", "stribeck_velocity"),
+             "joint_friction": ("coulomb", "stribeck_velocity")}
+#: drive terms beyond the seed paper: ChainModel field -> (entry key, its key, value when not given)
+_DRIVE_TERMS = {"stiffness_cubic": ("stiffness_cubic", None, 0.0),
+                "motor_viscous": ("motor_friction", "viscous", 0.0),
+                "motor_coulomb": ("motor_friction", "coulomb", 0.0),
+                "motor_stribeck": ("motor_friction", "stribeck_velocity", 1.0),
+                "joint_coulomb": ("joint_friction", "coulomb", 0.0),
+                "joint_stribeck": ("joint_friction", "stribeck_velocity", 1.0)}
 _TOP_LEVEL = ("name", "description", "gravity", "joints", "payload")
 _PAYLOAD_KEYS = ("mass", "com", "inertia", "frame")
 _TRANSMISSION = {"reduction": "drake:gear_ratio", "rotor_inertia": "drake:rotor_inertia"}
 
 
+#: the largest |gravity| [m/s^2] (100 g)
+MAX_GRAVITY = 1e3
+
+
 def _positive(where: str, key: str, value) -> float:
-    x = number(value)
-    if x is None or x <= 0:
-        raise InputError(f"{where}: '{key}' must be a positive number, got {value!r}")
-    return x
+    return drive_value(where, key, value)  # within DRIVE_RANGE
 
 
 def _non_negative(where: str, key: str, value) -> float:
-    x = number(value)
-    if x is None or x < 0:
-        raise InputError(f"{where}: '{key}' must be a number >= 0, got {value!r}")
-    return x
+    return drive_value(where, key, value, zero=True)
 
 
 def _vector3(where: str, key: str, value) -> np.ndarray:
     xs = [number(x) for x in value] if isinstance(value, (list, tuple)) and len(value) == 3 else [None]
     if None in xs:
-        raise InputError(f"{where}: '{key}' must be a list of 3 finite numbers, got {value!r}")
+        raise InputError(f"{where}: '{key}' must be a list of 3 finite numbers, got {excerpt(value)}")
     return np.asarray(xs, dtype=float)
 
 
+def parse_friction(where: str, key: str, value) -> dict:
+    """A ``motor_friction`` or ``joint_friction`` mapping, validated: each value >= 0, the Stribeck
+    velocity > 0; a Coulomb term needs its Stribeck velocity."""
+    keys = _FRICTION[key]
+    if not isinstance(value, dict):
+        raise InputError(f"{where}: '{key}' must be a mapping with keys {', '.join(keys)}, got {value!r}")
+    unknown = set(value) - set(keys)
+    if unknown:
+        raise InputError(f"{where}: '{key}' has unknown key(s) {sorted(unknown)}; expected {', '.join(keys)}")
+    out = {k: (_positive if k == "stribeck_velocity" else _non_negative)(where, f"{key}.{k}", v)
+           for k, v in value.items()}
+    if out.get("coulomb", 0.0) > 0 and "stribeck_velocity" not in out:
+        velocity = "theta_dot" if key == "motor_friction" else "qdot"
+        raise InputError(f"{where}: '{key}' gives coulomb {out['coulomb']:g} Nm without 'stribeck_velocity' "
+                         f"[rad/s]: the Coulomb term is coulomb * tanh({velocity} / stribeck_velocity), smooth so "
+                         f"that the motor torque has every derivative the elastic model needs (a sign function "
+                         f"would make it jump at zero velocity); give stribeck_velocity")
+    return out
+
+
+def _gravity(where: str, value) -> np.ndarray:
+    g = _vector3(where, "gravity", value)
+    if math.hypot(*g) > MAX_GRAVITY:
+        raise InputError(f"{where}: 'gravity' {excerpt(value)} has magnitude {math.hypot(*g):.4g} "
+                         f"m/s^2, more than the {MAX_GRAVITY:g} (100 g) accepted; give it in m/s^2")
+    return g
+
+
 def _read_yaml(path: Path) -> dict:
-    if not path.is_file():  # a FIFO or a device could block or never end: not read
-        if path.exists():
-            raise InputError(f"robot file '{path}' is not a regular file; give a file on disk")
-        raise FileNotFoundError(f"robot file '{path}' not found")
-    try:
-        data = yaml.safe_load(path.read_text())
-    except (OSError, UnicodeDecodeError) as err:
-        raise OSError(f"robot file '{path}' cannot be read: {err}") from None
-    except yaml.YAMLError as err:
-        raise InputError(f"{path}: not valid YAML: {str(err).splitlines()[0]}") from None
+    data = read_yaml(path, "robot file")  # bounded: size, nesting, aliases
     if not isinstance(data, dict):
         raise InputError(f"{path}: expected a mapping with keys {', '.join(_TOP_LEVEL)}")
     unknown = set(data) - set(_TOP_LEVEL)
     if unknown:
-        raise InputError(f"{path}: unknown key(s) {sorted(unknown)}; expected {', '.join(_TOP_LEVEL)}")
+        raise InputError(f"{path}: unknown key(s) {excerpt(sorted(map(str, unknown)))}; expected "
+                         f"{', '.join(_TOP_LEVEL)}")
     if not isinstance(data.get("description"), str):
         raise InputError(f"{path}: 'description' must name the URDF or SDF file")
     if "name" in data and not (isinstance(data["name"], str) and data["name"].strip()):
-        raise InputError(f"{path}: 'name' must be a non-empty string, got {data['name']!r}")
+        raise InputError(f"{path}: 'name' must be a non-empty string, got {excerpt(data['name'])}")
     joints = data.get("joints")
     if not isinstance(joints, list) or not joints or not all(isinstance(j, dict) for j in joints):
         raise InputError(f"{path}: 'joints' must be a non-empty list of joint entries")
@@ -83,13 +111,13 @@ def _read_yaml(path: Path) -> dict:
 
 
 def _parse_joint(path: Path, index: int, entry: dict) -> dict:
-    where = f"{path}: joint {index + 1}" + (f" '{entry['name']}'" if "name" in entry else "")
+    where = f"{path}: joint {index + 1}" + (f" {excerpt(entry['name'])}" if "name" in entry else "")
     missing = [k for k in _REQUIRED if k not in entry]
     if missing:
         raise InputError(f"{where}: missing {', '.join(missing)}")
     unknown = set(entry) - set(_REQUIRED) - set(_OPTIONAL)
     if unknown:
-        raise InputError(f"{where}: unknown key(s) {sorted(unknown)}; expected "
+        raise InputError(f"{where}: unknown key(s) {excerpt(sorted(map(str, unknown)))}; expected "
                          f"{', '.join(_REQUIRED + _OPTIONAL)}")
     if not isinstance(entry["name"], str):
         raise InputError(f"{where}: 'name' must be a string")
@@ -103,16 +131,21 @@ def _parse_joint(path: Path, index: int, entry: dict) -> dict:
         if abs(np.linalg.norm(axis) - 1.0) > 1e-6:
             raise InputError(f"{where}: 'rotor_axis' must be a unit vector, got norm {np.linalg.norm(axis):.6g}")
         joint["rotor_axis"] = axis
+    joint["stiffness_cubic"] = (cubic_stiffness(where, "stiffness_cubic", entry["stiffness_cubic"])
+                                if "stiffness_cubic" in entry else 0.0)
+    for key in _FRICTION:
+        joint[key] = parse_friction(where, key, entry[key]) if key in entry else {}
     return joint
 
 
 def _parse_payload(path: Path, entry) -> Payload:
     where = f"{path}: payload"
     if not isinstance(entry, dict):
-        raise InputError(f"{where} must be a mapping with keys {', '.join(_PAYLOAD_KEYS)}, got {entry!r}")
+        raise InputError(f"{where} must be a mapping with keys {', '.join(_PAYLOAD_KEYS)}, got {excerpt(entry)}")
     unknown = set(entry) - set(_PAYLOAD_KEYS)
     if unknown:
-        raise InputError(f"{where}: unknown key(s) {sorted(unknown)}; expected {', '.join(_PAYLOAD_KEYS)}")
+        raise InputError(f"{where}: unknown key(s) {excerpt(sorted(map(str, unknown)))}; expected "
+                         f"{', '.join(_PAYLOAD_KEYS)}")
     if "mass" not in entry:
         raise InputError(f"{where}: missing mass")
     return make_payload(str(path), entry["mass"], entry.get("com", (0.0, 0.0, 0.0)), entry.get("inertia"),
@@ -135,11 +168,24 @@ def _resolve_drive(source: Path, description: Path, joint: dict, read: Descripti
                 raise InputError(f"{joint['where']}: missing {key} (the YAML does not give it and "
                                  f"{description.name} has no transmission {_TRANSMISSION[key]} for this joint)")
         elif math.isnan(given):
-            joint[key] = described
+            joint[key] = _positive(f"{joint['where']} ({_TRANSMISSION[key]} in {description.name})", key, described)
         elif not _agree(given, described):
             raise InputError(f"{joint['where']}: {key} {given:g} in {source.name} differs from "
                              f"{_TRANSMISSION[key]} {described:g} in {description.name}; give it in one place "
                              f"or make both agree")
+    described, given = read.friction.get(name, 0.0), joint["joint_friction"]
+    if described != 0.0:
+        if "stribeck_velocity" not in given:
+            raise InputError(f"{description}: joint '{name}' has Coulomb friction {described:g} Nm "
+                             f"(<dynamics friction>), which the elastic model takes as the smooth "
+                             f"{described:g} tanh(qdot / v) only with a Stribeck velocity v: give "
+                             f"'joint_friction: {{stribeck_velocity: v}}' [rad/s] for '{name}' in {source.name}, "
+                             f"or set the friction to 0 in {description.name}")
+        if "coulomb" in given and not _agree(given["coulomb"], described):
+            raise InputError(f"{joint['where']}: joint_friction coulomb {given['coulomb']:g} in {source.name} "
+                             f"differs from <dynamics friction> {described:g} in {description.name}; give it "
+                             f"in one place or make both agree")
+        joint["joint_friction"] = {**given, "coulomb": described}
     described = read.damping.get(name, 0.0)
     if joint["damping"] is None:
         joint["damping"] = described
@@ -150,10 +196,33 @@ def _resolve_drive(source: Path, description: Path, joint: dict, read: Descripti
     return joint
 
 
+def _drive_notes(robot: "ElasticRobot") -> list[str]:
+    """What the report says about the drive terms beyond the seed paper that a robot uses."""
+    notes = []
+    for field, text in (("stiffness_cubic", "hardening springs u = K d + K3 d^3, K3 [Nm/rad^3]"),
+                        ("motor_coulomb", "motor friction b theta_dot + C tanh(theta_dot / v) at the motor shaft, "
+                                          "C [Nm]"),
+                        ("motor_viscous", "viscous motor friction b [Nm s/rad]"),
+                        ("joint_coulomb", "link-side friction C tanh(qdot / v) in u, C [Nm]")):
+        values = getattr(robot, field)
+        if np.any(values > 0):
+            notes.append(f"{text} " + ", ".join(f"{n} {x:g}" for n, x in zip(robot.joint_names, values) if x > 0))
+    return notes
+
+
 def parse_description(description: Path, gravity: np.ndarray) -> MultibodyPlant:
     """The description's plant as ``description.load_description`` builds it (transmissions
     neutralised, root welded, gravity set), not finalized."""
     return load_description(Path(description), np.asarray(gravity, dtype=float)).plant
+
+
+def tip_links(plant: MultibodyPlant, joint_names: Sequence[str]) -> list[str]:
+    """The tip links of the joints ``joint_names`` of ``plant``: each the child link of a joint
+    that carries no further joint (a chain has one, a tree one per branch), in joint order."""
+    bodies = [plant.GetJointByName(n).child_body() for n in joint_names]
+    carriers = {b.index() for n in joint_names
+                for b in plant.GetBodiesWeldedTo(plant.GetJointByName(n).parent_body())}
+    return [b.name() for b in bodies if b.index() not in carriers]
 
 
 class ElasticRobot:
@@ -196,6 +265,8 @@ class ElasticRobot:
         self.reduction, self.stiffness, self.rotor_inertia = (column(k) for k in ("reduction", "stiffness",
                                                                                   "rotor_inertia"))
         self.damping = column("damping")
+        for field, (key, sub, default) in _DRIVE_TERMS.items():  # drives.py's terms beyond the paper
+            setattr(self, field, np.array([j[key] if sub is None else j[key].get(sub, default) for j in joints]))
         self.max_motor_torque, self.max_motor_velocity = column("max_motor_torque"), column("max_motor_velocity")
         self.max_joint_torque, self.max_deflection = column("max_joint_torque"), column("max_deflection")
         self.payloads = tuple(self._place(probe, p) for p in payloads)
@@ -204,6 +275,7 @@ class ElasticRobot:
             self.notes.append("viscous joint damping d [Nm s/rad] "
                               + ", ".join(f"{n} {d:g}" for n, d in zip(self.joint_names, self.damping) if d > 0)
                               + ": u = H^T f + d qdot in the elastic model, -d qdot on Drake's joints")
+        self.notes += _drive_notes(self)
         if self.payloads or any(read.damping.get(n, 0.0) != d for n, d in zip(self.joint_names, self.damping)):
             self.plant = self.build_plant()
             self.plant.Finalize()
@@ -219,10 +291,10 @@ class ElasticRobot:
             for j, d in zip(joints, drake_joints)
         ])
         self.model: ChainModel
-        self.model, self.S_zero, self.C_zero = analyse(extract_chain(
+        self.model, self.S_zero, self.C_zero = analyse(dataclasses.replace(extract_chain(
             self.plant, drake_joints, list(self.rotor_axis),
             self.reduction, self.stiffness, self.rotor_inertia, self.damping,
-        ))
+        ), **{field: getattr(self, field) for field in _DRIVE_TERMS}))
         self._context = self.plant.CreateDefaultContext()
 
     @classmethod
@@ -230,7 +302,7 @@ class ElasticRobot:
         """Load a robot from its drivetrain YAML (which names the URDF/SDF)."""
         path = Path(path)
         data = _read_yaml(path)
-        gravity = _vector3(str(path), "gravity", data.get("gravity", [0.0, 0.0, -9.81]))
+        gravity = _gravity(str(path), data.get("gravity", [0.0, 0.0, -9.81]))
         joints = [_parse_joint(path, i, e) for i, e in enumerate(data["joints"])]
         payloads = (_parse_payload(path, data["payload"]),) if "payload" in data else ()
         return cls(path, (path.parent / data["description"]).resolve(), gravity, joints,
@@ -264,13 +336,11 @@ class ElasticRobot:
     def _place(self, plant: MultibodyPlant, payload: Payload) -> Payload:
         """The payload with its frame checked, or the default tip frame filled in."""
         if payload.frame is None:
-            bodies = [plant.GetJointByName(n).child_body() for n in self.joint_names]
-            carriers = {b.index() for n in self.joint_names
-                        for b in plant.GetBodiesWeldedTo(plant.GetJointByName(n).parent_body())}
-            tips = [b.name() for b in bodies if b.index() not in carriers]
+            tips = tip_links(plant, self.joint_names)
             if len(tips) != 1:
-                raise InputError(f"{self.source}: the robot has {len(tips)} tip links ({', '.join(tips)}); "
-                                 f"name the payload's frame")
+                raise InputError(f"{self.source}: the robot has {len(tips)} tip links ({', '.join(tips)}): "
+                                 f"name the frame that carries the payload (its 'frame' in the YAML, "
+                                 f"frame= in Python, --payload-frame on the command line)")
             return dataclasses.replace(payload, frame=tips[0])
         frames = frame_names(plant)
         if payload.frame not in frames:

@@ -14,14 +14,17 @@ from __future__ import annotations
 import argparse
 import contextlib
 import math
+import re
 import signal
 import threading
 from typing import Any, Callable
 
+from dynamics.errors import InfeasibleError, SearchError
+
 from ._validate import InputError, parse_number
 
 __all__ = ["RATE_RANGE", "add", "add_common", "input_message", "integer", "margin",
-           "number", "one_line", "ranged", "rate", "Terminated", "termination_raises"]
+           "negative_values", "number", "numbers", "one_line", "ranged", "rate", "Terminated", "termination_raises"]
 
 RATE_RANGE = (10.0, 100_000.0)  # [Hz] accepted by --rate (the check grid itself is >= 1 kHz)
 
@@ -35,6 +38,26 @@ def number(text: str) -> float:
     if not math.isfinite(value):
         raise argparse.ArgumentTypeError(f"must be a finite number, got {text!r}")
     return value
+
+
+def numbers(text: str) -> tuple[float, ...]:
+    """An argparse type: comma-separated finite numbers."""
+    return tuple(number(x) for x in text.split(","))
+
+
+_NEGATIVE_VALUES = re.compile(r"-(\d|\.\d|inf|nan)", re.IGNORECASE)
+
+
+def negative_values(argv: list[str], flags: tuple[str, ...]) -> list[str]:
+    """``argv`` with each value of one of ``flags`` that starts with a minus sign (``--goal
+    -1,0.5``) joined to its flag (``--goal=-1,0.5``): argparse would read it as an option."""
+    out: list[str] = []
+    for k, arg in enumerate(argv):
+        if out and out[-1] in flags and k and argv[k - 1] == out[-1] and _NEGATIVE_VALUES.match(arg):
+            out[-1] = f"{out[-1]}={arg}"
+        else:
+            out.append(arg)
+    return out
 
 
 def integer(text: str) -> int:
@@ -96,9 +119,24 @@ def one_line(err: BaseException) -> str:
 
 def input_message(err: BaseException, what: str) -> str:
     """The message of bad input ``err`` met while reading ``what`` (the robot, a file, a
-    request): a missing key is named as missing in ``what``."""
+    request): a missing key is named as missing in ``what`` (an unknown name, also a KeyError,
+    says so itself)."""
     message = one_line(err)
-    return f"missing {message} in {what}" if isinstance(err, KeyError) else message
+    return f"missing {message} in {what}" if isinstance(err, KeyError) and not isinstance(err, InputError) \
+        else message
+
+
+@contextlib.contextmanager
+def reading(what: str, errors: tuple = (ValueError, OSError, KeyError)):
+    """``errors`` while reading and validating input (``what``: the robot, a file, a request)
+    are bad input (an :class:`InputError`, its message from :func:`input_message`); an
+    infeasible request or an unreachable search tolerance is not."""
+    try:
+        yield
+    except (InputError, InfeasibleError, SearchError):
+        raise
+    except errors as err:
+        raise InputError(input_message(err, what)) from err
 
 
 class Terminated(BaseException):

@@ -11,6 +11,10 @@ Catalogue (YAML; unknown keys are errors; see the README)::
         stiffness: 1.4e+4          # [Nm/rad] joint (gear + torque sensor)
         max_joint_torque: 229      # optional [Nm]: replaces the YAML's, kept when not given
         max_deflection: 0.02       # optional [rad]: as above
+        stiffness_cubic: 4.0e+7    # optional [Nm/rad^3]: the drive's hardening (default 0: the
+                                   # candidate's spring replaces the YAML's, cubic term included)
+        motor_friction: {viscous: 1.0e-4, coulomb: 0.15, stribeck_velocity: 0.5}  # optional:
+                                   # replaces the YAML's, kept when not given
         mass: 1.9                  # optional [kg]: the objective (and totals) only
         cost: 2400                 # optional: the objective
         source: "..."              # optional text: where the figures come from
@@ -25,18 +29,16 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import yaml
+from dynamics.values import cubic_stiffness, drive_value, excerpt, read_yaml
 
-from dynamics.values import number as yaml_number
-
-from .._commandline import one_line
 from .._validate import InputError
 
 __all__ = ["OBJECTIVES", "Candidate", "Catalogue"]
 
 _DRIVE_KEYS = ("reduction", "rotor_inertia", "max_motor_torque", "max_motor_velocity", "stiffness")
 _OPTIONAL_LIMITS = ("max_joint_torque", "max_deflection")
-_CANDIDATE_KEYS = ("name",) + _DRIVE_KEYS + _OPTIONAL_LIMITS + ("mass", "cost", "source")
+_CANDIDATE_KEYS = ("name",) + _DRIVE_KEYS + _OPTIONAL_LIMITS + ("stiffness_cubic", "motor_friction", "mass", "cost",
+                                                                 "source")
 _TOP_LEVEL = ("drives", "joints", "sources", "notes")
 OBJECTIVES = ("cost", "mass")
 
@@ -53,6 +55,8 @@ class Candidate:
     stiffness: float
     max_joint_torque: float | None = None
     max_deflection: float | None = None
+    stiffness_cubic: float = 0.0
+    motor_friction: tuple | None = None  # ((key, value), ...) of the robot YAML's mapping
     mass: float | None = None
     cost: float | None = None
     source: str = ""
@@ -61,35 +65,35 @@ class Candidate:
         """The joint-entry keys of the robot YAML this candidate replaces."""
         out = {k: getattr(self, k) for k in _DRIVE_KEYS}
         out.update({k: getattr(self, k) for k in _OPTIONAL_LIMITS if getattr(self, k) is not None})
+        out["stiffness_cubic"] = self.stiffness_cubic  # the spring is the candidate's, cubic term too
+        if self.motor_friction is not None:
+            out["motor_friction"] = dict(self.motor_friction)
         return out
 
     @classmethod
     def parse(cls, where: str, entry: Any) -> "Candidate":
         if not isinstance(entry, dict):
             raise InputError(f"{where}: a candidate must be a mapping with keys {', '.join(_CANDIDATE_KEYS)}")
-        unknown = sorted(set(entry) - set(_CANDIDATE_KEYS))
+        unknown = sorted(map(str, set(entry) - set(_CANDIDATE_KEYS)))
         if unknown:
-            raise InputError(f"{where}: unknown key(s) {unknown}; expected {', '.join(_CANDIDATE_KEYS)}")
+            raise InputError(f"{where}: unknown key(s) {excerpt(unknown)}; expected {', '.join(_CANDIDATE_KEYS)}")
         missing = [k for k in ("name",) + _DRIVE_KEYS if k not in entry]
         if missing:
             raise InputError(f"{where}: missing {', '.join(missing)}")
         if not isinstance(entry["name"], str) or not entry["name"].strip():
             raise InputError(f"{where}: 'name' must be a non-empty string")
-        where = f"{where} '{entry['name']}'"
+        where = f"{where} {excerpt(entry['name'])}"
         values: dict[str, Any] = {"name": entry["name"], "source": str(entry.get("source", ""))}
         for key in _DRIVE_KEYS + _OPTIONAL_LIMITS + ("mass", "cost"):
             if key in entry:
-                values[key] = _positive(where, key, entry[key], allow_zero=key == "cost")
+                values[key] = drive_value(where, key, entry[key], zero=key == "cost")  # as the robot reads it
+        if "stiffness_cubic" in entry:
+            values["stiffness_cubic"] = cubic_stiffness(where, "stiffness_cubic", entry["stiffness_cubic"])
+        if "motor_friction" in entry:  # the robot YAML's rule (dynamics.robot; it loads Drake: on use)
+            from dynamics.robot import parse_friction
+
+            values["motor_friction"] = tuple(sorted(parse_friction(where, "motor_friction", entry["motor_friction"]).items()))
         return cls(**values)
-
-
-def _positive(where: str, key: str, value: Any, allow_zero: bool = False) -> float:
-    """A catalogue number (as the robot YAML reads numbers), > 0 (``allow_zero``: >= 0)."""
-    x = yaml_number(value)
-    if x is None or x < 0 or (x == 0 and not allow_zero):
-        raise InputError(f"{where}: '{key}' must be a {'non-negative' if allow_zero else 'positive'} "
-                         f"number, got {value!r}")
-    return x
 
 
 @dataclass(frozen=True)
@@ -102,14 +106,10 @@ class Catalogue:
     @classmethod
     def from_file(cls, path: str | Path) -> "Catalogue":
         path = Path(path)
-        if not path.is_file():
-            raise InputError(f"catalogue file '{path}' not found")
         try:
-            data = yaml.safe_load(path.read_text(encoding="utf-8"))
-        except (OSError, UnicodeDecodeError) as err:
-            raise InputError(f"catalogue file '{path}' cannot be read: {err}") from None
-        except yaml.YAMLError as err:
-            raise InputError(f"{path}: not valid YAML: {one_line(err)}") from None
+            data = read_yaml(path, "catalogue file")  # bounded: size, nesting, aliases
+        except OSError as err:
+            raise InputError(str(err)) from None
         return cls.from_data(data, str(path))
 
     @classmethod
@@ -117,9 +117,9 @@ class Catalogue:
         if not isinstance(data, dict) or not isinstance(data.get("joints"), dict) or not data["joints"]:
             raise InputError(f"{path}: expected a mapping with 'joints' (joint name -> list of candidates) "
                              f"and optionally 'drives' (shared candidates)")
-        unknown = sorted(set(data) - set(_TOP_LEVEL))
+        unknown = sorted(map(str, set(data) - set(_TOP_LEVEL)))
         if unknown:
-            raise InputError(f"{path}: unknown key(s) {unknown}; expected {', '.join(_TOP_LEVEL)}")
+            raise InputError(f"{path}: unknown key(s) {excerpt(unknown)}; expected {', '.join(_TOP_LEVEL)}")
         shared: dict[str, Candidate] = {}
         drives = data.get("drives") or []
         if not isinstance(drives, list):
@@ -131,14 +131,14 @@ class Catalogue:
             shared[c.name] = c
         joints: dict[str, tuple[Candidate, ...]] = {}
         for joint, entries in data["joints"].items():
-            where = f"{path}: joint {joint}"
+            where = f"{path}: joint {excerpt(joint) if not isinstance(joint, str) else joint[:80]}"
             if not isinstance(entries, list) or not entries:
                 raise InputError(f"{where}: expected a non-empty list of drive names or candidates")
             cands = []
             for i, entry in enumerate(entries):
                 if isinstance(entry, str):
                     if entry not in shared:
-                        raise InputError(f"{where}: '{entry}' is not in 'drives'"
+                        raise InputError(f"{where}: {excerpt(entry)} is not in 'drives'"
                                          + (f" (drives: {', '.join(shared)})" if shared else " (there is no 'drives' list)"))
                     cands.append(shared[entry])
                 else:

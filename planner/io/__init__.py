@@ -9,12 +9,12 @@ from .._lazy import lazy_namespace
 
 if TYPE_CHECKING:
     from .export import FEEDFORWARD, OUTPUT_ONLY, export_feedforward, feedforward
-    from ..samples.files import load_trajectory, read_joint_vectors
+    from ..samples.files import load_trajectory, read_joint_vectors, read_poses
 
 _EXPORTS = {
     "FEEDFORWARD": "export", "OUTPUT_ONLY": "export", "export_feedforward": "export",
     "feedforward": "export", "load_trajectory": ".samples.files",
-    "read_joint_vectors": ".samples.files",
+    "read_joint_vectors": ".samples.files", "read_poses": ".samples.files",
 }
 _MODULES = ("export",)
 __all__ = sorted(_EXPORTS)

@@ -70,10 +70,12 @@ def smoothness_message(robot: ElasticRobot, trajectory: Any, smoothness: int) ->
     """The one message for a motion less smooth than the robot needs (objects and files)."""
     K = robot.required_order
     what = getattr(trajectory, "kind", None) or type(trajectory).__name__
+    advice = getattr(trajectory, "smoothness_advice", None)  # other libraries' objects say why
+    why, fix = advice(K + 1) if advice is not None else ("", "")
     return (f"the {what} has derivatives up to order {smoothness} only (it is only "
-            f"C^{smoothness - 1}), but robot {robot.name} needs derivatives up to order {K} for its "
-            f"motor torques: use planner.smooth(trajectory, {K + 1}) to smooth it exactly (limit-check: "
-            f"--smooth), or a trajectory of smoothness >= {K + 1}")
+            f"C^{smoothness - 1}{'; ' + why if why else ''}), but robot {robot.name} needs derivatives "
+            f"up to order {K} for its motor torques: use planner.smooth(trajectory, {K + 1}) to smooth it "
+            f"exactly (limit-check: --smooth), {fix or f'or a trajectory of smoothness >= {K + 1}'}")
 
 
 def check_grid(robot: ElasticRobot, trajectory: Any, end: float,
@@ -230,9 +232,25 @@ def _check(robot: ElasticRobot, trajectory: Any, margin: float, rate: float,
                 violations=violations, rigid_peak=rigid_peaks.get((r.quantity, int(j)))))
     return LimitReport(
         robot=robot.name, joints=list(robot.joint_names), duration=float(trajectory.duration),
-        tail=tail, rate=float(rate), margin=float(margin), checks=checks, t=t,
+        tail=tail, rate=float(rate), margin=float(margin), checks=_friction_shares(robot, trajectory, checks), t=t,
         motion=grid.motion, elastic=grid.elastic, rigid=grid.rigid, samples=len(t) + extra,
         notes=[*notes, *grid_notes])
+
+
+def _friction_shares(robot: ElasticRobot, trajectory: Any, checks: list[LimitCheck]) -> list[LimitCheck]:
+    """The checks with the motor friction's share of each motor-torque peak, from the elastic
+    model evaluated again at the peak times (the same derivatives, so the same torques)."""
+    model = robot.model
+    motor = [k for k, c in enumerate(checks) if c.quantity == "motor_torque"]
+    if not motor or not (np.any(model.motor_viscous) or np.any(model.motor_coulomb)):
+        return checks
+    friction = evaluate(robot, trajectory.derivatives, np.array([checks[k].time for k in motor])).elastic.motor_friction
+    out = list(checks)
+    for row, k in enumerate(motor):
+        c = checks[k]
+        share = friction[row, robot.joint_names.index(c.joint)] / c.peak if c.peak else 0.0
+        out[k] = dataclasses.replace(c, friction_share=float(share))
+    return out
 
 
 def add_rigid_model(robot: ElasticRobot, trajectory: Any, report: LimitReport, *,

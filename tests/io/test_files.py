@@ -1,5 +1,5 @@
 """Trajectory files: interpolation against the exact trajectory, joint mapping and the
-messages of refused files (planner.io.files, planner.trajectories.sampled), and the
+messages of refused files (planner.samples.files, planner.samples.sampled), and the
 interpolation uncertainty the check measures (planner.limits.uncertainty)."""
 
 from __future__ import annotations

@@ -39,8 +39,7 @@ def faster(robot, plan, factor):
         return planner.ruckig_trajectory(start, goal, v, a, p["max_jerk"] / factor**3,
                                          smoothness=robot.required_order + 1,
                                          smoothing_time=factor * p["smoothing_time"])
-    path = np.vstack([start, WAYPOINTS, goal])
-    return planner.toppra_trajectory(path, v, a, smoothness=robot.required_order + 1)
+    return planner.toppra_trajectory(plan.request.path, v, a, smoothness=robot.required_order + 1)
 
 
 @pytest.fixture(scope="module")
@@ -122,7 +121,7 @@ def test_too_heavy_payload_is_infeasible(tmp_path):
 def test_gives_up_beyond_max_duration():
     # this step needs about 1.3 s
     with pytest.raises(planner.InfeasibleError, match="up to 1 s") as err:
-        planner.plan(models.load("planar2"), np.array([1.0, 1.0]), max_duration=1.0)
+        planner.plan(models.load("planar2"), np.array([1.0, 1.0]), method="filtered_step", max_duration=1.0)
     assert err.value.report.duration == pytest.approx(1.0) and not err.value.report.feasible
 
 
@@ -144,7 +143,7 @@ ONES = [1.0, 1.0, 1.0]
     ({"goal": ONES, "start": [0.0, np.nan, 0.0]}, r"start\[1\] = nan is not finite"),
     ({"goal": ONES, "method": "spline"},
      "unknown method 'spline'; choose one of filtered_step, ruckig, toppra"),
-    ({"goal": ONES, "waypoints": [[0.5, 0.5, 0.5]]}, "waypoints need method 'toppra'"),
+    ({"goal": ONES, "method": "ruckig", "waypoints": [[0.5, 0.5, 0.5]]}, "waypoints need method 'toppra'"),
     ({"goal": ONES, "method": "toppra", "waypoints": [[0.5], [0.2, 0.3, 0.1]]},
      r"waypoints must be an \(M, 3\) array"),
     ({"goal": ONES, "method": "toppra", "waypoints": [0.5, 0.2, 0.1]},
@@ -168,7 +167,7 @@ ONES = [1.0, 1.0, 1.0]
     ({"goal": ONES, "method": "ruckig", "smoothing_time": 0},
      r"smoothing_time=0 leaves the Ruckig profile unsmoothed, only C2.*order 6"),
     ({"goal": ONES, "method": "ruckig", "smoothing_time": -1.0}, "smoothing_time must be a positive"),
-    ({"goal": ONES, "smoothing_time": 0.1}, "smoothing_time applies to method 'ruckig' only"),
+    ({"goal": ONES, "method": "toppra", "smoothing_time": 0.1}, "smoothing_time applies to method 'ruckig' only"),
     ({}, "goal is required"),
 ])
 def test_bad_input(deadline, kwargs, message):
@@ -224,8 +223,12 @@ def test_evaluations_are_counted(monkeypatch):
     calls = []
     check = planner.planning.search.check_limits
     monkeypatch.setattr(planner.planning.search, "check_limits", lambda *a, **k: calls.append(1) or check(*a, **k))
-    result = planner.plan(planar2, [1.0, 1.0])
+    result = planner.plan(planar2, [1.0, 1.0], method="ruckig")
     assert result.evaluations == len(calls) == len(result.history)
+    calls.clear()
+    result = planner.plan(planar2, [1.0, 1.0])  # three families compared
+    assert len(calls) == result.evaluations + sum(a.evaluations for a in result.alternatives)
+    assert result.evaluations == len(result.history)
 
 
 def test_low_rate_still_checks_at_one_kilohertz():
@@ -239,6 +242,88 @@ def test_progress_only_when_asked(capsys):
     planar2 = models.load("planar2")
     planner.plan(planar2, np.array([1.0, 1.0]))
     assert capsys.readouterr().err == ""
-    result = planner.plan(planar2, np.array([1.0, 1.0]), progress=True)
+    result = planner.plan(planar2, np.array([1.0, 1.0]), method="filtered_step", progress=True)
     lines = capsys.readouterr().err.splitlines()
     assert len(lines) == result.evaluations + 1 and "feasible" in lines[0]
+    result = planner.plan(planar2, np.array([1.0, 1.0]), progress=True)  # every family, named
+    lines = capsys.readouterr().err.splitlines()
+    assert len(lines) >= result.evaluations + sum(a.evaluations for a in result.alternatives)
+    assert {line.split("]")[0] for line in lines} == {f"limit-check plan [{m}" for m in planner.planning.METHODS}
+
+
+# ---------------------------------------------------------------------------------------
+# without a method: every family that applies, the shortest plan kept (issue 23)
+
+
+@pytest.mark.parametrize("name, goal", [("planar2", [1.0, 1.0]), ("arm3", [1.5, 1.0, -1.5]),
+                                        pytest.param("iiwa14", [1.0] * 7, marks=pytest.mark.slow)])
+def test_the_default_plan_is_the_shortest_family(name, goal):
+    """Against each family planned on its own: the default plan is (to the tolerance) the
+    shortest; an exact alternative is that family's own plan; a bounded one ("> d") cannot beat
+    d -- its own plan is longer, and its member of duration d exceeds a limit on a dense grid."""
+    robot = models.load(name)
+    best = planner.plan(robot, goal)
+    alone = {m: planner.plan(robot, goal, method=m) for m in planner.planning.METHODS}
+    assert best.method in alone and len(best.alternatives) == 2 and best.feasible
+    assert best.duration <= (1 + 0.01) * min(p.duration for p in alone.values())
+    assert best.duration == pytest.approx(alone[best.method].duration, rel=0.01)
+    for other in best.alternatives:
+        own = alone[other.method]
+        if other.exact:
+            assert other.duration == pytest.approx(own.duration, rel=0.01) and other.duration >= best.duration
+        else:
+            assert other.duration == pytest.approx(best.duration, rel=1e-9) and own.duration > other.duration
+            assert other.evaluations == 1
+            assert utilization(robot, faster(robot, own, other.duration / own.duration)) > 1.0
+
+
+def test_no_family_feasible_says_why_for_each(deadline):
+    with pytest.raises(planner.InfeasibleError, match=r"no family has a feasible plan: \w+: no \w+ motion up "
+                                                       r"to 0.2 s .*; \w+: no \w+ motion up to 0.2 s") as err:
+        planner.plan(models.load("planar2"), [1.0, 1.0], max_duration=0.2)
+    for method in planner.planning.METHODS:
+        assert f"{method}: no {method} motion up to 0.2 s" in str(err.value)
+    assert err.value.report.rigid is not None and not err.value.report.feasible
+
+
+def test_waypoints_without_a_method_are_toppra_alone(deadline):
+    plan = planner.plan(models.load("planar2"), [1.0, 1.0], waypoints=[[0.3, 0.5]])
+    assert plan.method == "toppra" and plan.alternatives == () and plan.request.methods == ("toppra",)
+    assert planner.plan(models.load("planar2"), [0.0, 0.0]).method == "hold"  # no motion: no family
+
+
+@pytest.mark.slow
+def test_motor_friction_slows_the_iiwa_plan_and_is_reported(tmp_path):
+    """iiwa14 with its YAML's motor friction (estimates, 10 % of the motor torque limit in
+    Coulomb friction) plans the fastest Ruckig move of 0.5 rad on every joint (bound by a motor
+    torque; its filtered steps are bound by motor velocity) slower than the same robot without it;
+    the report gives friction's share of each motor-torque peak, which is the friction law of
+    drives.py at the peak's motor velocity over the peak torque."""
+    from dynamics.drives import motor_friction
+
+    robot = models.load("iiwa14")
+    path = copy_model(tmp_path, "iiwa14")
+    data = yaml.safe_load(path.read_text())
+    for joint in data["joints"]:
+        del joint["motor_friction"]
+    path.write_text(yaml.safe_dump(data))
+    frictionless = dynamics.ElasticRobot.from_file(path)
+    goal = np.full(7, 0.5)
+    with_friction = planner.plan(robot, goal, method="ruckig")
+    without = planner.plan(frictionless, goal, method="ruckig")
+    assert with_friction.duration > without.duration * 1.01, (with_friction.duration, without.duration)
+    assert all(c.friction_share is None for c in without.report.checks)
+    for c in with_friction.report.checks:
+        if c.quantity != "motor_torque":
+            assert c.friction_share is None
+            continue
+        j = robot.joint_names.index(c.joint)
+        at = dynamics.inverse_dynamics(robot, with_friction.trajectory.derivatives(np.array([c.time]), 10))
+        assert at.tau[0, j] == pytest.approx(c.peak, rel=1e-12)
+        assert c.friction_share == pytest.approx(motor_friction(robot.model, at.theta_dot)[0, j] / c.peak, rel=1e-12)
+    assert "friction" in with_friction.report.table()
+    shares = [c.friction_share for c in with_friction.report.checks if c.quantity == "motor_torque"]
+    assert max(shares) > 0.05, shares
+    json_checks = with_friction.report.to_dict()["checks"]
+    assert any("friction_share" in c for c in json_checks) and not any(
+        "friction_share" in c for c in without.report.to_dict()["checks"])
