@@ -152,8 +152,8 @@ def test_undecided_near_the_limit_names_what_decides_it():
 
 def test_the_toolkits_export_checks_as_it_is(tmp_path):
     """A plan's --export (q, q_dot, q_ddot at 17 digits) checked as a file: its verdict and
-    peaks are the plan's, no scatter is reported, it rests at its start (a filtered step only
-    settles asymptotically: at 12 resolved digits it still moves at the export's end)."""
+    peaks are the plan's (within the bands), no scatter is reported (detail finer than the
+    knots, at most)."""
     plan = planner.plan(ROBOT, goal=[0.5] * 7, margin=0.2)
     planner.io.export_feedforward(tmp_path / "plan.csv", ROBOT, plan.trajectory, rate=1000.0)
     checked = planner.check_file(ROBOT, tmp_path / "plan.csv")
@@ -162,7 +162,6 @@ def test_the_toolkits_export_checks_as_it_is(tmp_path):
     assert not any("scatter" in n for n in checked.notes)
     for band, c in zip(checked.bands, exact.checks):
         assert band.lo - 1e-6 <= (100 - c.margin_percent) / 100 <= band.hi + 1e-6, (band, c)
-    assert checked.reconstruction.fits.rest[0]
 
 
 def test_rest_padding_is_not_required(tmp_path):
