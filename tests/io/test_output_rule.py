@@ -20,6 +20,7 @@ import pytest
 import models
 import planner.batch.commands  # noqa: F401 -- imported before a child drops its privileges
 import planner.batch.executors
+import planner.batch.sizing  # noqa: F401 -- bound run_tasks before the fixture patches it
 from planner import cli
 from planner.io import outputs
 
