@@ -15,9 +15,9 @@ import pytest
 
 import planner
 from planner import io
-from planner.io import bags
+from planner.samples import bags
 from planner.cli import main
-from planner.io.bags import MAX_CHUNK_BYTES
+from planner.samples.bags import MAX_CHUNK_BYTES
 
 from .shared import write_csv
 
