@@ -53,6 +53,7 @@ benchmark: $(STAMP) $(BENCH)
 	$(PY) examples/benchmark_dynamics.py
 	$(PY) examples/benchmark_plans.py
 	$(PY) examples/benchmark_batch.py
+	$(PY) examples/benchmark_logs.py
 	$(PY) examples/benchmark_simulation.py --quick
 
 clean:

@@ -21,6 +21,7 @@ if TYPE_CHECKING:
     from dynamics.errors import InfeasibleError, InputError, SearchError, UnknownNameError
 
     from .limits.check import check_limits
+    from .limits.files import check_file
     from .limits.report import LimitCheck, LimitReport
     from .planning.request import plan
     from .planning.retime import retime
@@ -49,6 +50,7 @@ _EXPORTS = {
     "LimitCheck": "limits.report",
     "LimitReport": "limits.report",
     "check_limits": "limits.check",
+    "check_file": "limits.files",
     "Plan": "planning.search",
     "plan": "planning.request",
     "retime": "planning.retime",
@@ -61,7 +63,7 @@ _EXPORTS = {
     "simulate": "simulation.closed_loop",
     "Simulation": "simulation.result",
 }
-_SUBPACKAGES = ("trajectories", "limits", "planning", "simulation", "io", "batch", "plotting", "cli")
+_SUBPACKAGES = ("trajectories", "samples", "limits", "planning", "simulation", "io", "batch", "plotting", "cli")
 
 __all__ = sorted(_EXPORTS)
 _getattr, _dir = lazy_namespace(__name__, globals(), _EXPORTS, _SUBPACKAGES)

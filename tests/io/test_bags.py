@@ -1,4 +1,4 @@
-"""ROS 2 bags (planner.io.bags): written with rosbags' own writer from known trajectories (joint
+"""ROS 2 bags (planner.samples.bags): written with rosbags' own writer from known trajectories (joint
 order shuffled per message, an extra gripper joint), read back by joint name; verdicts and bands
 against the generating trajectory's exact check; --topic, missing topics, batch, bad stamps."""
 

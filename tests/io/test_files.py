@@ -1,5 +1,5 @@
 """Trajectory files: interpolation against the exact trajectory, joint mapping and the
-messages of refused files (planner.io.files, planner.trajectories.sampled), and the
+messages of refused files (planner.samples.files, planner.samples.sampled), and the
 interpolation uncertainty the check measures (planner.limits.uncertainty)."""
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ def test_hermite_reproduces_a_smooth_trajectory(robots, name, rate, tmp_path):
     sampled = from_file(tmp_path, t, exact.derivatives(t, K), robot)
     dense = np.linspace(0, t[-1], 7919)  # between the samples
     assert signal_error(robot, sampled, exact, dense) < 1e-9
-    assert limits.interpolation_uncertainty(robot, sampled).value < 1e-9 and "Hermite" in sampled.method
+    assert limits.Interpolation(robot, sampled).value < 1e-9 and "Hermite" in sampled.method
     reference = planner.check_limits(robot, exact, tail=0.0)
     np.testing.assert_allclose(peaks(planner.check_limits(robot, sampled)), peaks(reference), rtol=1e-6)
 
@@ -65,7 +65,7 @@ def test_hermite_too_coarse_for_unresolved_features_is_refused(robots, tmp_path)
     assert exact.box_widths.max() < 4e-3
     t = grid(exact.duration, 1000.0)
     with pytest.raises(ValueError, match="too coarse .*every other sample"):
-        limits.interpolation_uncertainty(robot, from_file(tmp_path, t, exact.derivatives(t, robot.required_order), robot))
+        limits.Interpolation(robot, from_file(tmp_path, t, exact.derivatives(t, robot.required_order), robot))
 
 
 # ---------------------------------------------------------------------------------------
@@ -190,7 +190,7 @@ def test_messages_name_the_array_column_and_joint(robots, tmp_path):
     coarse = "t,j1,j2\n" + "".join(f"{k / 10},{float(k > 6)},0\n" for k in range(14))
     (tmp_path / "coarse.csv").write_text(coarse)
     with pytest.raises(ValueError, match="too coarse .*of joint j[12] that differ by"):
-        limits.interpolation_uncertainty(robot, io.load_trajectory(tmp_path / "coarse.csv", robot))
+        limits.Interpolation(robot, io.load_trajectory(tmp_path / "coarse.csv", robot))
 
 
 # ---------------------------------------------------------------------------------------
@@ -242,5 +242,5 @@ def test_reading_a_file_runs_no_dynamics(robots, tmp_path, monkeypatch):
         sampled = io.load_trajectory(path, robot)
     report = planner.check_limits(robot, sampled)  # the check reconstructs it, with bands
     exact = planner.check_limits(robot, motion, tail=0.1)
-    assert report.uncertainty is None and report.verdict == exact.verdict == "violated"
+    assert report.uncertainty.kind == "reconstruction" and report.verdict == exact.verdict == "violated"
     assert any("least-squares spline" in note for note in report.notes)

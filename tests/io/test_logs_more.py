@@ -18,7 +18,6 @@ import planner
 from planner import io
 from planner.cli import main
 from planner.trajectories import PiecewiseTrajectory, PolynomialPieces, Trajectory
-from planner.trajectories.lsq_spline import fit_spline, fit_windowed
 from planner.trajectories.smoothed import _velocity
 from planner.trajectories.smoothing import smooth_rest_to_rest
 
@@ -150,25 +149,13 @@ def steps_motion(goal, count, every=3.0, duration=1.2):
     return Steps(steps)
 
 
-def test_windowed_fit_equals_one_fit():
-    """On a log one fit holds, the stitched windowed fit equals the single fit to 1e-3 of its
-    standard deviation in every derivative up to K, and so does the covariance."""
-    t = np.arange(0.0, 8.0, 0.001)
-    q = np.stack([np.sin(2 * t) + 0.3 * np.sin(7 * t), np.cos(3 * t)], axis=1)
-    y = (q + np.random.default_rng(0).normal(0.0, 1e-9, q.shape))[:, None, :]
-    sigma = np.full((1, 2), 1e-9)
-    one, windowed = fit_spline(t, y, sigma, 0.004, 11), fit_windowed(t, y, sigma, 0.004, 11, window=400)
-    assert len(windowed.windows) == 6
-    grid = np.linspace(0.01, 7.99, 2000)
-    std = one.std(grid, 10)
-    assert np.max(np.abs(one.derivatives(grid, 10) - windowed.derivatives(grid, 10)) / std) < 1e-3
-    assert np.max(np.abs(windowed.std(grid, 10) / std - 1.0)) < 1e-9
-
-
 @pytest.mark.slow
-def test_long_log_one_pass_against_the_exact_check(robots, tmp_path, capsys):
-    """A minute of planar2 steps at 1 kHz (60,001 samples, more than one fit holds): checked in
-    one windowed pass; verdicts and bands against the generating motion's exact check."""
+def test_long_log_one_pass_against_the_exact_check(robots, tmp_path, capsys, monkeypatch):
+    """A minute of planar2 steps at 1 kHz (60,001 samples; the streamed pass made to start at
+    20,000 grid samples instead of 200,000): checked in one streamed pass, its H chosen on
+    probes; verdicts and bands against the generating motion's exact check."""
+    monkeypatch.setattr(planner.limits.check, "STREAMED", 20_000)
+    monkeypatch.setattr(planner.samples.reconstruction, "PROBE_SAMPLES", 20_000)
     robot = robots["planar2"]
     motion = steps_motion(GOALS["planar2"], 19)
     truth, exact = exact_peaks(robot, motion, span=motion.duration)
@@ -177,7 +164,7 @@ def test_long_log_one_pass_against_the_exact_check(robots, tmp_path, capsys):
     log = io.load_trajectory(path, robot)
     assert len(log.times) > 55_000
     report = planner.check_limits(robot, log, progress=True)
-    assert any(n.startswith("long log:") for n in report.notes)
+    assert any(n.startswith("long motion:") for n in report.notes)
     assert report.verdict == truth.verdict and not report.jumps
     assert_bands_hold(report, exact)
     assert "samples (100 %)" in capsys.readouterr().err

@@ -38,7 +38,7 @@ import numpy as np
 
 from .. import _validate
 from .._validate import InputError
-from ..trajectories.sampled import derivative_name
+from .sampled import derivative_name
 
 __all__ = ["DEFAULT_TOPIC", "JOINT_STATE", "MAX_CHUNK_BYTES", "MAX_MESSAGES", "is_bag", "read_bag"]
 
@@ -227,4 +227,4 @@ def read_bag(path: str | Path, robot_name: str, joints: list[str], topic: str | 
     notes.append(f"{path}: {count} {JOINT_STATE} messages on {topic}, {len(t)} stamps; t from the "
                  f"first {'record time' if use_record else 'header stamp'}; "
                  + ("positions and velocities" if len(series) > 1 else "positions"))
-    return t, qd, labels, notes, {}
+    return t, qd, labels, notes, {"stamp_unit": 1e-9}  # integer nanoseconds
