@@ -69,9 +69,18 @@ nav:
   - Architecture: architecture.md
   - API reference:
       - planner: api/planner.md
-      - planner.io: api/io.md
+      - planner.trajectories: api/trajectories.md
+      - planner.samples: api/samples.md
+      - planner.limits: api/limits.md
+      - planner.planning: api/planning.md
       - planner.simulation: api/simulation.md
+      - planner.io: api/io.md
+      - planner.io.outputs: api/outputs.md
+      - planner.batch: api/batch.md
+      - planner.plotting, motion_page: api/plots.md
       - dynamics: api/dynamics.md
+      - dynamics.drives: api/drives.md
       - dynamics.drake_systems: api/drake_systems.md
+      - dynamics.rotor_plant, verification: api/verification.md
       - models: api/models.md
   - Changelog: changelog.md

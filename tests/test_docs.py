@@ -328,9 +328,18 @@ def test_the_runner_sees_values_and_markers():
 # ---------------------------------------------------------------------------------------
 # the pages themselves
 
-API_PAGES = {"planner": "api/planner.md", "planner.io": "api/io.md", "planner.simulation": "api/simulation.md",
-             "dynamics": "api/dynamics.md", "dynamics.drake_systems": "api/drake_systems.md",
-             "models": "api/models.md"}
+API_PAGES = {"planner": "api/planner.md", "planner.trajectories": "api/trajectories.md",
+             "planner.samples": "api/samples.md", "planner.limits": "api/limits.md",
+             "planner.planning": "api/planning.md", "planner.planning.poses": "api/planning.md",
+             "planner.simulation": "api/simulation.md", "planner.io": "api/io.md",
+             "planner.io.outputs": "api/outputs.md", "planner.batch": "api/batch.md",
+             "planner.plotting": "api/plots.md", "planner.motion_page": "api/plots.md",
+             "dynamics": "api/dynamics.md", "dynamics.drives": "api/drives.md",
+             "dynamics.drake_systems": "api/drake_systems.md", "dynamics.rotor_plant": "api/verification.md",
+             "dynamics.verification": "api/verification.md", "models": "api/models.md"}
+# the public modules of the packages (every name of their __all__ on an API page); a module
+# that is not here has no public names of its own (its package exports them)
+PUBLIC_MODULES = set(API_PAGES)
 
 
 @pytest.mark.parametrize("module", sorted(API_PAGES))
@@ -341,9 +350,24 @@ def test_api_pages_name_every_public_name(module):
 
     public = set(importlib.import_module(module).__all__)
     text = (DOCS / API_PAGES[module]).read_text()
-    rendered = set(re.findall(rf"^::: {re.escape(module)}\.(\w+)$", text, re.MULTILINE))
+    rendered = {name for name in re.findall(rf"^::: {re.escape(module)}\.(\w+)$", text, re.MULTILINE)
+                if f"{module}.{name}" not in API_PAGES}  # a submodule's own section
     assert public - rendered == set(), f"{API_PAGES[module]} lacks {sorted(public - rendered)}"
     assert rendered - public == set(), f"{API_PAGES[module]} renders non-public {sorted(rendered - public)}"
+
+
+def test_every_api_page_is_in_the_navigation():
+    """The API pages are the ones mkdocs.yml lists, and every package with an ``__all__`` of
+    its own has its page."""
+    import importlib
+
+    listed = set(re.findall(r"(api/\w+\.md)", (ROOT / "mkdocs.yml").read_text()))
+    assert listed == {p.relative_to(DOCS).as_posix() for p in (DOCS / "api").glob("*.md")}
+    assert set(API_PAGES.values()) == listed
+    packages = [p.parent for top in ("planner", "dynamics", "models") for p in (ROOT / top).rglob("__init__.py")]
+    names = {".".join(p.relative_to(ROOT).parts) for p in packages}
+    unlisted = {n for n in names if hasattr(importlib.import_module(n), "__all__")} - PUBLIC_MODULES
+    assert not unlisted, f"packages without an API page: {sorted(unlisted)} (add them to API_PAGES)"
 
 
 def test_readme_is_a_front_door():
