@@ -17,10 +17,12 @@ Each page (README.md, docs/**/*.md but the drafts) is checked on its own:
   (``.venv/bin/limit-check`` as the page writes it, from a temporary directory of the page's own
   that links ``.venv`` and ``examples``): exit status 0 (feasible) or 1 (a violation, which the
   output states: a violation, or a saturated motor torque of a simulation), never bad input (2)
-  or an internal error (3).
+  or an internal error (3). An sh block whose first line is ``# not run: <reason>`` is left out
+  (a cluster of your own, a recording).
 
 The site itself is built by ``make docs`` (``mkdocs build --strict``: a broken link, anchor or
-docstring reference is an error); the API pages are checked here to name every public name.
+docstring reference is an error); the API pages are checked here to name every public name of
+every public module (each package's ``__all__``), and to be the pages of the navigation.
 """
 
 from __future__ import annotations
@@ -280,6 +282,8 @@ def test_shell_commands_run_as_written(page, tmp_path):
     results = []
     for block in page.shell:
         if block.skipped:
+            reason = block.code.lstrip()[len(NOT_RUN):].splitlines()[0].strip()
+            assert reason, f"{page}:{block.line}: '# not run:' needs a reason"
             continue
         for line, command in commands(block):
             results.append((line, command, subprocess.run(["bash", "-c", command], cwd=tmp_path, env=env,
