@@ -212,6 +212,12 @@ def executor_from_args(args: argparse.Namespace, engine: SimpleNamespace | None 
             yield client
 
 
+def _patience(args: argparse.Namespace) -> dict[str, float]:
+    """On a --scheduler, checks wait at most --timeout for a worker when the cluster has none
+    (planner.batch.executors.run_tasks); a local cluster's nannies restart their workers."""
+    return {"patience": args.timeout} if getattr(args, "scheduler", None) is not None else {}
+
+
 def exit_status(rows: Iterable[Any]) -> int:
     """2 some error row, else the exit status ``limit-check check`` gives the worst verdict
     (planner.limits.report.VERDICTS): 1 some violated, 4 some undecided, 0 every one feasible."""
@@ -244,7 +250,7 @@ def batch_command(args: argparse.Namespace) -> int:
         progress.restart()
         arrived = ((i, o.row) for i, o in engine.run_tasks(
             executor, engine.tasks(spec, files, executor, args.margin, args.rate, topic=args.topic,
-                                   smooth=args.smooth)))
+                                   smooth=args.smooth), **_patience(args)))
         for _, row in engine.in_order(_counted(arrived, progress)):
             progress.clear()
             for sink in sinks:
@@ -284,7 +290,7 @@ def size_command(args: argparse.Namespace) -> int:
             print(f"limit-check size: {len(motions)} motion(s), {sum(len(c) for c in catalogue.joints.values())} "
                   f"candidate(s) for {len(catalogue.joints)} joint(s)", file=sys.stderr)
         result = engine.size_drives(spec, motions, catalogue, executor, objective=args.objective,
-                                    margin=args.margin, rate=args.rate,
+                                    margin=args.margin, rate=args.rate, **_patience(args),
                                     progress=None if args.quiet else _stderr_line)
     with outputs, _writing():  # the files appear when everything is written
         if args.json != "-":

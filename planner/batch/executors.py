@@ -21,16 +21,17 @@ import concurrent.futures
 import contextlib
 import logging
 import os
+import time
 from types import ModuleType
 from typing import Any, Iterable, Iterator, Sequence
 
 from .._commandline import one_line
 from .._validate import InputError, integer, margin_fraction, positive_number
-from .rows import Outcome, Row, check_task, lost_row
+from .rows import Outcome, Row, check_task, lost_row, unchecked_row
 from .spec import RobotSpec, motion_payloads
 
 __all__ = ["RETRIES", "WORKER_CONFIG", "available_cpus", "check_many", "connect", "in_order",
-           "iter_check_many", "local_cluster", "options", "run_tasks", "tasks"]
+           "iter_check_many", "local_cluster", "NO_WORKER_PATIENCE", "options", "run_tasks", "tasks"]
 
 #: Dask re-runs a task that raised this many times (a worker that dies is a separate matter:
 #: the scheduler re-runs its tasks elsewhere, up to ``distributed.scheduler.allowed-failures``)
@@ -60,32 +61,24 @@ def _is_dask_client(executor: Any) -> bool:
     return isinstance(executor, _distributed()[1].Client)
 
 
-def run_tasks(executor: Any, tasks: Sequence[tuple]) -> Iterator[tuple[int, Outcome]]:
+#: seconds a Dask cluster may have no worker at all while checks wait for one, before the
+#: checks still waiting become error rows (a remote cluster whose workers all died, with no
+#: nanny to restart them, would otherwise be waited on forever); the CLI passes --timeout
+NO_WORKER_PATIENCE = 60.0
+
+
+def run_tasks(executor: Any, tasks: Sequence[tuple],
+              patience: float = NO_WORKER_PATIENCE) -> Iterator[tuple[int, Outcome]]:
     """Run ``check_task(*task)`` for every task on the executor; yield (index, outcome) as
     they complete (in order when serial). A task the engine loses for good (a worker that
-    keeps dying, a cancelled future) gives an internal-error row."""
+    keeps dying, a cancelled future) gives an internal-error row; on a Dask cluster that has
+    had no worker for ``patience`` [s], every task still waiting gives an error row."""
     if executor is None:
         for i, task in enumerate(tasks):
             yield i, check_task(*task)
         return
     if _is_dask_client(executor):
-        futures = {}
-        for i, task in enumerate(tasks):
-            future = executor.submit(check_task, *task, pure=False, retries=RETRIES,
-                                     key=f"limit-check-{i}-{os.urandom(6).hex()}")
-            futures[future.key] = (i, future)
-        try:
-            for future in _distributed()[1].as_completed([f for _, f in futures.values()]):
-                i, _ = futures.pop(future.key)
-                try:
-                    outcome = future.result()
-                except Exception as err:
-                    outcome = lost_row(tasks[i][2], err)
-                future.release()
-                yield i, outcome
-        finally:
-            for _, future in futures.values():  # stopped early: do not leave work behind
-                future.cancel()
+        yield from _run_on_dask(executor, tasks, positive_number("patience", patience, "s"))
         return
     if isinstance(executor, concurrent.futures.Executor):
         index = {executor.submit(check_task, *task): i for i, task in enumerate(tasks)}
@@ -103,6 +96,44 @@ def run_tasks(executor: Any, tasks: Sequence[tuple]) -> Iterator[tuple[int, Outc
         return
     raise InputError(f"executor must be None (serial), a concurrent.futures.Executor or a "
                      f"distributed.Client, got {type(executor).__name__}")
+
+
+def _run_on_dask(client: Any, tasks: Sequence[tuple], patience: float) -> Iterator[tuple[int, Outcome]]:
+    """:func:`run_tasks` on a ``distributed.Client``: wait for the next results a second at a
+    time; between waits, count the cluster's workers."""
+    distributed = _distributed()[1]
+    index = {}
+    for i, task in enumerate(tasks):
+        future = client.submit(check_task, *task, pure=False, retries=RETRIES,
+                               key=f"limit-check-{i}-{os.urandom(6).hex()}")
+        index[future] = i
+    alone_since = None
+    try:
+        while index:
+            try:
+                done = distributed.wait(list(index), timeout=1.0, return_when="FIRST_COMPLETED").done
+            except TimeoutError:
+                done = set()
+            for future in done:
+                i = index.pop(future)
+                try:
+                    outcome = future.result()
+                except Exception as err:
+                    outcome = lost_row(tasks[i][2], err)
+                future.release()
+                yield i, outcome
+            if done or client.scheduler_info(n_workers=0)["n_workers"] > 0:
+                alone_since = None
+                continue
+            alone_since = alone_since if alone_since is not None else time.monotonic()
+            if time.monotonic() - alone_since >= patience:
+                for future, i in sorted(index.items(), key=lambda item: item[1]):
+                    yield i, unchecked_row(tasks[i][2], f"the Dask cluster at {client.scheduler.address} "
+                                           f"has had no worker for {patience:g} s")
+                return
+    finally:
+        for future in index:  # stopped early: do not leave work behind
+            future.cancel()
 
 
 def options(margin: float, rate: float) -> tuple[float, float]:

@@ -23,7 +23,7 @@ from ..limits.report import VERDICTS as CHECK_VERDICTS
 from ..samples.sampled import derivative_name
 from .spec import RobotSpec, load_robot
 
-__all__ = ["DRIVE_QUANTITIES", "FIELDS", "VERDICTS", "Outcome", "Row", "check_task", "lost_row"]
+__all__ = ["DRIVE_QUANTITIES", "FIELDS", "VERDICTS", "Outcome", "Row", "check_task", "lost_row", "unchecked_row"]
 
 VERDICTS = (*CHECK_VERDICTS, "error")
 FIELDS = ("file", "verdict", "binding", "headroom_percent", "duration", "error")
@@ -58,6 +58,11 @@ class Outcome:
 
 def _error(label: str, message: str) -> Outcome:
     return Outcome(Row(label, "error", error=message))
+
+
+def unchecked_row(label: str, why: str) -> Outcome:
+    """The error row of a motion the engine could not check at all (``why``: the reason)."""
+    return _error(label, f"not checked: {why}")
 
 
 def lost_row(label: str, err: BaseException) -> Outcome:

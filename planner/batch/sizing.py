@@ -44,7 +44,7 @@ from typing import Any, Callable, Iterable, Sequence
 from .._validate import InputError
 from ..limits.ranges import QUANTITIES
 from .catalogue import OBJECTIVES, Candidate, Catalogue
-from .executors import options, run_tasks
+from .executors import NO_WORKER_PATIENCE, options, run_tasks
 from .rows import DRIVE_QUANTITIES, Row
 from .spec import RobotSpec, load_checked, motion_payloads
 
@@ -180,14 +180,16 @@ def _joint_margins(outcomes: Iterable[Any], joint: str, labels: Sequence[str]) -
 def size_drives(robot: Any, motions: Sequence[Any], catalogue: Catalogue | str | Path | dict,
                 executor: Any = None, *, objective: str = "cost", margin: float = 0.0,
                 rate: float = 1000.0, max_rounds: int | None = None,
-                progress: Callable[[str], None] | None = None) -> SizingResult:
+                progress: Callable[[str], None] | None = None,
+                patience: float = NO_WORKER_PATIENCE) -> SizingResult:
     """Choose per joint of the catalogue the cheapest (``objective="cost"``) or lightest
     (``"mass"``) candidate for which every motion stays feasible; see the module docstring
     for the algorithm. ``robot``, ``motions``, ``executor``, ``margin``, ``rate`` as for
     :func:`planner.check_many` (the robot travels as its spec: every candidate is a modified
     copy of its YAML). ``progress``: called with one line per round of checks. Raises
     ``planner.InputError`` for a bad catalogue, a joint it names that the robot lacks, or a
-    motion that cannot be checked on the robot as it is."""
+    motion that cannot be checked on the robot as it is. ``patience`` [s]: as for
+    :func:`planner.batch.executors.run_tasks` (a Dask cluster without any worker)."""
     if objective not in OBJECTIVES:
         raise InputError(f"objective must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
     if not isinstance(catalogue, Catalogue):
@@ -213,7 +215,7 @@ def size_drives(robot: Any, motions: Sequence[Any], catalogue: Catalogue | str |
             progress(f"round {counter['rounds'] + 1}: {what}, {len(specs) * len(prepared)} checks")
         tasks = [(spec, payload, label, margin, rate, True) for spec in specs for payload, label in prepared]
         out: list[Any] = [None] * len(tasks)
-        for i, outcome in run_tasks(executor, tasks):
+        for i, outcome in run_tasks(executor, tasks, patience):
             out[i] = outcome
         counter["checks"] += len(tasks)
         counter["rounds"] += 1

@@ -114,6 +114,40 @@ def test_a_scheduler_without_workers_is_refused_within_the_timeout(log, capsys, 
         assert time.perf_counter() - start < 10
 
 
+def test_checks_wait_for_a_worker_at_most_the_timeout(log, capsys, monkeypatch, deadline):
+    """A remote cluster whose workers all went away (no nanny to restart them) was waited on
+    forever: the checks still waiting become error rows once the cluster has had no worker for
+    --timeout (exit 2), in the library after ``patience``."""
+    import distributed
+
+    with distributed.LocalCluster(n_workers=1, processes=False, protocol="tcp", host="127.0.0.1",
+                                  dashboard_address=None) as cluster:
+        connect = planner.batch.executors.connect
+
+        @contextlib.contextmanager
+        def connect_then_lose_the_workers(address, timeout):
+            with connect(address, timeout) as client:
+                cluster.scale(0)
+                while client.scheduler_info(n_workers=0)["n_workers"]:
+                    time.sleep(0.05)
+                yield client
+
+        monkeypatch.setattr(planner.batch.executors, "connect", connect_then_lose_the_workers)
+        start = time.perf_counter()
+        code = cli.main(["batch", str(log), str(log), "--robot", "planar2", "--scheduler",
+                         cluster.scheduler_address, "--timeout", "1", "--json", "-", "--quiet"])
+        assert time.perf_counter() - start < 15
+        out = capsys.readouterr()
+        assert code == 2, out.err
+        rows = json.loads(out.out)
+        assert [r["verdict"] for r in rows] == ["error", "error"]
+        assert all(f"has had no worker for 1 s" in r["error"] for r in rows), rows
+        with distributed.Client(cluster) as client:
+            work = planner.batch.executors.tasks("planar2", [str(log)], client, 0.0, 1000.0)
+            (i, outcome), = planner.batch.executors.run_tasks(client, work, patience=0.5)
+        assert i == 0 and outcome.row.error.startswith("not checked: the Dask cluster at ")
+
+
 def test_every_entry_of_a_folder_that_looks_like_an_input_gets_a_row(log, tmp_path, capsys, deadline):
     """A /dev/zero link, a dangling link, a FIFO and a folder named .csv were skipped without a
     word (one row, exit 0): each gets its error row (exit 2), none blocks; a ROS 2 bag folder is
