@@ -17,10 +17,12 @@ Each page (README.md, docs/**/*.md but the drafts) is checked on its own:
   (``.venv/bin/limit-check`` as the page writes it, from a temporary directory of the page's own
   that links ``.venv`` and ``examples``): exit status 0 (feasible) or 1 (a violation, which the
   output states: a violation, or a saturated motor torque of a simulation), never bad input (2)
-  or an internal error (3).
+  or an internal error (3). An sh block whose first line is ``# not run: <reason>`` is left out
+  (a cluster of your own, a recording).
 
 The site itself is built by ``make docs`` (``mkdocs build --strict``: a broken link, anchor or
-docstring reference is an error); the API pages are checked here to name every public name.
+docstring reference is an error); the API pages are checked here to name every public name of
+every public module (each package's ``__all__``), and to be the pages of the navigation.
 """
 
 from __future__ import annotations
@@ -280,6 +282,8 @@ def test_shell_commands_run_as_written(page, tmp_path):
     results = []
     for block in page.shell:
         if block.skipped:
+            reason = block.code.lstrip()[len(NOT_RUN):].splitlines()[0].strip()
+            assert reason, f"{page}:{block.line}: '# not run:' needs a reason"
             continue
         for line, command in commands(block):
             results.append((line, command, subprocess.run(["bash", "-c", command], cwd=tmp_path, env=env,
@@ -328,9 +332,18 @@ def test_the_runner_sees_values_and_markers():
 # ---------------------------------------------------------------------------------------
 # the pages themselves
 
-API_PAGES = {"planner": "api/planner.md", "planner.io": "api/io.md", "planner.simulation": "api/simulation.md",
-             "dynamics": "api/dynamics.md", "dynamics.drake_systems": "api/drake_systems.md",
-             "models": "api/models.md"}
+API_PAGES = {"planner": "api/planner.md", "planner.trajectories": "api/trajectories.md",
+             "planner.samples": "api/samples.md", "planner.limits": "api/limits.md",
+             "planner.planning": "api/planning.md", "planner.planning.poses": "api/planning.md",
+             "planner.simulation": "api/simulation.md", "planner.io": "api/io.md",
+             "planner.io.outputs": "api/outputs.md", "planner.batch": "api/batch.md",
+             "planner.plotting": "api/plots.md", "planner.motion_page": "api/plots.md",
+             "dynamics": "api/dynamics.md", "dynamics.drives": "api/drives.md",
+             "dynamics.drake_systems": "api/drake_systems.md", "dynamics.rotor_plant": "api/verification.md",
+             "dynamics.verification": "api/verification.md", "models": "api/models.md"}
+# the public modules of the packages (every name of their __all__ on an API page); a module
+# that is not here has no public names of its own (its package exports them)
+PUBLIC_MODULES = set(API_PAGES)
 
 
 @pytest.mark.parametrize("module", sorted(API_PAGES))
@@ -341,9 +354,24 @@ def test_api_pages_name_every_public_name(module):
 
     public = set(importlib.import_module(module).__all__)
     text = (DOCS / API_PAGES[module]).read_text()
-    rendered = set(re.findall(rf"^::: {re.escape(module)}\.(\w+)$", text, re.MULTILINE))
+    rendered = {name for name in re.findall(rf"^::: {re.escape(module)}\.(\w+)$", text, re.MULTILINE)
+                if f"{module}.{name}" not in API_PAGES}  # a submodule's own section
     assert public - rendered == set(), f"{API_PAGES[module]} lacks {sorted(public - rendered)}"
     assert rendered - public == set(), f"{API_PAGES[module]} renders non-public {sorted(rendered - public)}"
+
+
+def test_every_api_page_is_in_the_navigation():
+    """The API pages are the ones mkdocs.yml lists, and every package with an ``__all__`` of
+    its own has its page."""
+    import importlib
+
+    listed = set(re.findall(r"(api/\w+\.md)", (ROOT / "mkdocs.yml").read_text()))
+    assert listed == {p.relative_to(DOCS).as_posix() for p in (DOCS / "api").glob("*.md")}
+    assert set(API_PAGES.values()) == listed
+    packages = [p.parent for top in ("planner", "dynamics", "models") for p in (ROOT / top).rglob("__init__.py")]
+    names = {".".join(p.relative_to(ROOT).parts) for p in packages}
+    unlisted = {n for n in names if hasattr(importlib.import_module(n), "__all__")} - PUBLIC_MODULES
+    assert not unlisted, f"packages without an API page: {sorted(unlisted)} (add them to API_PAGES)"
 
 
 def test_readme_is_a_front_door():
