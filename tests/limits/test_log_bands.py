@@ -90,19 +90,23 @@ def test_bands_hold_the_exact_peaks_of_noisy_logs():
 
 @pytest.mark.slow
 @pytest.mark.parametrize("period, digits, fixed, jitter, seeds", [
-    (3e-3, 5, True, 0.0, 40),      # the public KUKA recordings' format: 3 ms, 5 decimals
+    (3e-3, 5, True, 0.0, 100),     # the public KUKA recordings' format: 3 ms, 5 decimals
     (1e-3, 9, False, 20e-6, 12),   # a 1 kHz 9-digit log, stamps jittered by +-20 us
 ])
 def test_bands_are_calibrated_over_seeds(period, digits, fixed, jitter, seeds):
     """Over seeds (random phase, sub-quantum offset, jitter): the exact peak lies in its band
     for >= 95 % of the seeds, for every check; the bands wider than 0.01 points are at most
-    ~3 times the spread (central 95 %) of the estimates (measured: 100 % and at most 3.1 at
-    3 ms; narrower bands are the rounding itself)."""
+    ~3 times the spread (central 95 %) of the estimates (measured at 3 ms over 100 seeds:
+    100 % and at most 2.75; narrower bands are the rounding itself).
+
+    The ratio is taken over seeds enough for the spread: the central 95 % of 40 draws are
+    their extreme order statistics, and the largest of ~35 checks' ratios then picks a low
+    draw (a band of exactly +-3 sigma of Gaussian estimates: 2.3 at 40 seeds, 1.9 at 100)."""
     coverage, width, spread = calibration(seeds, period, digits, fixed, jitter)
     assert coverage.min() >= 0.95, coverage
     wide = width > 1e-4
-    if wide.any() and seeds >= 40:
-        assert np.max(width[wide] / spread[wide]) <= 3.5, np.max(width[wide] / spread[wide])
+    if wide.any() and seeds >= 100:
+        assert np.max(width[wide] / spread[wide]) <= 3.0, np.max(width[wide] / spread[wide])
 
 
 @pytest.mark.parametrize("jitter", [2e-6, 20e-6])
