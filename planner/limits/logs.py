@@ -14,13 +14,13 @@ q^(K). Its check (:class:`Reconstruction`, an :class:`~planner.limits.uncertaint
      secant over the noise); Var rho_c = sum_l d_l^T Cov(c_l) d_l with
      d_l = sum_k a_(c,l,k) B^(k)(t_i) (the basis and its derivatives; Cov the banded
      coefficient covariance): correlations between the orders are kept;
-   * bias: D / (2^m - 1), D the max over |t - t_i| <= H of |rho_c(fit H) - rho_c(fit 2H)|:
-     for an error ~ H^m the change is (2^m - 1) times the H fit's error, and m >= CONVERGENCE
-     = 2 (a least-squares spline of degree p = K + 1 misses q^(k) by O(H^(p+1-k)), k <= K); D
-     scaled up to the largest such change of any finer spacing beyond both fits' noise (a
-     feature shorter than H that both coarse fits miss would pass unseen). The change itself
-     (2H's error, and noise of about one std of the H fit) would count the coarser fit's error
-     as the finer one's: bands up to 6.5 times the spread of the estimates at 3 ms;
+   * bias: D, the max over |t - t_i| <= H of |rho_c(fit H) - rho_c(fit 2H)| (for an error
+     ~ H^m, the change (2^m - 1) times the H fit's error) beyond its own noise: the change of
+     two nested least-squares fits is noisy with Var = Var_H - Var_2H, and counts as
+     sqrt(max(D^2 - (Z std)^2, 0)) (a change of noise alone, which the variance part already
+     covers, counted again made bands 5 times the spread of the estimates at 3 ms); scaled up
+     to the largest such change of any finer spacing beyond both fits' noise (a feature
+     shorter than H that both coarse fits miss would pass unseen);
    * quantum: half a quantum of every given column, carried by a (the rounding of a motion at
      rest is one offset, not averaged out); time scale: the clock's period error eps moves
      q^(k) by k eps q^(k) (its std joins the variance);
@@ -60,11 +60,9 @@ if TYPE_CHECKING:
 
     from .report import LimitReport
 
-__all__ = ["CONVERGENCE", "MAX_JUMP_ORDER", "Z", "Reconstruction", "what_decides"]
+__all__ = ["MAX_JUMP_ORDER", "Z", "Reconstruction", "what_decides"]
 
 Z = 3.0  # standard deviations in the variance part of a band
-CONVERGENCE = 2  # the least order m of the reconstruction's error ~ H^m (q^(K), degree K + 1)
-RICHARDSON = 2.0 ** CONVERGENCE - 1.0  # the change H -> 2H over the H fit's error, at least
 MAX_JUMP_ORDER = 6  # derivatives tested for jumps: 0..min(K - 1, this)
 SELECTION_POINTS = 2000  # grid on which the candidate peaks for the choice of H are found
 CLUSTER = 5e-3  # [s] candidate times this close share their sensitivities
@@ -134,6 +132,13 @@ def _linear_change(fine, coarse, t: np.ndarray, grad: np.ndarray, spacing: float
     diff = (fine.derivatives(times, orders - 1) - coarse.derivatives(times, orders - 1)).reshape(
         len(t), len(BIAS_POINTS), orders, -1)
     return np.abs(np.einsum("mckl,mpkl->mpc", grad, diff)).max(axis=1)
+
+
+def _beyond_noise(change: np.ndarray, std_fine: np.ndarray, std_coarse: np.ndarray) -> np.ndarray:
+    """The change rho(fit H) - rho(fit 2H) beyond its own noise (module docstring, bias):
+    sqrt(max(change^2 - Z^2 (std_H^2 - std_2H^2), 0)), elementwise."""
+    noise = np.maximum(std_fine ** 2 - std_coarse ** 2, 0.0)
+    return np.sqrt(np.maximum(change ** 2 - Z ** 2 * noise, 0.0))
 
 
 def _band(rho: list[np.ndarray], e: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
@@ -230,7 +235,8 @@ class Reconstruction:
             noise = np.array([np.max(Z * (std_at(h)[o, c] + std_at(double)[o, c])) for c, o in enumerate(own)])
             largest = np.maximum(largest, change - noise)
             inflation = np.where(change > 0, np.maximum(largest / np.maximum(change, 1e-300), 1.0), 1.0)
-            e = [Z * std_at(h)[o, c] + inflation[c] * changes[o, c] / RICHARDSON for c, o in enumerate(own)]
+            bias = _beyond_noise(changes, std_at(h), std_at(double))
+            e = [Z * std_at(h)[o, c] + inflation[c] * bias[o, c] for c, o in enumerate(own)]
             lo, hi = _band(rho, e)
             straddle = int(np.sum((lo <= allowed) & (hi > allowed)))
             widths[h] = float(np.max(hi - lo))
@@ -262,8 +268,9 @@ class Reconstruction:
         centres, index = _cluster(times)
         qd = fit.derivatives(centres, K)
         grad = self._gradients(robot, centres, qd, fit.std(centres, K))
-        std = np.hypot(_std(fit, centres, grad), self._time_scale(grad, qd))   # (M, C)
-        bias = self._change(robot, centres) / RICHARDSON                        # (M, C)
+        fitted = _std(fit, centres, grad)
+        std = np.hypot(fitted, self._time_scale(grad, qd))                      # (M, C)
+        bias = _beyond_noise(self._change(robot, centres), fitted, _std(self._coarse, centres, grad))
         quantum = self._quantum(grad)
         q_error = 2.0 * (Z * fit.std(centres, 0)[:, 0] + float(np.max(self.inflation)) * np.abs(
             fit.derivatives(centres, 0)[:, 0] - self._coarse.derivatives(centres, 0)[:, 0]))

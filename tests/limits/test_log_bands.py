@@ -97,7 +97,9 @@ def test_bands_are_calibrated_over_seeds(period, digits, fixed, jitter, seeds):
     """Over seeds (random phase, sub-quantum offset, jitter): the exact peak lies in its band
     for >= 95 % of the seeds, for every check; the bands wider than 0.01 points are at most
     ~3 times the spread (central 95 %) of the estimates (measured at 3 ms over 100 seeds:
-    100 % and at most 2.75; narrower bands are the rounding itself).
+    at least 98 % (7 misses in 3,500, by at most 12 % of a half width: +-3 sigma) and at most
+    1.78, median 1.60 (+-3 sigma of Gaussian estimates: 1.53); narrower bands are the rounding
+    itself).
 
     The ratio is taken over seeds enough for the spread: the central 95 % of 40 draws are
     their extreme order statistics, and the largest of ~35 checks' ratios then picks a low
