@@ -14,10 +14,13 @@ q^(K). Its check (:class:`Reconstruction`, an :class:`~planner.limits.uncertaint
      secant over the noise); Var rho_c = sum_l d_l^T Cov(c_l) d_l with
      d_l = sum_k a_(c,l,k) B^(k)(t_i) (the basis and its derivatives; Cov the banded
      coefficient covariance): correlations between the orders are kept;
-   * bias: max over |t - t_i| <= H of |rho_c(fit H) - rho_c(fit 2H)| (for an error ~ H^m, the
-     change (2^m - 1) times the H fit's error), scaled up to the largest such change of any
-     finer spacing beyond both fits' noise (a feature shorter than H that both coarse fits miss
-     would pass unseen);
+   * bias: D, the max over |t - t_i| <= H of |rho_c(fit H) - rho_c(fit 2H)| (for an error
+     ~ H^m, the change (2^m - 1) times the H fit's error) beyond its own noise: the change of
+     two nested least-squares fits is noisy with Var = Var_H - Var_2H, and counts as
+     sqrt(max(D^2 - (Z std)^2, 0)) (a change of noise alone, which the variance part already
+     covers, counted again made bands 5 times the spread of the estimates at 3 ms); scaled up
+     to the largest such change of any finer spacing beyond both fits' noise (a feature
+     shorter than H that both coarse fits miss would pass unseen);
    * quantum: half a quantum of every given column, carried by a (the rounding of a motion at
      rest is one offset, not averaged out); time scale: the clock's period error eps moves
      q^(k) by k eps q^(k) (its std joins the variance);
@@ -131,6 +134,13 @@ def _linear_change(fine, coarse, t: np.ndarray, grad: np.ndarray, spacing: float
     return np.abs(np.einsum("mckl,mpkl->mpc", grad, diff)).max(axis=1)
 
 
+def _beyond_noise(change: np.ndarray, std_fine: np.ndarray, std_coarse: np.ndarray) -> np.ndarray:
+    """The change rho(fit H) - rho(fit 2H) beyond its own noise (module docstring, bias):
+    sqrt(max(change^2 - Z^2 (std_H^2 - std_2H^2), 0)), elementwise."""
+    noise = np.maximum(std_fine ** 2 - std_coarse ** 2, 0.0)
+    return np.sqrt(np.maximum(change ** 2 - Z ** 2 * noise, 0.0))
+
+
 def _band(rho: list[np.ndarray], e: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
     """(lo (C,), hi (C,)) of [max_i (rho_i - e_i), max_i (rho_i + e_i)] over each check's
     candidates (lists per check), lo at least 0."""
@@ -225,7 +235,8 @@ class Reconstruction:
             noise = np.array([np.max(Z * (std_at(h)[o, c] + std_at(double)[o, c])) for c, o in enumerate(own)])
             largest = np.maximum(largest, change - noise)
             inflation = np.where(change > 0, np.maximum(largest / np.maximum(change, 1e-300), 1.0), 1.0)
-            e = [Z * std_at(h)[o, c] + inflation[c] * changes[o, c] for c, o in enumerate(own)]
+            bias = _beyond_noise(changes, std_at(h), std_at(double))
+            e = [Z * std_at(h)[o, c] + inflation[c] * bias[o, c] for c, o in enumerate(own)]
             lo, hi = _band(rho, e)
             straddle = int(np.sum((lo <= allowed) & (hi > allowed)))
             widths[h] = float(np.max(hi - lo))
@@ -257,15 +268,17 @@ class Reconstruction:
         centres, index = _cluster(times)
         qd = fit.derivatives(centres, K)
         grad = self._gradients(robot, centres, qd, fit.std(centres, K))
-        std = np.hypot(_std(fit, centres, grad), self._time_scale(grad, qd))   # (M, C)
-        change = self._change(robot, centres) + self._quantum(grad)             # (M, C)
+        fitted = _std(fit, centres, grad)
+        std = np.hypot(fitted, self._time_scale(grad, qd))                      # (M, C)
+        bias = _beyond_noise(self._change(robot, centres), fitted, _std(self._coarse, centres, grad))
+        quantum = self._quantum(grad)
         q_error = 2.0 * (Z * fit.std(centres, 0)[:, 0] + float(np.max(self.inflation)) * np.abs(
             fit.derivatives(centres, 0)[:, 0] - self._coarse.derivatives(centres, 0)[:, 0]))
         prior = self._prior(robot, grad, np.abs(report.motion[:, 1]).max(axis=0), q_error)  # (M, C)
         e, stds, capped = [], [], 0
         for c in range(len(report.checks)):
             mine = index[owner == c]
-            raw = Z * std[mine, c] + self.inflation[c] * change[mine, c]
+            raw = Z * std[mine, c] + self.inflation[c] * bias[mine, c] + quantum[mine, c]
             e.append(np.minimum(raw, prior[mine, c]))
             capped += bool(np.any(raw > prior[mine, c]))
             stds.append(Z * std[mine, c])
