@@ -5,15 +5,28 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 BENCH  := $(VENV)/.bench-installed
 DOCS   := $(VENV)/.docs-installed
+WARM   := $(VENV)/.numba-warm
+# the files of the compiled (numba) kernels: numba's cache of each is keyed by its file
+KERNELS := dynamics/kernel.py planner/trajectories/kernels.py planner/samples/spline_kernels.py
 
-.PHONY: demo test docs benchmark clean browser figures
+.PHONY: demo test docs benchmark clean browser figures warm
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --disable-pip-version-check -e '.[test]'
+	$(PY) -m planner.warm && touch $(WARM)
 	touch $(STAMP)
 
-demo: $(STAMP)
+# numba's on-disk cache of every kernel the commands use, compiled once here (minutes on a new
+# checkout, seconds when warm): the first limit-check afterwards compiles nothing. Again when a
+# kernel file changed (its cache is keyed by the file's path, size and modification time).
+$(WARM): $(STAMP) $(KERNELS)
+	$(PY) -m planner.warm
+	touch $(WARM)
+
+warm: $(WARM)
+
+demo: $(STAMP) $(WARM)
 	MPLBACKEND=Agg $(PY) examples/paper_experiment.py
 
 # the README's figures: docs/paper_experiment.png (as make demo draws it into out/) and
@@ -23,7 +36,7 @@ figures: $(STAMP)
 	MPLBACKEND=Agg $(VENV)/bin/limit-check plan --robot lbr2 --goal 2,2,2,2,2,2,2 --method ruckig \
 	  --plot docs/ruckig_plan.png --quiet
 
-test: $(STAMP) browser docs
+test: $(STAMP) $(WARM) browser docs
 	MPLBACKEND=Agg $(PY) -m pytest -q -n auto --durations=10
 
 # the documentation site (docs/, mkdocs.yml) into build/site, warnings as errors; the docs extra
@@ -49,7 +62,8 @@ $(BENCH): $(STAMP)
 	$(PY) -m pip install --quiet --disable-pip-version-check -e '.[test,bench]' && touch $(BENCH) \
 	  || echo "pin not installed: the benchmark runs without the Pinocchio loop"
 
-benchmark: $(STAMP) $(BENCH)
+benchmark: $(STAMP) $(WARM) $(BENCH)
+	$(PY) examples/benchmark_startup.py
 	$(PY) examples/benchmark_dynamics.py
 	$(PY) examples/benchmark_plans.py
 	$(PY) examples/benchmark_batch.py

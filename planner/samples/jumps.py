@@ -52,10 +52,8 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.polynomial import legendre
-from scipy.optimize import minimize_scalar
-from scipy.stats import chi2 as chi2_distribution
 
-from .lsq_spline import knot_vector
+from .lsq_spline import chi2_quantile, knot_vector
 from .spline_kernels import lsq_residual
 
 __all__ = ["FIT", "MARGIN", "SIGNIFICANCE", "Jump", "find_jumps"]
@@ -171,6 +169,8 @@ def _locate(window: _Window, degree: int, k: int, inside: np.ndarray) -> tuple[f
     a, b = max(inside[i] - window.spacing, -1.0), min(inside[i] + window.spacing, 1.0)
     if k == 0 or b <= a:
         return chi[i], float(inside[i])
+    from scipy.optimize import minimize_scalar  # its 0.5 s import only where a jump is located
+
     found = minimize_scalar(lambda tau: window.chi2(degree, breaks, tau), bounds=(a, b),
                             method="bounded", options={"xatol": 1e-12})
     return (float(found.fun), float(found.x)) if found.fun < chi[i] else (chi[i], float(inside[i]))
@@ -216,7 +216,7 @@ def _test(x, y, sigma, max_order, spacing=None, degree=None):
     best = (0, chi0, tau0)
     for k in range(1, min(max_order, degree) + 1):
         chi_k, tau_k = _locate(window, degree, k, np.union1d(near, [tau0]))
-        if chi_k - chi0 <= chi2_distribution.ppf(ORDER_QUANTILE, k):
+        if chi_k - chi0 <= chi2_quantile(ORDER_QUANTILE, k):
             best = (k, chi_k, tau_k)
         else:
             break

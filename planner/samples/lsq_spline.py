@@ -31,13 +31,13 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy.interpolate import BSpline
+from scipy.special import gammaincinv
 
 from .._validate import InputError
 from .spline_kernels import band_qr, bspline_basis, bspline_sum, bspline_variance, inverse_band
 from ..trajectories.pieces import PolynomialPieces
 
-__all__ = ["TRIM", "SplineFit", "fit_spline", "knot_vector"]
+__all__ = ["TRIM", "SplineFit", "chi2_quantile", "fit_spline", "knot_vector"]
 
 TRIM = 0.99  # the share of the samples whose residual ``SplineFit.trimmed`` counts
 
@@ -118,11 +118,15 @@ class SplineFit:
     def pieces(self) -> PolynomialPieces:
         """The fit as exact local Taylor coefficients (one piece per knot interval)."""
         p = self.degree
-        spline = BSpline(self.knots, self.coeffs, p, extrapolate=False)
         edges = np.unique(self.knots)
         fac = np.cumprod(np.r_[1.0, np.arange(1, p + 1)])
-        coeffs = np.stack([spline(edges[:-1], nu=i) / fac[i] for i in range(p + 1)], axis=1)
-        return PolynomialPieces(edges, coeffs)
+        return PolynomialPieces(edges, self.derivatives(edges[:-1], p) / fac[None, :, None])
+
+
+def chi2_quantile(probability: float, dof: int) -> float:
+    """The ``probability`` quantile of the chi-square distribution with ``dof`` degrees of
+    freedom (``scipy.stats.chi2.ppf``, by the same formula: 2 P^-1(dof / 2, probability))."""
+    return 2.0 * float(gammaincinv(0.5 * dof, probability))
 
 
 def fit_spline(t: np.ndarray, y: np.ndarray, sigma: np.ndarray, spacing: float, degree: int,

@@ -31,12 +31,11 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy.stats import chi2 as chi2_distribution
 
 from .._validate import InputError
 from ..trajectories.base import OwnSpan
 from ..trajectories.pieces import PolynomialPieces
-from .lsq_spline import SplineFit, fit_spline
+from .lsq_spline import SplineFit, chi2_quantile, fit_spline
 from .noise import NoiseModel
 from .spline_kernels import bspline_basis, bspline_sum
 
@@ -172,7 +171,7 @@ def _rest(times, columns, sigma, spacing, degree) -> tuple[bool, bool]:
     tested on its own REST_INTERVALS knot intervals)."""
     step = float(np.median(np.diff(times)))
     n = min(len(times), max(int(REST_INTERVALS * spacing / step), 4 * (degree + 1)))
-    limit = chi2_distribution.ppf(REST_QUANTILE, degree - 1)
+    limit = chi2_quantile(REST_QUANTILE, degree - 1)
     out = []
     for part, tie in ((slice(0, n), (True, False)), (slice(len(times) - n, len(times)), (False, True))):
         t, y = times[part], columns[part]

@@ -31,7 +31,6 @@ from fractions import Fraction
 from typing import TYPE_CHECKING, Callable, Sequence
 
 import numpy as np
-from scipy.interpolate import make_interp_spline
 
 from dynamics import taylor
 
@@ -100,6 +99,8 @@ def hermite_pieces(t: np.ndarray, qd: np.ndarray, m: int) -> PolynomialPieces:
 def spline_pieces(t: np.ndarray, qd: np.ndarray, degree: int) -> PolynomialPieces:
     """Natural spline of odd ``degree`` through the top order q^(G) of qd (T, G+1, N); the
     orders below G integrated from each interval's start. Degree G + degree."""
+    from scipy.interpolate import make_interp_spline  # its 0.7 s import only where it is used
+
     G = qd.shape[1] - 1
     zero = np.zeros(qd.shape[2])
     c = (degree - 1) // 2

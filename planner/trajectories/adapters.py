@@ -37,7 +37,6 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from scipy.interpolate import BSpline
 
 from .._validate import InputError
 from .base import OwnSpan, Trajectory
@@ -225,6 +224,8 @@ def bspline_pieces(knots: np.ndarray, coefficients: np.ndarray, degree: int, sta
                    end: float) -> PolynomialPieces:
     """The B-spline (knots, coefficients (n, N), degree) on [start, end] as exact pieces (one
     per knot interval)."""
+    from scipy.interpolate import BSpline  # its 0.7 s import only where it is used
+
     spline = BSpline(knots, coefficients, degree, extrapolate=False)
     edges = np.unique(knots[(knots >= start) & (knots <= end)])
     edges = np.unique(np.r_[start, edges, end])

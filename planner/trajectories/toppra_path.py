@@ -20,9 +20,6 @@ import warnings
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import toppra
-import toppra.algorithm
-import toppra.constraint
 
 from dynamics import taylor
 
@@ -31,6 +28,7 @@ from .._validate import InputError
 from .base import Trajectory, link_velocity_limit
 from .pieces import PolynomialPieces
 from .smoothing import BoxSmoothed, require_smoothness, smooth_rest_to_rest
+from .toppra_import import toppra
 from .waypoint_path import WaypointPath
 
 if TYPE_CHECKING:

@@ -58,11 +58,11 @@ from typing import Any
 
 import numpy as np
 from scipy.special import betainc, eval_jacobi
-from toppra.interpolator import AbstractGeometricPath
 
 from .. import _validate
 from .._validate import InputError
 from . import kernels
+from .toppra_import import AbstractGeometricPath
 
 __all__ = ["WaypointPath", "minmod", "smoothstep_taylor"]
 
