@@ -7,8 +7,10 @@ The public names are loaded on first use (PEP 562): ``import dynamics.errors`` o
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
+
+from ._lazy import lazy_namespace
+from ._version import version
 
 if TYPE_CHECKING:
     from .compiled import FeedForward
@@ -33,19 +35,5 @@ _EXPORTS = {
 }
 
 __all__ = sorted(_EXPORTS)
-
-
-def __getattr__(name: str) -> Any:
-    if name == "__version__":  # pyproject's version (dynamics._version)
-        from ._version import version
-
-        return version()
-    if name in _EXPORTS:
-        value = getattr(importlib.import_module(f".{_EXPORTS[name]}", __name__), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__) | {"__version__"})
+__getattr__, __dir__ = lazy_namespace(__name__, globals(), _EXPORTS, (),
+                                      {"__version__": version})  # pyproject's (dynamics._version)

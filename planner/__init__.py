@@ -15,7 +15,8 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from ._lazy import lazy_namespace
+from dynamics._lazy import lazy_namespace
+from dynamics._version import version
 
 if TYPE_CHECKING:
     from dynamics.errors import InfeasibleError, InputError, SearchError, UnknownNameError
@@ -66,16 +67,5 @@ _EXPORTS = {
 _SUBPACKAGES = ("trajectories", "samples", "limits", "planning", "simulation", "io", "batch", "plotting", "cli")
 
 __all__ = sorted(_EXPORTS)
-_getattr, _dir = lazy_namespace(__name__, globals(), _EXPORTS, _SUBPACKAGES)
-
-
-def __getattr__(name: str):
-    if name == "__version__":  # pyproject's version, as dynamics.__version__
-        from dynamics._version import version
-
-        return version()
-    return _getattr(name)
-
-
-def __dir__() -> list[str]:
-    return sorted(set(_dir()) | {"__version__"})
+__getattr__, __dir__ = lazy_namespace(__name__, globals(), _EXPORTS, _SUBPACKAGES,
+                                      {"__version__": version})  # pyproject's, as dynamics'

@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any, Callable, Sequence
 
 import numpy as np
 
+from dynamics._lazy import LazyNamespace
 from dynamics._version import version
 from dynamics.errors import InfeasibleError, InputError, SearchError
 
@@ -25,8 +26,18 @@ from .batch.commands import add_batch_parser, add_size_parser
 from .io.outputs import Output, Outputs, file_inputs
 from .simulation.commands import add_simulate_parser
 
-if TYPE_CHECKING:
+if TYPE_CHECKING:  # and the modules of LIBRARY, loaded on first use
+    import models
     from dynamics.robot import ElasticRobot
+
+    from .io import export_feedforward, load_trajectory, read_joint_vectors, read_poses
+    from .limits import check_limits
+    from .limits.files import check_file
+    from .motion_page import write_motion_page
+    from .planning import plan
+    from .planning.retime import retime
+    from .plotting import plot_report
+    from .trajectories import smooth
 
 EPILOG = """\
 exit status: 0 every limit holds (verdict feasible), 1 a limit is violated, the motion
@@ -258,37 +269,26 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-class _Library:
-    """The commands' implementations, each imported on first use: the one place where the
-    command line loads the heavy layers (the dynamics with Drake, the limit check, the planner
-    with toppra and Ruckig, files, plots), so that ``limit-check --help`` and argument errors do
-    not wait for them, and a check does not load the planner or the plots it does not use."""
-
-    def __getattr__(self, name: str) -> Any:  # one import statement per name (the layout test reads them)
-        if name == "models": import models as value
-        elif name == "ElasticRobot": from dynamics.robot import ElasticRobot as value
-        elif name == "load_trajectory": from .io import load_trajectory as value
-        elif name == "read_joint_vectors": from .io import read_joint_vectors as value
-        elif name == "read_poses": from .io import read_poses as value
-        elif name == "export_feedforward": from .io import export_feedforward as value
-        elif name == "check_limits": from .limits import check_limits as value
-        elif name == "check_file": from .limits.files import check_file as value
-        elif name == "plan": from .planning import plan as value
-        elif name == "retime": from .planning.retime import retime as value
-        elif name == "smooth": from .trajectories import smooth as value
-        elif name == "plot_report": from .plotting import plot_report as value
-        elif name == "write_motion_page": from .motion_page import write_motion_page as value
-        else: raise AttributeError(name)
-        setattr(self, name, value)
-        return value
+#: the commands' implementations, each imported on first use (dynamics._lazy): the one place where
+#: the command line loads the heavy layers (the dynamics with Drake, the limit check, the planner
+#: with toppra and Ruckig, files, plots), so that ``limit-check --help`` and argument errors do
+#: not wait for them, and a check does not load the planner or the plots it does not use
+LIBRARY = {
+    "ElasticRobot": "dynamics.robot",
+    "load_trajectory": "planner.io", "read_joint_vectors": "planner.io", "read_poses": "planner.io",
+    "export_feedforward": "planner.io",
+    "check_limits": "planner.limits", "check_file": "planner.limits.files",
+    "plan": "planner.planning", "retime": "planner.planning.retime", "smooth": "planner.trajectories",
+    "plot_report": "planner.plotting", "write_motion_page": "planner.motion_page",
+}
 
 
-def _library() -> _Library:
+def _library() -> LazyNamespace:
     """The library the commands use (a test replaces it to see that no work starts)."""
-    return _Library()
+    return LazyNamespace(LIBRARY, ("models",))
 
 
-def load_robot(spec: str, lib: _Library | None = None) -> ElasticRobot:
+def load_robot(spec: str, lib: LazyNamespace | None = None) -> ElasticRobot:
     """A bundled model by name, or a robot YAML file by path."""
     lib = lib or _library()
     return lib.ElasticRobot.from_file(lib.models.locate(spec))
@@ -302,12 +302,12 @@ def _refuse_large(option: str, span: float, rate: float, why: str) -> None:
                           f"use --rate <= {max_rate(span):.4g}{option}")
 
 
-def _load(args: argparse.Namespace, path: str, robot: ElasticRobot, lib: _Library) -> Any:
+def _load(args: argparse.Namespace, path: str, robot: ElasticRobot, lib: LazyNamespace) -> Any:
     with _input(f"trajectory file {path}"):
         return lib.load_trajectory(path, robot, topic=args.topic)
 
 
-def _check(args: argparse.Namespace, robot: ElasticRobot, lib: _Library) -> tuple[Any, Any, dict]:
+def _check(args: argparse.Namespace, robot: ElasticRobot, lib: LazyNamespace) -> tuple[Any, Any, dict]:
     with _input("the check request", (InputError,)):  # the file's errors are check_file's
         report = lib.check_file(robot, args.trajectory, margin=args.margin, rate=args.rate,
                                 smooth=args.smooth, smooth_width=args.smooth_width, topic=args.topic,
@@ -315,7 +315,7 @@ def _check(args: argparse.Namespace, robot: ElasticRobot, lib: _Library) -> tupl
     return report.source.trajectory, report, {"plan": None}
 
 
-def _retime(args: argparse.Namespace, robot: ElasticRobot, lib: _Library) -> tuple[Any, Any, dict]:
+def _retime(args: argparse.Namespace, robot: ElasticRobot, lib: LazyNamespace) -> tuple[Any, Any, dict]:
     given = [option for option, value in (("--goal", args.goal), ("--start", args.start),
              ("--pose", args.pose), ("--frame", args.frame), ("--method", args.method),
              ("--waypoints", args.waypoints), ("--waypoint-poses", args.waypoint_poses),
@@ -341,7 +341,7 @@ def _retime(args: argparse.Namespace, robot: ElasticRobot, lib: _Library) -> tup
                        "interpolation": getattr(motion, "method", "")}, "plan": result.to_dict()}
 
 
-def _plan(args: argparse.Namespace, robot: ElasticRobot, lib: _Library) -> tuple[Any, Any, dict]:
+def _plan(args: argparse.Namespace, robot: ElasticRobot, lib: LazyNamespace) -> tuple[Any, Any, dict]:
     if args.source is not None:
         return _retime(args, robot, lib)
     if args.smooth is not None or args.smooth_width is not None or args.topic is not None:

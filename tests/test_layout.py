@@ -3,11 +3,11 @@ public entry points load lazily.
 
 Layers, lowest first; a module may import modules of its own layer and of the layers below:
 
-    dynamics  <  models  <  planner._lazy, planner._validate, planner._commandline
+    dynamics  <  models  <  planner._validate, planner._commandline
               <  planner.trajectories  <  planner.samples  <  planner.limits  <  planner.planning
               <  planner.simulation  <  planner.io  <  planner.batch
               <  planner.page_files  <  planner.plotting, planner.motion_page
-              <  planner.cli, planner.simulation.commands  <  planner (the package's public namespace)
+              <  planner.cli, planner.simulation.commands, planner.warm  <  planner (the package's public namespace)
 
 Every ``import`` statement counts: at module level, inside functions and under
 ``TYPE_CHECKING`` alike (the source is parsed with ``ast``, nothing is imported).
@@ -27,7 +27,7 @@ PACKAGES = ("dynamics", "models", "planner")
 LAYERS = (
     ("dynamics",),
     ("models",),
-    ("planner._lazy", "planner._validate", "planner._commandline"),
+    ("planner._validate", "planner._commandline"),
     ("planner.trajectories",),
     ("planner.samples",),
     ("planner.limits",),
@@ -37,7 +37,7 @@ LAYERS = (
     ("planner.batch",),
     ("planner.page_files",),
     ("planner.plotting", "planner.motion_page"),
-    ("planner.cli", "planner.simulation.commands"),
+    ("planner.cli", "planner.simulation.commands", "planner.warm"),
     ("planner",),
 )
 MAX_LINES = 550

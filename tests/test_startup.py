@@ -59,7 +59,7 @@ def test_plan_defers_matplotlib_pyplot_that_toppra_imports():
 
 
 def test_a_deferred_module_loads_on_first_use():
-    code = ("import sys\nfrom planner._lazy import defer_import\ndefer_import('json.tool')\n"
+    code = ("import sys\nfrom dynamics._lazy import defer_import\ndefer_import('json.tool')\n"
             "stand_in = sys.modules['json.tool']\nimport json.tool as tool\nassert tool is stand_in\n"
             "assert callable(tool.main)\nassert sys.modules['json.tool'] is not stand_in\n"
             "import json.tool\nassert json.tool.main is tool.main\nprint('ok')")

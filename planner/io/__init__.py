@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from .._lazy import lazy_namespace
+from dynamics._lazy import lazy_namespace
 
 if TYPE_CHECKING:
     from .export import FEEDFORWARD, OUTPUT_ONLY, export_feedforward, feedforward

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from .._lazy import lazy_namespace
+from dynamics._lazy import lazy_namespace
 
 if TYPE_CHECKING:
     from .closed_loop import ACCURACY, FEEDFORWARDS, INTEGRATOR, INTEGRATORS, MAX_STEP, simulate

@@ -1,12 +1,12 @@
 """toppra, imported without what it imports for its own plots: ``toppra.algorithm`` imports
 ``matplotlib.pyplot`` (about 0.85 s, more than the rest of toppra) at module level for plotting
-methods we never call, so ``matplotlib.pyplot`` is deferred (:func:`planner._lazy.defer_import`:
+methods we never call, so ``matplotlib.pyplot`` is deferred (:func:`dynamics._lazy.defer_import`:
 loaded on its first use, by anyone) before toppra is imported. The modules of this package
 that use toppra import it from here."""
 
 from __future__ import annotations
 
-from .._lazy import defer_import
+from dynamics._lazy import defer_import
 
 defer_import("matplotlib.pyplot")
 
