@@ -17,7 +17,7 @@ function imports it itself: the import sits where the library is used.
 from __future__ import annotations
 
 import importlib
-import importlib.util
+import importlib.machinery
 import sys
 import types
 from typing import Any, Callable
@@ -77,26 +77,49 @@ class LazyNamespace:
 
 
 class _Deferred(types.ModuleType):
-    """A stand-in for module ``__name__`` in ``sys.modules``: the first attribute it lacks
-    imports the real module (the stand-in leaves ``sys.modules``) and is read from it."""
+    """Module ``__name__`` in ``sys.modules`` before its code ran: its spec, file and package path
+    are set (so that the import system, and imports of its submodules, do not need more), and the
+    first attribute it lacks runs its code in place (this very object becomes the module, as
+    ``importlib.util.LazyLoader`` does, whose trigger is any attribute, ``__spec__`` included)."""
 
     def __getattr__(self, name: str) -> Any:
-        real = sys.modules.get(self.__name__)
-        if real is None or real is self:
+        spec = self.__dict__["__spec__"]
+        if getattr(spec, "_deferred_running", False):  # partly run (a cyclic import): as usual
+            raise AttributeError(f"partially initialized module {self.__name__!r} has no attribute {name!r}")
+        spec._deferred_running = True
+        self.__class__ = types.ModuleType  # from now on an ordinary module
+        try:
+            spec.loader.exec_module(self)
+        except BaseException:
             sys.modules.pop(self.__name__, None)
-            real = importlib.import_module(self.__name__)
-        return getattr(real, name)
+            raise
+        return getattr(self, name)
 
 
 def defer_import(name: str) -> None:
-    """Let ``import name`` (e.g. ``matplotlib.pyplot``, which ``toppra`` imports for plots we
-    never draw) cost nothing until an attribute of it is used. No-op if it is imported already
-    or not installed; the parent package is still imported by an ``import name`` statement."""
+    """Let ``import name`` of a pure-Python module (``matplotlib.pyplot``, which ``toppra``
+    imports for plots we never draw) cost nothing until an attribute of it is used (then it runs,
+    for anyone). The parent packages are deferred too where they are not imported yet. No-op if
+    ``name`` is imported already or not installed."""
     if name in sys.modules:
         return
-    spec = importlib.util.find_spec(name)
-    if spec is None:
+    parent, _, child = name.rpartition(".")
+    if parent:
+        defer_import(parent)
+        path = getattr(sys.modules.get(parent), "__path__", None)
+        if path is None:
+            return
+        spec = importlib.machinery.PathFinder.find_spec(name, path)
+    else:
+        spec = importlib.machinery.PathFinder.find_spec(name)
+    if spec is None or not isinstance(spec.loader, importlib.machinery.SourceFileLoader):
         return
     stand_in = _Deferred(name)
-    stand_in.__spec__, stand_in.__file__ = spec, spec.origin
+    stand_in.__spec__, stand_in.__loader__, stand_in.__file__ = spec, spec.loader, spec.origin
+    stand_in.__package__ = name if spec.submodule_search_locations is not None else parent
+    if spec.submodule_search_locations is not None:
+        stand_in.__path__ = list(spec.submodule_search_locations)
+    stand_in.__cached__ = spec.cached
     sys.modules[name] = stand_in
+    if parent:  # as an import of it would have set it
+        setattr(sys.modules[parent], child, stand_in)

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Any, Callable, Sequence
 
 import numpy as np
 
-from dynamics._lazy import LazyNamespace
+from dynamics._lazy import LazyNamespace, defer_import
 from dynamics._version import version
 from dynamics.errors import InfeasibleError, InputError, SearchError
 
@@ -38,6 +38,11 @@ if TYPE_CHECKING:  # and the modules of LIBRARY, loaded on first use
     from .planning.retime import retime
     from .plotting import plot_report
     from .trajectories import smooth
+
+# scipy.special (the samples' statistics, the filtered step) imports numpy.f2py and numpy.testing
+# through its array-API layer and never uses them (0.1-0.3 s of a command): they load on first use
+defer_import("numpy.f2py")
+defer_import("numpy.testing")
 
 EPILOG = """\
 exit status: 0 every limit holds (verdict feasible), 1 a limit is violated, the motion

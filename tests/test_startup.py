@@ -36,8 +36,8 @@ def limit_check(argv: list[str], prelude: str = "", env: dict | None = None) -> 
 
 LOADED = ("import atexit, sys\n"
           "atexit.register(lambda: print('MODULES', sorted(m for m in ('toppra', 'scipy.interpolate', "
-          "'scipy.stats', 'scipy.optimize', 'matplotlib', 'ruckig') if m in sys.modules), "
-          "type(sys.modules.get('matplotlib.pyplot')).__name__))")
+          "'scipy.stats', 'scipy.optimize', 'matplotlib', 'matplotlib.pyplot', 'numpy.f2py', 'ruckig') "
+          "if type(sys.modules.get(m)).__name__ == 'module')))")  # imported, and not a deferred stand-in
 
 
 def modules_of(done: subprocess.CompletedProcess) -> str:
@@ -48,23 +48,29 @@ def modules_of(done: subprocess.CompletedProcess) -> str:
 @pytest.mark.slow
 def test_check_of_a_log_loads_no_planner_library_and_no_scipy_interpolate(tmp_path):
     done = limit_check(["check", str(positions_log(tmp_path / "log.csv", 2.0)), "--robot", "iiwa14"], LOADED)
-    assert modules_of(done) == "MODULES [] NoneType"
+    assert modules_of(done) == "MODULES []"
 
 
 @pytest.mark.slow
-def test_plan_defers_matplotlib_pyplot_that_toppra_imports():
-    """toppra and Ruckig load (every family is searched), pyplot stays a stand-in."""
+def test_plan_defers_matplotlib_that_toppra_imports():
+    """toppra and Ruckig load (every family is searched); matplotlib and pyplot, which toppra
+    imports, and numpy.f2py, which scipy imports, stay stand-ins that never run."""
     done = limit_check(PLAN, LOADED)
-    assert modules_of(done) == "MODULES ['matplotlib', 'ruckig', 'scipy.interpolate', 'scipy.optimize', 'toppra'] _Deferred"
+    assert modules_of(done) == "MODULES ['ruckig', 'scipy.interpolate', 'scipy.optimize', 'toppra']"
 
 
-def test_a_deferred_module_loads_on_first_use():
-    code = ("import sys\nfrom dynamics._lazy import defer_import\ndefer_import('json.tool')\n"
-            "stand_in = sys.modules['json.tool']\nimport json.tool as tool\nassert tool is stand_in\n"
-            "assert callable(tool.main)\nassert sys.modules['json.tool'] is not stand_in\n"
-            "import json.tool\nassert json.tool.main is tool.main\nprint('ok')")
+def test_a_deferred_module_runs_in_place_on_first_use():
+    """The stand-in becomes the module (one object, as an import would give); its package too."""
+    code = ("import sys\nfrom dynamics._lazy import defer_import\ndefer_import('email.mime.text')\n"
+            "stand_in, parent = sys.modules['email.mime.text'], sys.modules['email.mime']\n"
+            "import email.mime.text as text\nassert text is stand_in\n"
+            "assert type(text).__name__ == '_Deferred' and type(parent).__name__ == '_Deferred'\n"
+            "from email.mime.base import MIMEBase\n"
+            "assert issubclass(text.MIMEText, MIMEBase)\nassert sys.modules['email.mime.text'] is stand_in\n"
+            "assert type(text).__name__ == 'module' and parent.base.MIMEBase is MIMEBase\n"
+            "print(text.MIMEText('x')['Content-Type'])")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=60)
-    assert done.stdout.strip() == "ok", done.stderr
+    assert done.stdout.strip() == 'text/plain; charset="us-ascii"', done.stderr
 
 
 @pytest.mark.slow
