@@ -55,8 +55,9 @@ def locate(robot: str | os.PathLike) -> Path:
                        "robot:")
 
 
-def load(name: str) -> ElasticRobot:
-    """The bundled robot as a ``dynamics.ElasticRobot``."""
+def load(robot: str | os.PathLike) -> ElasticRobot:
+    """The ``dynamics.ElasticRobot`` that ``robot`` names: a bundled model's name or a robot
+    YAML file's path (:func:`locate`; an unknown name suggests the closest bundled one)."""
     import dynamics  # lazily: the model data does not need the dynamics code
 
-    return dynamics.ElasticRobot.from_file(path(name))
+    return dynamics.ElasticRobot.from_file(locate(robot))

@@ -47,7 +47,7 @@ written, no temporary file stays ("limit-check: terminated by SIGTERM" on stderr
    "joints": [str, ...],
    "checks": [{"joint": str, "quantity": "motor_torque" | "motor_velocity" |
                "spring_torque" | "deflection" | "position", "unit": str,
-               "peak": float (signed value at the largest utilisation),
+               "peak": float (signed value at the largest utilization),
                "time": float [s], "limit": float (nominal), "margin_percent": float
                (headroom to the nominal limit, 100 (1 - |peak|/limit)),
                "violations": [[t0, t1], ...] [s], "rigid_peak": float}, ...],
@@ -288,12 +288,6 @@ def _library() -> _Library:
     return _Library()
 
 
-def load_robot(spec: str, lib: _Library | None = None) -> ElasticRobot:
-    """A bundled model by name, or a robot YAML file by path."""
-    lib = lib or _library()
-    return lib.ElasticRobot.from_file(lib.models.locate(spec))
-
-
 _input = options.reading  # bad input while reading ``what`` (planner._commandline.reading)
 
 
@@ -408,7 +402,7 @@ def run(args: argparse.Namespace) -> int:
                           Output("--html", args.html, (".html", ".htm"))], _inputs(args))
     lib = _library()
     with _input(f"robot {args.robot}"):
-        robot = load_robot(args.robot, lib)
+        robot = lib.models.load(args.robot)
         if args.payload:
             robot = robot.with_payload(args.payload[0], com=args.payload[1], frame=args.payload_frame)
         elif args.payload_frame is not None:

@@ -1,6 +1,6 @@
 // The limit panel of a motion page (planner/motion_page.py): plots of the embedded
-// utilisation data with a time cursor tied to Meshcat's animation, and links tinted by the
-// utilisation of their joint. It runs after Meshcat's own script, whose global `viewer`
+// utilization data with a time cursor tied to Meshcat's animation, and links tinted by the
+// utilization of their joint. It runs after Meshcat's own script, whose global `viewer`
 // (MeshCat.Viewer) owns `viewer.animator`: `time` [s] is the playback time (updated on
 // every frame while playing, and by Meshcat's own time scrubber), `duration` [s],
 // `playing`, `play()`, `pause()`, `reset()`, `seek(t)` and `display_progress(t)`.
@@ -118,7 +118,7 @@
     return n;
   }
 
-  // tint (or restore) the meshes of every link; ratios[j] is joint j's utilisation
+  // tint (or restore) the meshes of every link; ratios[j] is joint j's utilization
   // relative to its allowed level, or null for the model's own colours
   function tintLinks(ratios) {
     if (typeof MeshCat === "undefined" || !MeshCat.THREE) return;
@@ -184,8 +184,8 @@
   const clock = element("span", {class: "clock", id: "motion-time"}, controls, "");
   const colours = element("label", {class: "colours"}, controls, "links: ");
   const select = element("select", {id: "motion-colours"}, colours);
-  for (const [value, text] of [["cursor", "utilisation at the cursor"],
-                               ["peak", "peak utilisation"], ["own", "model colours"]]) {
+  for (const [value, text] of [["cursor", "utilization at the cursor"],
+                               ["peak", "peak utilization"], ["own", "model colours"]]) {
     element("option", {value}, select, text);
   }
   select.addEventListener("change", () => { mode = select.value; update(true); });

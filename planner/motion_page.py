@@ -2,9 +2,9 @@
 
 :func:`write_motion_page` draws the robot's own visual geometry with Drake's Meshcat,
 records the motion offline (no server is needed to view the page), takes Meshcat's
-``StaticHtml()`` and adds a panel: the utilisation of every checked limit over time per
+``StaticHtml()`` and adds a panel: the utilization of every checked limit over time per
 joint, with a time cursor that follows the animation (clicking or dragging in a plot seeks
-it), and links tinted by the utilisation of their joint. The page fetches nothing from the
+it), and links tinted by the utilization of their joint. The page fetches nothing from the
 network: the viewer's JavaScript, the meshes and the data are inlined.
 """
 
@@ -63,7 +63,7 @@ def write_motion_page(path: str | Path, robot: Any, report: LimitReport, *,
     plays q(t) over the report's whole span, the motion and its tail, in real time at
     ``frame_rate`` frames per second (frame k shows q(min(k / frame_rate, t_end)), linearly
     interpolated in the report's grid); the scene is Drake's world frame, z up, metres.
-    The panel shows, per checked quantity, the utilisation |x - c| / h of every joint in %
+    The panel shows, per checked quantity, the utilization |x - c| / h of every joint in %
     of the nominal limit (the ``margin_percent`` of the report is 100 minus its peak), the
     allowed level, the violations, and a time cursor tied to the animation.
 
@@ -152,7 +152,7 @@ def _motion_frames(name: str, value: Any, robot: Any, times: np.ndarray) -> np.n
 
 def page_data(robot: Any, report: LimitReport, *, title: str | None = None) -> dict:
     """What the panel shows, as embedded in the page (JSON): ``t`` [s] and, per quantity
-    with a limit, per joint, the utilisation in % of the nominal limit (``percent``) with
+    with a limit, per joint, the utilization in % of the nominal limit (``percent``) with
     the check's refined peak, its time and violation intervals. Grids longer than
     MAX_PLOT_POINTS are reduced to the maximum of each of MAX_PLOT_POINTS buckets (a peak
     is kept; its time moves by at most half a bucket)."""

@@ -88,7 +88,7 @@ def test_page_is_one_offline_file(page, text):
     assert {c["type"] for c in meshcat_commands(text)} >= {"set_object", "set_animation"}
 
 
-def test_embedded_data_is_the_reports_utilisation(robot, report, text):
+def test_embedded_data_is_the_reports_utilization(robot, report, text):
     data = embedded_data(text)
     assert data["title"] == "lbr2 <step>" and data["joints"] == robot.joint_names
     assert data["feasible"] == report.feasible and data["summary"] == report.summary()
@@ -477,7 +477,7 @@ def test_the_cursor_follows_playback_and_plots_seek(view, report):
 
 def test_screenshot_shows_the_robot_and_the_plots(view, tmp_path, text):
     """The 3D view shows the robot in its tint colours (links by their joint's peak
-    utilisation), the panel its plots; the PNG is decoded by matplotlib."""
+    utilization), the panel its plots; the PNG is decoded by matplotlib."""
     from matplotlib.colors import rgb_to_hsv
     from matplotlib.image import imread
 

@@ -7,7 +7,7 @@ q^(K). Its check (:class:`Reconstruction`, an :class:`~planner.limits.uncertaint
    (:mod:`planner.samples.reconstruction`, weighted by the log's noise model,
    :mod:`planner.samples.noise`) and tests the jumps the samples show
    (:mod:`planner.samples.jumps`);
-2. **propagates** the uncertainty to the utilisations rho_c (motor torque, motor velocity,
+2. **propagates** the uncertainty to the utilizations rho_c (motor torque, motor velocity,
    spring torque, deflection, position) at the candidate peaks t_i of every check c:
    * variance: rho_c(t_i) linearized in the derivatives, a_(c,l,k) = d rho_c / d q_l^(k) by
      differences of the elastic inverse dynamics over one standard deviation of the fit (their
@@ -26,7 +26,7 @@ q^(K). Its check (:class:`Reconstruction`, an :class:`~planner.limits.uncertaint
      velocity) has |q_l^(k)| <= omega_l^(k-1) max|q_l'| by Bernstein's inequality: no
      derivative of order k >= 1 is off by more than twice that), and the band
      [max_i (rho_i - e_i), max_i (rho_i + e_i)] over the candidates, its lower end at least 0
-     (utilisations are magnitudes);
+     (utilizations are magnitudes);
 3. **chooses H** as the candidate with the fewest bands straddling their allowed value, then the
    narrowest widest band, from the same quantities linearized (no dynamics per candidate), at
    the highest local maximum of every check on a fit of a middle candidate; finest first,

@@ -1,6 +1,6 @@
-"""Peaks of the utilisation: candidates on the grid, zoom refinement, violation intervals.
+"""Peaks of the utilization: candidates on the grid, zoom refinement, violation intervals.
 
-The maximum of each joint's utilisation is found on the check grid and then refined: the
+The maximum of each joint's utilization is found on the check grid and then refined: the
 dynamics is re-evaluated on a fine local grid between the grid neighbours of each candidate
 maximum, and the bracket around the best local sample is narrowed 4-fold per level (zoom)
 until the samples around it differ by less than 1e-6. The reported peak is always the largest
@@ -45,7 +45,7 @@ def candidates(rho: np.ndarray) -> list[np.ndarray]:
 
 def window_values(local: dict[str, np.ndarray], ranges: list[AdmissibleRange], w_range: np.ndarray,
                    w_joint: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Utilisation and value (W, P) of each window's own quantity and joint, from signals
+    """Utilization and value (W, P) of each window's own quantity and joint, from signals
     evaluated at the W x P times of the windows (row-major)."""
     w = len(w_range)
     rho, value = np.empty((w, 0)), np.empty((w, 0))
@@ -77,7 +77,7 @@ def refined_peaks(evaluate: Callable[[np.ndarray], dict[str, np.ndarray]], t: np
                    grid_rho: dict[str, np.ndarray] | None = None
                   ) -> tuple[dict[tuple[str, int], tuple[float, float, float]], int]:
     """Refine every (quantity, joint) peak with batched local evaluations (``grid``: the
-    signals at ``t``; ``grid_rho``: their utilisation per quantity where the caller has it).
+    signals at ``t``; ``grid_rho``: their utilization per quantity where the caller has it).
 
     Each candidate grid maximum k gets a window between its grid neighbours (not across a
     jump at a breakpoint), sampled at _REFINE_POINTS; the best windows are then zoomed:

@@ -1,6 +1,6 @@
 """What the limit check compares: the limited quantities and their admissible ranges.
 
-For every joint i and quantity x the check measures the *utilisation*
+For every joint i and quantity x the check measures the *utilization*
 
     rho(t) = |x(t) - c| / h,
 
@@ -64,7 +64,7 @@ def quantity_key(name: str) -> str:
 @dataclass(frozen=True)
 class AdmissibleRange:
     """Admissible range of one quantity for all joints: centre c, half width h (N,) in the
-    quantity's unit, the allowed utilisation 1 - margin (1 for positions), and the rounding
+    quantity's unit, the allowed utilization 1 - margin (1 for positions), and the rounding
     (N,) beyond h that still counts as at the bound (0 but for positions)."""
 
     quantity: str

@@ -29,11 +29,11 @@ SHOWN_JUMPS = 3  # jumps the table lists (the JSON has every one)
 class LimitCheck:
     """One joint and quantity: peak, its time [s], the limit, headroom and violations.
 
-    ``peak`` is the signed value where the utilisation is largest, in ``unit``; ``limit`` is
+    ``peak`` is the signed value where the utilization is largest, in ``unit``; ``limit`` is
     the nominal magnitude (for positions: the bound on the side of the peak);
     ``margin_percent`` = 100 (1 - rho_peak) is the headroom to the nominal limit;
     ``allowed_percent`` = 100 (1 - margin) (100 for positions); ``violations`` are the
-    intervals ``[t0, t1]`` [s] where the allowed utilisation is exceeded; ``rigid_peak`` is the
+    intervals ``[t0, t1]`` [s] where the allowed utilization is exceeded; ``rigid_peak`` is the
     rigid model's peak of the same quantity (None where the rigid model was not evaluated);
     ``friction_share`` is the motor friction's part of a motor-torque peak (tau_f / tau at the
     peak; None for other quantities and robots without motor friction).
@@ -59,7 +59,7 @@ class LimitCheck:
 
     @property
     def utilization(self) -> float:
-        """Peak utilisation relative to the allowed value (> 1: violated)."""
+        """Peak utilization relative to the allowed value (> 1: violated)."""
         return (100.0 - self.margin_percent) / self.allowed_percent
 
     @property
@@ -97,9 +97,9 @@ class Source:
 
 @dataclass(frozen=True)
 class Band:
-    """The uncertainty band of one peak of a motion known from samples (utilisations: fractions
+    """The uncertainty band of one peak of a motion known from samples (utilizations: fractions
     of the nominal limit): the reported ``peak``, the band [``lo``, ``hi``] that contains the
-    exact peak, the ``allowed`` utilisation (1 - margin), the times [``t_lo``, ``t_hi``] [s]
+    exact peak, the ``allowed`` utilization (1 - margin), the times [``t_lo``, ``t_hi``] [s]
     where the exact peak may lie, and ``variance_share`` (the part of the band at the peak that
     is the noise's rather than the reconstruction's bias)."""
 
@@ -218,7 +218,7 @@ class LimitReport:
 
     @property
     def worst(self) -> LimitCheck:
-        """The check with the largest utilisation relative to its allowed value."""
+        """The check with the largest utilization relative to its allowed value."""
         return max(self.checks, key=lambda c: c.utilization)
 
     @property

@@ -6,7 +6,7 @@ w -- and is checked exactly (it is what an export of it commands). How well the 
 smoothing of the motion they record is each peak's band (:class:`Smoothing`), e = e_interp +
 e_round:
 
-* e_interp: the change of the utilisations rho when every other sample is smoothed instead,
+* e_interp: the change of the utilizations rho when every other sample is smoothed instead,
   max-filtered over +-w (the linear interpolant's error ~ h^2 grows 4-fold at 2h, so this is
   about 3 times the error at h: conservative);
 * e_round: the noise of the samples (the noise model's sigma per joint,
@@ -83,7 +83,7 @@ class Smoothing:
         worst = max(bands, key=lambda b: b.hi - b.lo)
         note = (f"the smoothed motion is an exact polynomial of the samples, checked exactly; the bands "
                 f"are how well the samples fix the same smoothing of the motion they record: smoothing "
-                f"every other sample instead moves a utilisation by up to {100 * float(interp.max()):.2g} % "
+                f"every other sample instead moves a utilization by up to {100 * float(interp.max()):.2g} % "
                 f"of its limit, the noise by up to {100 * float(var.max()):.2g} % ({Z:g} sigma); widest "
                 f"band {100 * (worst.hi - worst.lo):.2g} % ({worst.joint} {worst.quantity.replace('_', ' ')})")
         return Bands(bands, [], [note], log.noise.describe())

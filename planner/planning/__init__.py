@@ -13,7 +13,7 @@ if TYPE_CHECKING:
     from .poses import Pose, PoseSolution, pose_error, solve_pose, solve_poses
     from .request import METHODS, OutsideRangeError, PlanRequest, plan, solve
     from .retime import retime
-    from .search import MAX_EVALUATIONS, Alternative, Candidate, InfeasibleError, Plan, SearchError
+    from .search import MAX_EVALUATIONS, Alternative, Member, InfeasibleError, Plan, SearchError
 
 _EXPORTS = {
     "PLAN_SMOOTHING": "families", "Family": "families", "link_side_limits": "families",
@@ -21,7 +21,7 @@ _EXPORTS = {
     "solve_poses": "poses",
     "METHODS": "request", "OutsideRangeError": "request", "PlanRequest": "request", "plan": "request",
     "solve": "request", "retime": "retime",
-    "MAX_EVALUATIONS": "search", "Alternative": "search", "Candidate": "search", "InfeasibleError": "search", "Plan": "search",
+    "MAX_EVALUATIONS": "search", "Alternative": "search", "Member": "search", "InfeasibleError": "search", "Plan": "search",
     "SearchError": "search",
 }
 _MODULES = ("families", "poses", "request", "search")

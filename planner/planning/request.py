@@ -36,7 +36,7 @@ from ..limits.check import add_rigid_model, check_at_rest, check_limits
 from ..limits.ranges import QUANTITIES
 from ..trajectories.base import Hold
 from .families import Family, filtered_step_family, link_side_limits, ruckig_family, toppra_family
-from .search import Alternative, Candidate, Plan, explain, search, search_options
+from .search import Alternative, Member, Plan, explain, search, search_options
 
 if TYPE_CHECKING:
     from dynamics.robot import ElasticRobot
@@ -166,7 +166,7 @@ def solve(request: PlanRequest) -> Plan:
                       key=lambda f: float(f.build(f.x0)[0].duration))
     best, outcomes = None, []
     for family in families:
-        history: list[Candidate] = []
+        history: list[Member] = []
         bound = best.duration if best is not None else None
         try:
             result = _search(request, family, bound, history)
@@ -195,7 +195,7 @@ def _family(request: PlanRequest, method: str, base: dict[str, np.ndarray]) -> F
 
 
 def _search(request: PlanRequest, family: Family, bound: float | None,
-            history: list[Candidate]) -> Plan:
+            history: list[Member]) -> Plan:
     """The family's plan, held at rest first; below ``bound`` [s] only (module docstring)."""
     robot, first = request.robot, family.build(family.x0)[0]
     max_duration = request.max_duration
@@ -218,7 +218,7 @@ class _Outcome(NamedTuple):
     method: str
     plan: Plan | None
     bound: float | None
-    history: list[Candidate]
+    history: list[Member]
     error: Exception | None
 
 
@@ -343,6 +343,6 @@ def _hold(request: PlanRequest) -> Plan:
             f"{check.joint} (gravity), limit {check.limit:.6g} {check.unit}"
             + (f", {check.allowed_percent:.3g} % of it allowed" if report.margin else ""), report)
     worst = max((c for c in report.checks if c.quantity != "position"), key=lambda c: c.utilization)
-    cand = Candidate(0.0, 0.0, worst.utilization, f"{worst.joint} {QUANTITIES[worst.quantity][1]}")
+    cand = Member(0.0, 0.0, worst.utilization, f"{worst.joint} {QUANTITIES[worst.quantity][1]}")
     method = request.methods[0] if len(request.methods) == 1 else "hold"
     return Plan(method, hold, report, {"duration": 0.0}, 1, report.samples, [cand])

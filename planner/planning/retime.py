@@ -10,7 +10,7 @@ wider: a box of width w maps q(t / x) to (1/w) int_{t-w}^t q(s / x) ds = (x/w) i
 over [(t - w)/x, t/x], the box of width w / x applied to q, evaluated at t / x. So the family
 is an exact time stretch of one smoothed motion, and the smoothing time scales with x
 (``plan.parameters["smoothing_time"]``). The search (:func:`planner.planning.search.search`)
-starts at the motion as given (x = 1): its own utilisation sets the first step.
+starts at the motion as given (x = 1): its own utilization sets the first step.
 
 ``smooth=False`` retimes the motion as it is: a log is then its reconstruction
 (:mod:`planner.limits.logs`; refused if its samples show a jump), any other motion must be smooth

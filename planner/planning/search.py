@@ -1,12 +1,12 @@
 """The fastest-feasible search over a one-parameter family (``planner.planning.families``).
 
-With rho(x) the largest utilisation of any limit relative to its allowed value, the search
+With rho(x) the largest utilization of any limit relative to its allowed value, the search
 finds the smallest slowness x with rho(x) <= 1: it brackets the boundary, then narrows the
 bracket with safeguarded secant steps on log rho(log x) until the feasible end is within
 ``tolerance`` (1 %) of the infeasible one, i.e. of the shortest feasible duration. It stops
 with :class:`SearchError` after MAX_EVALUATIONS members (or when the bracket cannot be
 narrowed any more in floating point); it keeps only the fastest feasible member built so far
-and a light history of (duration, utilisation) per member.
+and a light history of (duration, utilization) per member.
 
 Each member is checked with the elastic model only (``check_limits(..., rigid=False)``): the
 rigid model, shown beside the elastic one, is computed once, for the plan's member (and for
@@ -34,15 +34,15 @@ if TYPE_CHECKING:
     from dynamics.inverse import InverseDynamicsResult
     from dynamics.robot import ElasticRobot
 
-__all__ = ["MAX_EVALUATIONS", "Alternative", "Candidate", "InfeasibleError", "Plan", "SearchError", "explain",
+__all__ = ["MAX_EVALUATIONS", "Alternative", "Member", "InfeasibleError", "Plan", "SearchError", "explain",
            "search", "search_options"]
 
 MAX_EVALUATIONS = 60  # members of a family checked at most by one search
 
 
 @dataclass(frozen=True)
-class Candidate:
-    """One evaluated member of the family: slowness x, duration [s], utilisation (worst
+class Member:
+    """One evaluated member of the family: slowness x, duration [s], utilization (worst
     rho / allowed; <= 1 feasible) and the worst limit ("joint quantity")."""
 
     slowness: float
@@ -55,7 +55,7 @@ class Candidate:
         return self.utilization <= 1.0
 
     def __repr__(self) -> str:
-        return (f"Candidate(x={self.slowness:.4g}, {self.duration:.4g} s, {'feasible' if self.feasible else 'infeasible'}, "
+        return (f"Member(x={self.slowness:.4g}, {self.duration:.4g} s, {'feasible' if self.feasible else 'infeasible'}, "
                 f"worst {self.worst} at {100 * self.utilization:.1f} % of allowed)")
 
 
@@ -92,7 +92,7 @@ class Plan:
     ``trajectory`` the member, ``report`` its limit check (elastic and rigid model),
     ``parameters`` the family member's arguments, ``evaluations`` the members checked with
     the elastic inverse dynamics, ``samples`` the elastic samples over all of them,
-    ``history`` one :class:`Candidate` per member; ``alternatives`` the other families it
+    ``history`` one :class:`Member` per member; ``alternatives`` the other families it
     was compared with (:class:`Alternative`; empty where one family was asked for),
     ``request`` the validated request it answers (``planner.planning.PlanRequest``; None for
     a retime), with the pose goals solved (``request.poses``).
@@ -104,7 +104,7 @@ class Plan:
     parameters: dict[str, Any]
     evaluations: int
     samples: int
-    history: list[Candidate] = field(default_factory=list)
+    history: list[Member] = field(default_factory=list)
     alternatives: tuple[Alternative, ...] = ()
     request: Any = None
 
@@ -174,14 +174,14 @@ class Plan:
 # the search
 
 
-def _log_interpolate(lo: Candidate, hi: Candidate) -> float:
+def _log_interpolate(lo: Member, hi: Member) -> float:
     """x where log rho, linear in log x between lo (rho > 1) and hi (rho <= 1), is 0."""
     a, b = np.log(lo.utilization), np.log(max(hi.utilization, 1e-12))
     w = a / (a - b) if a > b else 0.5
     return float(np.exp(np.log(lo.slowness) + w * (np.log(hi.slowness) - np.log(lo.slowness))))
 
 
-def _exponent(points: list[Candidate]) -> float:
+def _exponent(points: list[Member]) -> float:
     """-d log rho / d log x from the two given points, clipped to [0.5, 3] (default 1)."""
     if len(points) < 2 or points[0].slowness == points[1].slowness:
         return 1.0
@@ -190,7 +190,7 @@ def _exponent(points: list[Candidate]) -> float:
     return float(np.clip(p, 0.5, 3.0)) if np.isfinite(p) else 1.0
 
 
-def _bracket(history: list[Candidate]) -> tuple[Candidate | None, Candidate | None]:
+def _bracket(history: list[Member]) -> tuple[Member | None, Member | None]:
     """Slowest infeasible and fastest feasible candidate so far."""
     infeasible = [c for c in history if not c.feasible]
     feasible = [c for c in history if c.feasible]
@@ -201,7 +201,7 @@ def _bracket(history: list[Candidate]) -> tuple[Candidate | None, Candidate | No
 _SECANT_BUDGET = 10  # evaluations after which plain bisection takes over
 
 
-def _next_slowness(history: list[Candidate], tolerance: float,
+def _next_slowness(history: list[Member], tolerance: float,
                    misses: int) -> tuple[float, bool | None]:
     """Next slowness to try and whether it is expected to be feasible (None: unknown)."""
     lo, hi = _bracket(history)
@@ -260,11 +260,11 @@ def search_options(margin: Any, rate: Any, tolerance: Any,
 
 def search(robot: ElasticRobot, family: Family, *, margin: float = 0.0, rate: float = 1000.0,
            tolerance: float = 0.01, max_duration: float = 120.0,
-           progress: bool = False, history: list[Candidate] | None = None,
+           progress: bool = False, history: list[Member] | None = None,
            rigid: bool = True) -> Plan:
     """Shortest feasible member of ``family`` to within ``tolerance`` (relative duration),
     checked on a grid of ``rate`` [Hz] (at least 1 kHz) with ``margin``, at most
-    ``max_duration`` [s]. ``history``: the list each member's :class:`Candidate` is appended
+    ``max_duration`` [s]. ``history``: the list each member's :class:`Member` is appended
     to (default a new one), which keeps them also when the search raises. ``rigid``: the
     rigid model is added to the plan's report (and to an InfeasibleError's); without it a
     caller comparing families adds it to the one plan it keeps."""
@@ -286,7 +286,7 @@ def search(robot: ElasticRobot, family: Family, *, margin: float = 0.0, rate: fl
         # the joint range does not depend on x: rank by the time-scale dependent limits
         worst = max((c for c in report.checks if c.quantity != "position"),
                     key=lambda c: c.utilization)
-        cand = Candidate(x, float(trajectory.duration), worst.utilization,
+        cand = Member(x, float(trajectory.duration), worst.utilization,
                          f"{worst.joint} {QUANTITIES[worst.quantity][1]}")
         history.append(cand)
         if cand.feasible and (fastest is None or x < fastest[0]):

@@ -184,7 +184,7 @@ def simulate_command(args: argparse.Namespace) -> int:
                                  engine.Output("--html", args.html, (".html", ".htm"))],
                                 {k: v for k, v in inputs.items() if v})
     with _reading(f"robot {args.robot}"):
-        robot = engine.ElasticRobot.from_file(engine.models.locate(args.robot))
+        robot = engine.models.load(args.robot)
     staged.refuse(engine.file_inputs(robot))
     try:
         motion, described = _motion(args, robot, engine)

@@ -51,7 +51,7 @@ def noisy_log(motion, rng, period, digits, fixed, jitter):
 
 
 def truth_with_offset(report, truth, offset):
-    """The exact utilisations of the motion shifted by ``offset`` (positions move; the dynamics
+    """The exact utilizations of the motion shifted by ``offset`` (positions move; the dynamics
     of a shift below a quantum, within 1e-12 of a limit, does not)."""
     shifted = truth.copy()
     position = next(r for r in admissible_ranges(ROBOT) if r.quantity == "position")

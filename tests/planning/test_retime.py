@@ -35,7 +35,7 @@ def write_log(path, motion, rate=1000.0, digits=9, rest=0.3):
 
 
 def brute_force(robot, trajectory, rate=20000.0):
-    """The largest utilisation relative to its allowed value (motor/spring limits) on a
+    """The largest utilization relative to its allowed value (motor/spring limits) on a
     uniform grid of ``rate`` over the motion."""
     t = np.linspace(0.0, trajectory.duration, int(trajectory.duration * rate) + 1)
     sig = limits.signals(robot, trajectory.derivatives(t, robot.required_order))
