@@ -158,9 +158,12 @@ def test_report_check_names_joints_and_quantities(plan):
 
 
 def test_names_of_robots_and_methods(planar2):
-    with pytest.raises(KeyError, match=r"^unknown robot 'lbr'; bundled robots: arm3, iiwa14, lbr2, "
-                                       r"panda, planar2, torso2arms, ur3e \(did you mean 'lbr2'\?\)$"):
+    with pytest.raises(KeyError, match=r"^unknown robot 'lbr'; neither a robot YAML file \(.yaml, .yml\) nor a "
+                                       r"bundled robot: arm3, iiwa14, lbr2, panda, planar2, torso2arms, ur3e "
+                                       r"\(did you mean 'lbr2'\?\)$"):
         models.load("lbr")
+    with pytest.raises(KeyError, match=r"^unknown robot 'lbr'; bundled robots: "):
+        models.path("lbr")  # a name only
     with pytest.raises(ValueError, match=r"unknown method 'rukig'; choose one of filtered_step, ruckig, "
                                          r"toppra \(did you mean 'ruckig'\?\)"):
         planner.plan(planar2, goal=[1.0, 1.0], method="rukig")
