@@ -125,7 +125,7 @@ def report_figure(report: LimitReport, *, quantities: Iterable[str] | None = Non
 def _heading(report: LimitReport, rigid: bool, width: float) -> tuple[str, list, int, float]:
     """The legend's title (the verdict, wrapped to the figure's width), its handles, its
     number of columns and the height [in] it needs above the panels."""
-    verdict = "feasible" if report.feasible else "VIOLATED"
+    verdict = report.verdict if report.feasible else report.verdict.upper()
     worst = report.worst if report.checks else None
     binding = (f"; tightest: {worst.joint} {QUANTITIES[worst.quantity][1]} at "
                f"{100 - worst.margin_percent:.1f} % of its limit" if worst else "")

@@ -215,13 +215,12 @@ def executor_from_args(args: argparse.Namespace, engine: SimpleNamespace | None 
 def exit_status(rows: Iterable[Any]) -> int:
     """2 some error row, else the exit status ``limit-check check`` gives the worst verdict
     (planner.limits.report.VERDICTS): 1 some violated, 4 some undecided, 0 every one feasible."""
-    from ..limits.report import VERDICTS  # the one verdict table (loaded once rows exist)
+    from ..limits.report import VERDICTS, worst_verdict  # the one verdict table (loaded once rows exist)
 
     verdicts = {r.verdict for r in rows}
     if "error" in verdicts:
         return 2
-    worst = next((v for v in ("violated", "undecided") if v in verdicts), "feasible")
-    return VERDICTS[worst]
+    return VERDICTS[worst_verdict(verdicts)]
 
 
 def batch_command(args: argparse.Namespace) -> int:

@@ -7,6 +7,7 @@ A "check" in this toolkit is always the limit check of a trajectory: ``check_lim
 from __future__ import annotations
 
 from dataclasses import dataclass, field, fields
+from collections.abc import Iterable
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -18,11 +19,22 @@ from .ranges import LIMIT_ATTRIBUTE, QUANTITIES, quantity_key
 if TYPE_CHECKING:
     from dynamics.inverse import InverseDynamicsResult
 
-__all__ = ["VERDICTS", "Band", "Bands", "LimitCheck", "LimitReport", "Source"]
+__all__ = ["VERDICTS", "worst_verdict", "Band", "Bands", "LimitCheck", "LimitReport", "Source"]
 
 #: the verdicts of a check, and the exit status the command line gives each
 VERDICTS = {"feasible": 0, "violated": 1, "undecided": 4}
+_SEVERITY = ("violated", "undecided")  # the verdicts worse than feasible, the worst first
 SHOWN_JUMPS = 3  # jumps the table lists (the JSON has every one)
+
+
+def worst_verdict(verdicts: Iterable[str]) -> str:
+    """The worst of some verdicts (keys of VERDICTS): violated before undecided before
+    feasible; "feasible" for none."""
+    given = set(verdicts)
+    unknown = given - set(VERDICTS)
+    if unknown:
+        raise ValueError(f"unknown verdict(s) {sorted(unknown)}; expected {', '.join(VERDICTS)}")
+    return next((v for v in _SEVERITY if v in given), "feasible")
 
 
 @dataclass(frozen=True)
@@ -193,8 +205,7 @@ class LimitReport:
             return "violated"
         if self.bands is None:
             return "feasible"
-        verdicts = {b.verdict for b in self.bands}
-        return "violated" if "violated" in verdicts else "undecided" if "undecided" in verdicts else "feasible"
+        return worst_verdict(b.verdict for b in self.bands)
 
     @property
     def q(self) -> np.ndarray:
@@ -311,7 +322,7 @@ class LimitReport:
         return self.table()
 
     def __repr__(self) -> str:
-        verdict = ("feasible" if self.feasible else f"VIOLATED ({len(self.violated)} of "
+        verdict = ("feasible" if self.feasible else f"{self.verdict.upper()} ({len(self.violated)} of "
                    f"{len(self.checks)} checks)")
         worst = ""
         if self.checks:

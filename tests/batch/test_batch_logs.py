@@ -56,3 +56,16 @@ def test_batch_smooth_checks_the_files_smoothed(tmp_path, capsys):
     assert main(["batch", str(paths["jump"]), "--robot", "planar2", "--workers", "0", "--smooth", "--quiet"]) == 0
     assert main(["check", str(paths["jump"]), "--robot", "planar2", "--smooth"]) == 0
     capsys.readouterr()
+
+
+def test_batch_exits_with_the_worst_files_check_status(tmp_path, capsys):
+    """The one verdict table: violated (1) outranks undecided (4), which outranks feasible (0);
+    batch of several files exits as `check` does on the worst of them."""
+    paths, margin = logs(tmp_path)
+    tight = ["--robot", "planar2", "--margin", f"{margin:.6f}"]
+    checks = {name: main(["check", str(p), *tight]) for name, p in paths.items()}
+    assert checks == {"smooth": 4, "jump": 1}
+    assert main(["batch", str(paths["smooth"]), str(paths["jump"]), *tight, "--workers", "0", "--quiet"]) == 1
+    report = planner.check_file(models.load("planar2"), paths["smooth"], margin=margin)
+    assert report.verdict == "undecided" and "UNDECIDED (" in repr(report)
+    capsys.readouterr()
