@@ -65,7 +65,8 @@ def inverse_dynamics(model: ChainModel, qd: np.ndarray, *, rigid: bool = False,
 
     model         the constant ``ChainModel`` (``robot.model``; an ``ElasticRobot`` is accepted too)
     qd            (T, K+1, N): ``qd[:, k, :]`` is the k-th time derivative of q [rad/s^k] at T
-                  samples; K >= ``model.required_order`` (elastic) or K >= 2 (``rigid=True``)
+                  samples; K >= ``model.required_order`` (elastic) or K >= 2 (``rigid=True``).
+                  One sample (K+1, N) gives results of shape (N,), T samples (T, N)
     rigid         the same robot with infinitely stiff joints: theta = N q, rotor inertia and
                   gyroscopic terms kept (the baseline of the paper's Fig. 5)
     joint_orders  o_j to carry instead of the model's (N,) ints >= the model's; K must then be
@@ -79,13 +80,16 @@ def inverse_dynamics(model: ChainModel, qd: np.ndarray, *, rigid: bool = False,
         raise InputError(f"implementation must be 'compiled' or 'numpy', got {implementation!r}")
     orders = check_orders(model, rigid, joint_orders)
     order = 2 if rigid else int(orders.max()) + 2
+    single = np.ndim(qd) == 2  # one sample (K+1, N): results (N,)
     qd = check_derivatives(model, qd, order)
     if implementation == "compiled":
         from . import compiled  # numba is imported on first use only
 
-        out = compiled.run(model, qd, compiled.compiled_model(model).orders(rigid, orders))
-        return InverseDynamicsResult(*out, rigid=rigid)
-    return reference_inverse_dynamics(model, qd, orders, rigid)
+        result = InverseDynamicsResult(*compiled.run(model, qd, compiled.compiled_model(model).orders(rigid, orders)),
+                                       rigid=rigid)
+    else:
+        result = reference_inverse_dynamics(model, qd, orders, rigid)
+    return result.sample(0) if single else result
 
 
 def reference_inverse_dynamics(model: ChainModel, qd: np.ndarray, orders: np.ndarray,

@@ -6,7 +6,7 @@ return the same ``InverseDynamicsResult``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
@@ -18,7 +18,8 @@ __all__ = ["InverseDynamicsResult", "check_derivatives", "check_orders"]
 
 @dataclass(frozen=True, repr=False)
 class InverseDynamicsResult:
-    """Per-sample results, each ``(T, N)`` (``(N,)`` for one sample of ``FeedForward``), joint
+    """Per-sample results, each ``(T, N)`` (``(N,)`` for one sample: ``FeedForward``, or
+    ``inverse_dynamics`` of a (K+1, N) ``qd``), joint
     order of ``model.joint_names``.
 
     tau          motor torque at the motor shaft [Nm]
@@ -40,6 +41,10 @@ class InverseDynamicsResult:
     motor_friction: np.ndarray
     rigid: bool
 
+    def sample(self, t: int) -> "InverseDynamicsResult":
+        """The results of sample ``t`` alone, each (N,)."""
+        return replace(self, **{f.name: getattr(self, f.name)[t] for f in fields(self) if f.name != "rigid"})
+
     def __repr__(self) -> str:
         shape = np.shape(self.tau)
         samples = f"{shape[0]} samples x " if len(shape) == 2 else ""
@@ -47,12 +52,14 @@ class InverseDynamicsResult:
 
 
 def check_derivatives(model: ChainModel, qd, order: int) -> np.ndarray:
-    """Validate a derivative array ``qd`` (T, K+1, N) with K >= ``order``; returns it as floats."""
-    qd = np.asarray(qd, dtype=float)
+    """Validate a derivative array ``qd`` (T, K+1, N), or (K+1, N) for one sample, with K >=
+    ``order``; returns it as floats (T, K+1, N)."""
+    given = np.asarray(qd, dtype=float)
+    qd = given[None] if given.ndim == 2 else given
     n = model.num_joints
     if qd.ndim != 3 or qd.shape[2] != n or qd.shape[0] < 1:
-        raise InputError(f"qd must have shape (T, K+1, {n}) for the joints {', '.join(model.joint_names)}; "
-                         f"got shape {qd.shape}")
+        raise InputError(f"qd must have shape (T, K+1, {n}), or (K+1, {n}) for one sample, for the joints "
+                         f"{', '.join(model.joint_names)}; got shape {given.shape}")
     if qd.shape[1] < order + 1:
         raise InputError(f"the model needs derivatives of q up to order {order} "
                          f"(qd.shape[1] >= {order + 1}); got up to order {qd.shape[1] - 1}")

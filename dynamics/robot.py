@@ -390,8 +390,17 @@ class ElasticRobot:
         return out
 
     def rigid_joint_torque(self, q, qdot, qddot) -> np.ndarray:
-        """Drake's rigid inverse dynamics incl. gravity, without rotor spin: (T, N) [Nm]."""
-        q, qdot, qddot = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (q, qdot, qddot))
+        """Drake's rigid inverse dynamics incl. gravity, without rotor spin [Nm]: joint positions
+        [rad], velocities [rad/s] and accelerations [rad/s^2] of one sample (N,) give (N,); of T
+        samples (T, N) give (T, N)."""
+        given = [np.asarray(x, dtype=float) for x in (q, qdot, qddot)]
+        n = self.num_joints
+        if given[0].ndim not in (1, 2) or any(x.shape != given[0].shape or x.shape[-1] != n for x in given):
+            raise InputError(f"q, qdot, qddot must have one shape, ({n},) or (T, {n}) for the joints "
+                             f"{', '.join(self.joint_names)}; got {', '.join(str(x.shape) for x in given)}")
+        if given[0].ndim == 1:
+            return self.rigid_joint_torque(*(x[None] for x in given))[0]
+        q, qdot, qddot = given
         out = np.empty(q.shape)
         forces = MultibodyForces_[float](self.plant)
         for t in range(q.shape[0]):  # Drake's API is per state

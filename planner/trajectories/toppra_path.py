@@ -144,7 +144,7 @@ def _parametrize(path: WaypointPath, v: np.ndarray, a: np.ndarray, torque: np.nd
                    toppra.constraint.JointAccelerationConstraint(a)]
     if torque is not None:
         def inverse_dynamics(q, qd, qdd):
-            return robot.rigid_joint_torque(q[None], qd[None], qdd[None])[0]
+            return robot.rigid_joint_torque(q, qd, qdd)
         constraints.append(toppra.constraint.JointTorqueConstraint(
             inverse_dynamics, np.c_[-torque, torque], np.zeros(path.dof)))
     instance = toppra.algorithm.TOPPRA(constraints, path, gridpoints=gridpoints,

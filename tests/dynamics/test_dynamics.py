@@ -16,7 +16,7 @@ import models
 from dynamics.drives import joint_friction, spring_torque
 from dynamics.rotor_plant import RotorPlant
 from dynamics.verification import (random_states, rel_err, rotor_plant_errors, simulate_tracking_error,
-                                   sinusoids)
+                                   sinusoids, soft_drives)
 
 BUNDLED = models.names()
 
@@ -107,6 +107,36 @@ def test_required_order_from_structure(random_arms):
         assert robot.required_order == robot.generic_order
     orthogonal = random_arms[3]
     assert orthogonal.required_order < orthogonal.generic_order
+
+
+def test_one_sample_gives_one_sample_shapes(tmp_path):
+    """1-D joint states give (N,) results, (T, N) give (T, N), on soft, heavy drives where every
+    order shows: Drake's rigid torque of one sample is the rigid variant's u less its rotor
+    terms (eq. 26-28); one sample's elastic results are FeedForward's (a peer) and the numpy
+    batch's row."""
+    robot = soft_drives(models.path("arm3"), tmp_path)
+    n = robot.num_joints
+    qd = random_states(robot, robot.required_order, 4, seed=3)
+    batch = dynamics.inverse_dynamics(robot, qd, implementation="numpy")
+    for t in range(len(qd)):
+        q, qdot, qddot = qd[t, :3]
+        tau = robot.rigid_joint_torque(q, qdot, qddot)
+        assert tau.shape == (n,)
+        rigid = dynamics.inverse_dynamics(robot, qd[t, :3], rigid=True)
+        assert rigid.u.shape == rigid.tau.shape == rigid.theta.shape == (n,)
+        S, C = dynamics.couplings(robot.model, q[None], qdot[None])
+        assert rel_err(rigid.u - S[0] @ rigid.theta_ddot - C[0] @ rigid.theta_dot, tau) <= 1e-10
+        one = dynamics.inverse_dynamics(robot, qd[t])
+        peer = dynamics.FeedForward(robot)(qd[t])
+        for name in ("tau", "theta", "theta_dot", "theta_ddot", "u", "deflection", "motor_friction"):
+            assert getattr(one, name).shape == (n,), name
+            assert rel_err(getattr(one, name), getattr(peer, name)) <= 1e-12, name
+            assert rel_err(getattr(one, name), getattr(batch, name)[t]) <= 1e-10, name
+    assert robot.rigid_joint_torque(qd[:, 0], qd[:, 1], qd[:, 2]).shape == (len(qd), n)
+    with pytest.raises(ValueError, match=r"one shape, \(3,\) or \(T, 3\).*got \(3,\), \(1, 3\)"):
+        robot.rigid_joint_torque(qd[0, 0], qd[:1, 1], qd[:1, 2])
+    with pytest.raises(ValueError, match=r"or \(K\+1, 3\) for one sample.*got shape \(4, 2\)"):
+        dynamics.inverse_dynamics(robot, np.zeros((4, 2)))
 
 
 def test_too_few_derivatives_are_refused():
