@@ -49,14 +49,6 @@ _TRANSMISSION = {"reduction": "drake:gear_ratio", "rotor_inertia": "drake:rotor_
 MAX_GRAVITY = 1e3
 
 
-def _positive(where: str, key: str, value) -> float:
-    return drive_value(where, key, value)  # within DRIVE_RANGE
-
-
-def _non_negative(where: str, key: str, value) -> float:
-    return drive_value(where, key, value, zero=True)
-
-
 def _vector3(where: str, key: str, value) -> np.ndarray:
     xs = [number(x) for x in value] if isinstance(value, (list, tuple)) and len(value) == 3 else [None]
     if None in xs:
@@ -73,7 +65,7 @@ def parse_friction(where: str, key: str, value) -> dict:
     unknown = set(value) - set(keys)
     if unknown:
         raise InputError(f"{where}: '{key}' has unknown key(s) {sorted(unknown)}; expected {', '.join(keys)}")
-    out = {k: (_positive if k == "stribeck_velocity" else _non_negative)(where, f"{key}.{k}", v)
+    out = {k: drive_value(where, f"{key}.{k}", v, zero=k != "stribeck_velocity")
            for k, v in value.items()}
     if out.get("coulomb", 0.0) > 0 and "stribeck_velocity" not in out:
         velocity = "theta_dot" if key == "motor_friction" else "qdot"
@@ -123,8 +115,8 @@ def _parse_joint(path: Path, index: int, entry: dict) -> dict:
         raise InputError(f"{where}: 'name' must be a string")
     joint = {"name": entry["name"], "where": where}
     for key in _REQUIRED[1:] + _DRIVE + ("max_joint_torque", "max_deflection"):
-        joint[key] = _positive(where, key, entry[key]) if key in entry else math.nan
-    joint["damping"] = _non_negative(where, "damping", entry["damping"]) if "damping" in entry else None
+        joint[key] = drive_value(where, key, entry[key]) if key in entry else math.nan
+    joint["damping"] = drive_value(where, "damping", entry["damping"], zero=True) if "damping" in entry else None
     joint["rotor_axis"] = None
     if "rotor_axis" in entry:
         axis = _vector3(where, "rotor_axis", entry["rotor_axis"])
@@ -168,7 +160,7 @@ def _resolve_drive(source: Path, description: Path, joint: dict, read: Descripti
                 raise InputError(f"{joint['where']}: missing {key} (the YAML does not give it and "
                                  f"{description.name} has no transmission {_TRANSMISSION[key]} for this joint)")
         elif math.isnan(given):
-            joint[key] = _positive(f"{joint['where']} ({_TRANSMISSION[key]} in {description.name})", key, described)
+            joint[key] = drive_value(f"{joint['where']} ({_TRANSMISSION[key]} in {description.name})", key, described)
         elif not _agree(given, described):
             raise InputError(f"{joint['where']}: {key} {given:g} in {source.name} differs from "
                              f"{_TRANSMISSION[key]} {described:g} in {description.name}; give it in one place "

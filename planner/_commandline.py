@@ -5,8 +5,8 @@ SIGHUP as an exception (:class:`Terminated`). ``planner.cli`` (check,
 plan) and ``planner.batch.commands`` (batch, size) both build on these, and a batch row's
 error is the line ``limit-check check`` prints.
 
-This module imports only the standard library and the validators: building a parser loads nothing
-heavy.
+This module imports only the standard library, numpy and the validators: building a parser loads
+nothing heavy.
 """
 
 from __future__ import annotations
@@ -17,14 +17,19 @@ import math
 import re
 import signal
 import threading
-from typing import Any, Callable
+from typing import TYPE_CHECKING, Any, Callable
+
+import numpy as np
 
 from dynamics.errors import InfeasibleError, SearchError
 
 from ._validate import InputError, parse_number
 
+if TYPE_CHECKING:
+    from dynamics.robot import ElasticRobot
+
 __all__ = ["RATE_RANGE", "add", "add_common", "input_message", "integer", "margin",
-           "negative_values", "number", "numbers", "one_line", "ranged", "rate", "Terminated", "termination_raises"]
+           "negative_values", "number", "numbers", "one_line", "parse_vector", "ranged", "rate", "Terminated", "termination_raises"]
 
 RATE_RANGE = (10.0, 100_000.0)  # [Hz] accepted by --rate (the check grid itself is >= 1 kHz)
 
@@ -58,6 +63,20 @@ def negative_values(argv: list[str], flags: tuple[str, ...]) -> list[str]:
         else:
             out.append(arg)
     return out
+
+
+def parse_vector(name: str, text: str, robot: ElasticRobot) -> np.ndarray:
+    """Comma-separated joint values [rad] in ``text``, one per joint of ``robot``."""
+    try:
+        values = np.array([parse_number(name, v) for v in text.split(",")], dtype=float)
+    except InputError:
+        raise InputError(f"{name} must be comma-separated numbers, got '{text}'") from None
+    if values.size != robot.num_joints:
+        raise InputError(f"{name} has {values.size} values; robot {robot.name} has "
+                         f"{robot.num_joints} joints ({', '.join(robot.joint_names)})")
+    if not np.all(np.isfinite(values)):
+        raise InputError(f"{name} must be finite numbers, got '{text}'")
+    return values
 
 
 def integer(text: str) -> int:

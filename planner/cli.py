@@ -20,7 +20,7 @@ from dynamics.errors import InfeasibleError, InputError, SearchError
 from . import _commandline as options
 from ._commandline import add as _option
 from ._commandline import one_line
-from ._validate import MAX_SAMPLES, max_rate, parse_vector, require_sample_budget
+from ._validate import MAX_SAMPLES, max_rate, require_sample_budget
 from .batch.commands import add_batch_parser, add_size_parser
 from .io.outputs import Output, Outputs, file_inputs
 from .simulation.commands import add_simulate_parser
@@ -348,7 +348,7 @@ def _plan(args: argparse.Namespace, robot: ElasticRobot, lib: _Library) -> tuple
         waypoints = lib.read_joint_vectors(args.waypoints, robot.joint_names) if args.waypoints else None
     with _input(f"waypoint pose file {args.waypoint_poses}"):
         waypoint_poses = lib.read_poses(args.waypoint_poses) if args.waypoint_poses else None
-    vectors = {option: parse_vector(f"--{option}", text, robot) if text else None
+    vectors = {option: options.parse_vector(f"--{option}", text, robot) if text else None
                for option, text in (("goal", args.goal), ("start", args.start))}
     with _input("the plan request", (InputError,)):  # validated once, by the library
         result = lib.plan(robot, vectors["goal"], vectors["start"], method=args.method,

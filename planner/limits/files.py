@@ -7,7 +7,7 @@ is interpolated, reconstructed or smoothed is the uncertainty model's to say) an
 report with its :class:`~planner.limits.report.Source` (the file, its samples, how it became
 the checked trajectory, which ``report.source.trajectory`` is: what an export writes), and a
 units hint first among its notes where the whole log only makes sense in degrees
-(:func:`planner._validate.degrees_hint`; time stamps in milliseconds are refused with their
+(:func:`planner.degrees_hint`; time stamps in milliseconds are refused with their
 hint, stamps since the epoch count from the first, the noise model says so).
 """
 
@@ -18,10 +18,11 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from .._commandline import input_message
-from .._validate import InputError, degrees_hint, margin_fraction
+from .._validate import InputError, margin_fraction
 from ..samples.files import load_trajectory
 from ..trajectories.smoothed import smooth as smooth_motion
 from .check import check_limits
+from .ranges import degrees_hint
 from .report import LimitReport, Source
 
 if TYPE_CHECKING:

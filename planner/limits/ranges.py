@@ -24,13 +24,17 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .._validate import POSITION_ROUNDING, margin_fraction, unknown_name
+from .._validate import margin_fraction, unknown_name
 
 if TYPE_CHECKING:
     from dynamics.robot import ElasticRobot
 
 __all__ = ["LIMIT_ATTRIBUTE", "POSITION_ROUNDING", "QUANTITIES", "AdmissibleRange",
-           "admissible_ranges", "quantity_key"]
+           "admissible_ranges", "degrees_hint", "quantity_key", "range_violation"]
+
+#: joint positions this fraction of the range's width (at least 1 rad) beyond a bound are
+#: rounding, not a violation: smoothing a profile that ends at a bound overshoots it by ~3e-13 rad
+POSITION_ROUNDING = 1e-12
 
 #: quantity -> (unit, label); the order is the order of the report
 QUANTITIES: dict[str, tuple[str, str]] = {
@@ -132,3 +136,37 @@ def admissible_ranges(robot: ElasticRobot, margin: float = 0.0) -> list[Admissib
     rounding = np.where(bounded, POSITION_ROUNDING * np.maximum(upper - lower, 1.0), 0.0)
     ranges.append(AdmissibleRange("position", centre, half, 1.0, rounding))
     return ranges
+
+
+def degrees_hint(robot: ElasticRobot, q: np.ndarray, what: str = "the log") -> str | None:
+    """A hint for joint positions ``q`` (T, N) [rad] that only make sense in degrees: some
+    sample outside its joint's range (or |q| > 2 pi), and every sample within its range once
+    divided by 57.3 -- the whole log, not its start and goal only; else None."""
+    q = np.asarray(q, dtype=float)
+    lower, upper = np.asarray(robot.joint_lower), np.asarray(robot.joint_upper)
+    low, high = q.min(axis=0), q.max(axis=0)
+    outside = (low < lower) | (high > upper) | (np.maximum(-low, high) > 2 * np.pi)
+    radians_low, radians_high = low / 57.29577951308232, high / 57.29577951308232
+    if not np.any(outside) or not np.all((radians_low >= lower) & (radians_high <= upper)):
+        return None
+    j = int(np.flatnonzero(outside)[0])
+    return (f"{what} looks like degrees: joint {robot.joint_names[j]} reaches {low[j]:.4g}..{high[j]:.4g}, "
+            f"outside its range [{lower[j]:.4g}, {upper[j]:.4g}] rad, while in radians every joint of "
+            f"every sample is within its range; give the positions (and derivatives) in radians")
+
+
+def range_violation(robot: ElasticRobot, label: str, q: np.ndarray) -> str | None:
+    """The message for the first joint of ``q`` [rad] outside its range (beyond the rounding
+    POSITION_ROUNDING tolerates), or None; with a hint when the values look like degrees (some
+    |q| > 2 pi, and q / 57.3 in range)."""
+    lower, upper = np.asarray(robot.joint_lower), np.asarray(robot.joint_upper)
+    rounding = np.where(upper > lower, POSITION_ROUNDING * np.maximum(upper - lower, 1.0), 0.0)
+    bad = np.flatnonzero((q < lower - rounding) | (q > upper + rounding))
+    if not bad.size:
+        return None
+    j, hint = bad[0], ""
+    radians = np.asarray(q, dtype=float) / 57.29577951308232
+    if np.any(np.abs(q) > 2 * np.pi) and np.all((radians >= lower) & (radians <= upper)):
+        hint = f" (the values look like degrees: in radians they are {', '.join(f'{x:.4g}' for x in radians)})"
+    return (f"{label}: joint {robot.joint_names[j]} = {q[j]:.6g} rad is outside its range "
+            f"[{lower[j]:.6g}, {upper[j]:.6g}] rad{hint}")

@@ -33,7 +33,7 @@ from dynamics.errors import InfeasibleError, SearchError
 from .. import _validate
 from .._validate import InputError
 from ..limits.check import add_rigid_model, check_at_rest, check_limits
-from ..limits.ranges import QUANTITIES
+from ..limits.ranges import QUANTITIES, range_violation
 from ..trajectories.base import Hold
 from .families import Family, filtered_step_family, link_side_limits, ruckig_family, toppra_family
 from .search import Alternative, Member, Plan, explain, search, search_options
@@ -275,7 +275,7 @@ def _smoothing_time(robot: ElasticRobot, method: str | None, smoothing_time: Any
 
 def _require_in_range(robot: ElasticRobot, label: str, q: np.ndarray) -> None:
     """A point of the path must lie in the joint ranges: else no duration helps."""
-    message = _validate.range_violation(robot, label, q)
+    message = range_violation(robot, label, q)
     if message:
         raise OutsideRangeError(message)
 

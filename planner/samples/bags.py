@@ -38,6 +38,7 @@ import numpy as np
 
 from .. import _validate
 from .._validate import InputError
+from .input_files import require_input_file
 from .sampled import derivative_name
 
 __all__ = ["DEFAULT_TOPIC", "JOINT_STATE", "MAX_CHUNK_BYTES", "MAX_MESSAGES", "is_bag", "read_bag"]
@@ -86,7 +87,7 @@ def _require_uncompressed(path: Path) -> None:
 
     for storage in path.iterdir():
         if storage.suffix.lower() in SUFFIXES:
-            _validate.require_input_file(storage, "bag storage")
+            require_input_file(storage, "bag storage")
     info = read_yaml(path / "metadata.yaml", "bag metadata file")
     info = info.get("rosbag2_bagfile_information", {}) if isinstance(info, dict) else {}
     mode = str(info.get("compression_mode", "") or "").lower() if isinstance(info, dict) else ""
@@ -104,7 +105,7 @@ def _open(path: Path) -> Any:
             raise InputError(f"{path}: a folder without metadata.yaml is not a ROS 2 bag")
         _require_uncompressed(path)
     else:
-        _validate.require_input_file(path, "bag")
+        require_input_file(path, "bag")
     _bound_decompression()
     try:
         reader = Reader(path)

@@ -44,6 +44,7 @@ import numpy as np
 
 from .. import _validate
 from .._validate import InputError, is_number
+from .input_files import require_array_budget, require_input_file
 from .noise import noise_model
 from .sampled import SampledTrajectory, derivative_name, validate_samples as _validate_stamps
 from .bags import is_bag, read_bag
@@ -209,7 +210,7 @@ def _precision(text: list[list[str]], data, columns: list[list[int]], t_column: 
 
 
 def _npz_arrays(path: Path) -> dict[str, np.ndarray]:
-    _validate.require_array_budget(path)  # the headers' declared sizes, before loading
+    require_array_budget(path)  # the headers' declared sizes, before loading
     try:
         archive = np.load(path, allow_pickle=False)
     except (ValueError, OSError, EOFError, zipfile.BadZipFile) as err:
@@ -298,7 +299,7 @@ def _read_npz(path: Path, robot_name: str, joints: list[str]):
 
 
 def _require_file(path: Path, kind: str) -> None:
-    _validate.require_input_file(path, kind)  # a regular file within the input budget
+    require_input_file(path, kind)  # a regular file within the input budget
 
 
 def _listing(names: list[str], shown: int = 8) -> str:
@@ -347,9 +348,9 @@ def _sampled(path: Path, robot: ElasticRobot, t, qd, labels, notes, precision,
 def _rows_of_numbers(path: Path, kind: str) -> tuple[np.ndarray, list[str] | None]:
     """The table (M, C) of a CSV or NPY file of ``kind`` ("waypoint", "pose"), and the CSV's
     header row (None: the first row is numbers, or an NPY file)."""
-    size = _validate.require_input_file(path, kind)
+    size = require_input_file(path, kind)
     if path.suffix.lower() == ".npy":
-        _validate.require_array_budget(path)
+        require_array_budget(path)
         try:
             w = np.load(path, allow_pickle=False)
         except (ValueError, OSError, EOFError) as err:

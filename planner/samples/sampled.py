@@ -41,13 +41,22 @@ from ..trajectories.base import Trajectory
 from ..trajectories.pieces import PolynomialPieces
 from .noise import NoiseModel, noise_model
 
-__all__ = ["CONSISTENCY", "EXTRA_ORDERS", "Comparison", "SampledTrajectory", "derivative_name", "validate_samples",
-           "hermite_pieces", "mid_points", "spline_pieces"]
+__all__ = ["CONSISTENCY", "EXTRA_ORDERS", "MAX_DERIVATIVE", "MAX_SAMPLE_STEP", "TIME_PRECISION", "Comparison", "SampledTrajectory", "derivative_name", "validate_samples",
+           "hermite_pieces", "mid_points", "sample_times", "sample_values", "spline_pieces"]
 
 
 CONSISTENCY = 0.01  # derivative columns: integration residual, fraction of one step's change
 CONSISTENCY_SAMPLES = 200_000  # longer logs skip that test (its interpolant is global)
 EXTRA_ORDERS = 4  # derivative orders above the robot's K that the Hermite pieces still use
+#: the largest |derivative| [rad/s^k] a trajectory file may give: products of such values in the
+#: inverse dynamics would overflow double precision
+MAX_DERIVATIVE = 1e100
+#: time stamps must be stored to this fraction of the smallest step (their rounding, half an
+#: ulp of the largest |t|, enters every derivative)
+TIME_PRECISION = 1e-7
+#: a median time step of this many seconds or more is refused: no elastic motor torque is
+#: resolved by such samples; it is how a file with t in milliseconds looks
+MAX_SAMPLE_STEP = 1.0
 
 
 def derivative_name(k: int) -> str:
@@ -373,5 +382,44 @@ def validate_samples(t: np.ndarray, qd: np.ndarray, labels, joints: list[str] | 
     if np.any(step <= 0):
         k = int(np.flatnonzero(step <= 0)[0])
         raise InputError(f"t must increase strictly: t[{k}] = {t[k]:g} s, t[{k + 1}] = {t[k + 1]:g} s")
-    _validate.sample_times(t)  # magnitude, rounding and units of t; magnitudes of the values
-    _validate.sample_values(t, qd, labels)
+    sample_times(t)  # magnitude, rounding and units of t; magnitudes of the values
+    sample_values(t, qd, labels)
+
+
+def sample_times(t: np.ndarray) -> None:
+    """Time stamps t (T,) [s] of a file, finite and increasing: they count from the first
+    stamp (stamps since an epoch are fine; their rounding is the noise model's,
+    :mod:`planner.samples.noise`), over at most _validate.MAX_TIME, with a median step below
+    MAX_SAMPLE_STEP (else the message names the value and what to change)."""
+    span = t - t[0]
+    big = np.flatnonzero(np.abs(span) > _validate.MAX_TIME)
+    if big.size:
+        k = int(big[0])
+        raise InputError(f"t[{k}] = {t[k]:.6g} s, {span[k]:.3g} s after the first stamp: a log may "
+                         f"span at most {_validate.MAX_TIME:.0e} s (116 days); give t in seconds")
+    if len(t) < 2:
+        return
+    median = float(np.median(np.diff(t)))
+    if median >= MAX_SAMPLE_STEP:
+        raise InputError(
+            f"t advances by {median:g} per sample (median step, from t = {t[0]:.9g}): samples "
+            f"{MAX_SAMPLE_STEP:g} s or more apart cannot resolve elastic motor torques; if t is "
+            f"in milliseconds, divide it by 1000 (t must be in seconds)")
+
+
+def sample_values(t: np.ndarray, qd: np.ndarray, labels: Sequence[Sequence[str]]) -> None:
+    """Finite file samples qd (T, G+1, N): |q| <= _validate.MAX_POSITION [rad] and |q^(k)| <=
+    MAX_DERIVATIVE [rad/s^k]; ``labels[k][j]`` names order k of joint j in the message."""
+    bound = np.r_[_validate.MAX_POSITION, np.full(qd.shape[1] - 1, MAX_DERIVATIVE)][None, :, None]
+    big = np.argwhere(np.abs(qd) > bound)
+    if not big.size:
+        return
+    k, d, j = (int(i) for i in big[0])
+    unit = "rad" if d == 0 else "rad/s" if d == 1 else f"rad/s^{d}"
+    sample = f"{labels[d][j]} is {qd[k, d, j]:.6g} {unit} at sample {k} (t = {t[k]:g} s)"
+    if d == 0:
+        raise InputError(f"{sample}: beyond the {_validate.MAX_POSITION:.0e} rad (about "
+                         f"{_validate.MAX_POSITION / (2 * np.pi):,.0f} turns) a joint position may have; is "
+                         f"it in degrees, encoder counts or another unit, or corrupt?")
+    raise InputError(f"{sample}: beyond {MAX_DERIVATIVE:.0e}, where the inverse dynamics would "
+                     f"overflow double precision; is the column in the right unit, or corrupt?")

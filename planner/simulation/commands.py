@@ -20,7 +20,6 @@ from typing import Any
 from dynamics.errors import InfeasibleError, InputError
 
 from .. import _commandline as options
-from .._validate import parse_vector
 
 __all__ = ["SIMULATE_HELP", "add_simulate_parser", "simulate_command"]
 
@@ -164,8 +163,8 @@ def _motion(args: argparse.Namespace, robot: Any, engine: SimpleNamespace) -> tu
                                        "smoothed": args.smooth}, "plan": None}
     if args.smooth:
         raise InputError("--smooth applies to a trajectory file, not to --goal")
-    goal = parse_vector("--goal", args.goal, robot)
-    start = parse_vector("--start", args.start, robot) if args.start else None
+    goal = options.parse_vector("--goal", args.goal, robot)
+    start = options.parse_vector("--start", args.start, robot) if args.start else None
     method = {} if args.method is None else {"method": args.method}
     _progress(args, "planning the motion to --goal")
     with _reading("the plan request"):

@@ -2,7 +2,7 @@
 
 FIFOs and devices are refused without being opened; NPZ/NPY headers are read before any array
 is loaded; time stamps and values of extreme size are refused naming the value (the bounds:
-planner/_validate.py)."""
+planner/samples/input_files.py, planner/samples/sampled.py)."""
 
 from __future__ import annotations
 
@@ -15,7 +15,8 @@ import numpy as np
 import pytest
 
 import planner
-from planner import _validate, io
+from planner import io
+from planner.samples import input_files
 
 from .shared import write_csv
 
@@ -72,7 +73,7 @@ def test_npz_header_claiming_745_gib_is_refused_before_loading(robots, tmp_path,
 
 def test_compressed_bomb_is_refused_by_its_declared_size(robots, tmp_path, monkeypatch):
     """A small compressed file whose arrays unpack beyond the budget (here lowered to 3 MiB)."""
-    monkeypatch.setattr(_validate, "MAX_INPUT_BYTES", 3 * 2**20)
+    monkeypatch.setattr(input_files, "MAX_INPUT_BYTES", 3 * 2**20)
     path = tmp_path / "bomb.npz"
     np.savez_compressed(path, t=np.arange(200_000) / 1000.0, q=np.zeros((200_000, 2)))
     assert path.stat().st_size < 2**20
@@ -95,7 +96,7 @@ def test_object_arrays_are_refused_from_the_header(robots, tmp_path):
 
 def test_a_file_beyond_the_size_budget_is_refused_unread(robots, tmp_path, samples, monkeypatch):
     path = write_csv(tmp_path / "log.csv", samples[0], {"j1": samples[1][:, 0], "j2": samples[1][:, 1]})
-    monkeypatch.setattr(_validate, "MAX_INPUT_BYTES", 10_000)
+    monkeypatch.setattr(input_files, "MAX_INPUT_BYTES", 10_000)
     monkeypatch.setattr(planner.samples.files, "_read_csv", lambda *a: pytest.fail("the file was read"))
     with pytest.raises(planner.InputError, match=r"has \d+ KiB, more than the 9.77 KiB an input file"):
         load(robots, path)
@@ -149,5 +150,5 @@ def test_a_50_mb_log_is_within_the_budget(tmp_path):
     path = tmp_path / "big.csv"
     with open(path, "wb") as f:
         f.truncate(50 * 10**6)
-    assert _validate.require_input_file(path, "trajectory") == 50 * 10**6
-    assert _validate.MAX_INPUT_BYTES == 2 * 1024**3
+    assert input_files.require_input_file(path, "trajectory") == 50 * 10**6
+    assert input_files.MAX_INPUT_BYTES == 2 * 1024**3
