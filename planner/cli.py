@@ -324,12 +324,7 @@ def _retime(args: argparse.Namespace, robot: ElasticRobot, lib: _Library) -> tup
         result = lib.retime(robot, motion, margin=args.margin, rate=args.rate,
                             tolerance=args.tolerance, max_duration=args.max_duration,
                             smooth=smooth, width=args.smooth_width, progress=not args.quiet)
-    x = result.parameters["time_stretch"]
-    result.report.notes.append(
-        f"plan: retime of {args.source}, shortest feasible duration {result.duration:.4f} s (to "
-        f"{100 * args.tolerance:g} %): the motion played {x:.4g} times "
-        f"{'slower' if x >= 1 else 'as long'} ({1 / x:.4g} x its speed), "
-        f"{result.evaluations} inverse-dynamics evaluations")
+    result.report.notes.extend(result.summary())
     return result.trajectory, result.report, {
         "trajectory": {"file": str(args.source), "samples": len(getattr(motion, "times", ())),
                        "interpolation": getattr(motion, "method", "")}, "plan": result.to_dict()}

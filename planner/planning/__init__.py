@@ -12,7 +12,7 @@ if TYPE_CHECKING:
     from .families import PLAN_SMOOTHING, Family, link_side_limits
     from .poses import Pose, PoseSolution, pose_error, solve_pose, solve_poses
     from .request import METHODS, OutsideRangeError, PlanRequest, plan, solve
-    from .retime import retime
+    from .retime import RetimeRequest, retime
     from .search import MAX_EVALUATIONS, Alternative, Member, InfeasibleError, Plan, SearchError
 
 _EXPORTS = {
@@ -20,7 +20,7 @@ _EXPORTS = {
     "Pose": "poses", "PoseSolution": "poses", "pose_error": "poses", "solve_pose": "poses",
     "solve_poses": "poses",
     "METHODS": "request", "OutsideRangeError": "request", "PlanRequest": "request", "plan": "request",
-    "solve": "request", "retime": "retime",
+    "solve": "request", "RetimeRequest": "retime", "retime": "retime",
     "MAX_EVALUATIONS": "search", "Alternative": "search", "Member": "search", "InfeasibleError": "search", "Plan": "search",
     "SearchError": "search",
 }

@@ -19,6 +19,8 @@ enough already (else the smoothness error).
 
 from __future__ import annotations
 
+import dataclasses
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 from dynamics.errors import InfeasibleError
@@ -37,9 +39,28 @@ from .search import Plan, explain, search, search_options
 if TYPE_CHECKING:
     from dynamics.robot import ElasticRobot
 
-__all__ = ["MIN_MAX_DURATION", "retime", "retime_family"]
+__all__ = ["MIN_MAX_DURATION", "RetimeRequest", "retime", "retime_family"]
 
 MIN_MAX_DURATION = 120.0  # [s] the default max_duration is at least this (else 10 x the motion)
+
+
+@dataclass(frozen=True)
+class RetimeRequest:
+    """A retime request, validated (``Plan.request`` of a retime): ``source`` the file the
+    motion was read from (None for an object), ``margin`` (fraction), ``rate`` [Hz],
+    ``tolerance`` (relative duration), ``max_duration`` [s], ``smooth`` and ``width`` [s]
+    (None: the default smoothing)."""
+
+    source: str | None
+    margin: float
+    rate: float
+    tolerance: float
+    max_duration: float
+    smooth: bool
+    width: float | None
+
+    def __repr__(self) -> str:
+        return f"RetimeRequest({self.source or 'a motion'}, up to {self.max_duration:g} s)"
 
 
 def _prepared(robot: ElasticRobot, motion: Any, smooth: bool, width: float | None) -> Any:
@@ -98,5 +119,7 @@ def retime(robot: ElasticRobot, motion: Any, *, margin: float = 0.0, rate: float
     rest = check_at_rest(robot, smoothed, margin=margin)
     if not rest.feasible:
         raise InfeasibleError(f"no time scaling is feasible: {explain(rest, rest.worst)}", rest)
-    return search(robot, retime_family(smoothed), margin=margin, rate=rate, tolerance=tolerance,
+    plan = search(robot, retime_family(smoothed), margin=margin, rate=rate, tolerance=tolerance,
                   max_duration=max_duration, progress=progress)
+    request = RetimeRequest(getattr(motion, "source", None), margin, rate, tolerance, max_duration, bool(smooth), width)
+    return dataclasses.replace(plan, request=request)

@@ -94,8 +94,8 @@ class Plan:
     the elastic inverse dynamics, ``samples`` the elastic samples over all of them,
     ``history`` one :class:`Member` per member; ``alternatives`` the other families it
     was compared with (:class:`Alternative`; empty where one family was asked for),
-    ``request`` the validated request it answers (``planner.planning.PlanRequest``; None for
-    a retime), with the pose goals solved (``request.poses``).
+    ``request`` the validated request it answers (``planner.planning.PlanRequest``, with the
+    pose goals solved, ``request.poses``; a retime's ``RetimeRequest``; None for a bare search).
     """
 
     method: str
@@ -136,11 +136,19 @@ class Plan:
                 f"{'feasible' if self.feasible else 'INFEASIBLE'}{binding}{others})")
 
     def summary(self) -> list[str]:
-        """What the plan is, one line each: the family and its search, every alternative, every
-        pose goal solved (the notes ``limit-check plan`` prints)."""
+        """What the plan is, one line each: the family and its search (a retime: how much slower
+        or faster the motion plays), every alternative, every pose goal solved (the notes
+        ``limit-check plan`` prints)."""
         if self.duration == 0:
             lines = [f"plan: the goal is the start: the robot holds still there (duration 0); checked "
                      f"at rest over the {self.report.tail:g} s tail (gravity), which an export writes"]
+        elif "time_stretch" in self.parameters:  # a retime
+            x, tolerance = self.parameters["time_stretch"], getattr(self.request, "tolerance", None)
+            source = getattr(self.request, "source", None)
+            lines = [f"plan: retime{f' of {source}' if source else ''}, shortest feasible duration "
+                     f"{self.duration:.4f} s" + (f" (to {100 * tolerance:g} %)" if tolerance else "")
+                     + f": the motion played {x:.4g} times {'slower' if x >= 1 else 'as long'} ({1 / x:.4g} x "
+                     f"its speed), {self.evaluations} inverse-dynamics evaluations"]
         else:
             tolerance = getattr(self.request, "tolerance", None)
             lines = [f"plan: {self.method}"

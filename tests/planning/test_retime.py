@@ -67,6 +67,11 @@ def test_retime_speeds_up_a_slow_log_and_exports(planar2, tmp_path, capsys):
     plan = planner.retime(planar2, log)
     assert plan.feasible and plan.parameters["time_stretch"] < 0.8 and plan.duration < 0.8 * log.duration
     assert plan.history[0].slowness == 1.0  # the search starts at the motion as given
+    x = plan.parameters["time_stretch"]
+    assert plan.request.source == str(path) and plan.request.tolerance == 0.01
+    assert f"plan: retime of {path}, shortest feasible duration {plan.duration:.4f} s (to 1 %): the motion " \
+           f"played {x:.4g} times as long ({1 / x:.4g} x its speed)" in plan.summary()[0]
+    assert np.isclose(plan.duration, x * plan.trajectory.unit.duration, rtol=1e-12)  # x: the stretch
     # the export at 10 kHz: the stop the smoothing adds at the log's end (it is cut before the
     # step settles) changes q^(5) by ~2,000 rad/s^5 per millisecond, which 1 kHz samples
     # cannot tell from a jump (a check of a 1 kHz export says so)
