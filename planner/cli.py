@@ -20,7 +20,7 @@ from dynamics.errors import InfeasibleError, InputError, SearchError
 from . import _commandline as options
 from ._commandline import add as _option
 from ._commandline import one_line
-from ._validate import MAX_SAMPLES, max_rate, require_sample_budget
+from ._validate import MAX_SAMPLES
 from .batch.commands import add_batch_parser, add_size_parser
 from .io.outputs import Output, Outputs, file_inputs
 from .simulation.commands import add_simulate_parser
@@ -291,11 +291,6 @@ def _library() -> _Library:
 _input = options.reading  # bad input while reading ``what`` (planner._commandline.reading)
 
 
-def _refuse_large(option: str, span: float, rate: float, why: str) -> None:
-    require_sample_budget(span * rate, f"--rate {rate:g} Hz over {span:g} s ({why})",
-                          f"use --rate <= {max_rate(span):.4g}{option}")
-
-
 def _load(args: argparse.Namespace, path: str, robot: ElasticRobot, lib: _Library) -> Any:
     with _input(f"trajectory file {path}"):
         return lib.load_trajectory(path, robot, topic=args.topic)
@@ -336,9 +331,6 @@ def _plan(args: argparse.Namespace, robot: ElasticRobot, lib: _Library) -> tuple
     if args.smooth is not None or args.smooth_width is not None or args.topic is not None:
         raise InputError("--smooth, --no-smooth, --smooth-width and --topic apply to plan --from FILE only")
     max_duration = 120.0 if args.max_duration is None else args.max_duration
-    # the search checks members up to --max-duration (+20 % tail) on a grid of --rate
-    _refuse_large(" or a smaller --max-duration", 1.2 * max_duration, max(args.rate, 1000.0),
-                  "--max-duration plus the 20 % tail")
     with _input(f"waypoint file {args.waypoints}"):
         waypoints = lib.read_joint_vectors(args.waypoints, robot.joint_names) if args.waypoints else None
     with _input(f"waypoint pose file {args.waypoint_poses}"):

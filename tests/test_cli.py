@@ -135,7 +135,9 @@ def test_rate_limited_by_memory(run, files, tmp_path):
     assert_bad_input(run("check", path, "--robot", "planar2", "--rate", "30000"),
                      ["rate=30000 Hz over 200 s", "4,000,000", "rate <= 2e+04"])
     assert_bad_input(run("plan", "--robot", "planar2", "--goal", "1,1", "--rate", "50000"),
-                     ["--max-duration", "2,000,000"])
+                     ["rate=50000 Hz over 144 s", "max_duration", "2,000,000"])  # plan()'s own rule
+    with pytest.raises(planner.InputError, match=r"rate=50000 Hz over 144 s .* 2,000,000 allowed"):
+        planner.planning.PlanRequest.create(models.load("planar2"), [1.0, 1.0], rate=50000.0)
 
 
 # ---------------------------------------------------------------------------------------

@@ -32,9 +32,9 @@ from dynamics.errors import InfeasibleError, SearchError
 
 from .. import _validate
 from .._validate import InputError
-from ..limits.check import add_rigid_model, check_at_rest, check_limits
+from ..limits.check import MIN_RATE, add_rigid_model, check_at_rest, check_limits
 from ..limits.ranges import QUANTITIES, range_violation
-from ..trajectories.base import Hold
+from ..trajectories.base import DEFAULT_TAIL, Hold
 from .families import Family, filtered_step_family, link_side_limits, ruckig_family, toppra_family
 from .search import Alternative, Member, Plan, explain, search, search_options
 
@@ -105,6 +105,7 @@ class PlanRequest:
         if method is not None and (not isinstance(method, str) or method not in METHODS):
             raise _validate.unknown_name("method", method, METHODS, "choose one of")
         margin, rate, tolerance, max_duration = search_options(margin, rate, tolerance, max_duration)
+        _require_grid_budget(rate, max_duration)
         order = _filter_order(robot, order)
         smoothing_time = _smoothing_time(robot, method, smoothing_time)
         if (waypoints is not None or waypoint_poses is not None) and method not in (None, "toppra"):
@@ -247,6 +248,17 @@ def _no_plan(outcomes: list[_Outcome]) -> Exception:
     if first is None:
         return SearchError(f"no family reached a plan: {message}")
     return InfeasibleError(f"no family has a feasible plan: {message}", first.report)
+
+
+def _require_grid_budget(rate: float, max_duration: float) -> None:
+    """The search checks members up to ``max_duration`` [s] plus their tail on a grid of
+    ``rate`` [Hz] (at least MIN_RATE): refused at once when the longest one would exceed the
+    sample budget, not after the members before it."""
+    span = (1.0 + DEFAULT_TAIL) * max_duration
+    _validate.require_sample_budget(span * max(rate, MIN_RATE),
+                                    f"rate={rate:g} Hz over {span:g} s (max_duration plus the "
+                                    f"{100 * DEFAULT_TAIL:g} % tail)",
+                                    f"use rate <= {_validate.max_rate(span):.4g} or a smaller max_duration")
 
 
 def _filter_order(robot: ElasticRobot, order: Any) -> int:
