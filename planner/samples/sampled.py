@@ -389,7 +389,7 @@ def validate_samples(t: np.ndarray, qd: np.ndarray, labels, joints: list[str] | 
 def sample_times(t: np.ndarray) -> None:
     """Time stamps t (T,) [s] of a file, finite and increasing: they count from the first
     stamp (stamps since an epoch are fine; their rounding is the noise model's,
-    :mod:`planner.samples.noise`), over at most _validate.MAX_TIME, with a median step below
+    :mod:`planner.samples.noise`), over at most MAX_TIME, with a median step below
     MAX_SAMPLE_STEP (else the message names the value and what to change)."""
     span = t - t[0]
     big = np.flatnonzero(np.abs(span) > _validate.MAX_TIME)
@@ -408,7 +408,7 @@ def sample_times(t: np.ndarray) -> None:
 
 
 def sample_values(t: np.ndarray, qd: np.ndarray, labels: Sequence[Sequence[str]]) -> None:
-    """Finite file samples qd (T, G+1, N): |q| <= _validate.MAX_POSITION [rad] and |q^(k)| <=
+    """Finite file samples qd (T, G+1, N): |q| <= MAX_POSITION [rad] and |q^(k)| <=
     MAX_DERIVATIVE [rad/s^k]; ``labels[k][j]`` names order k of joint j in the message."""
     bound = np.r_[_validate.MAX_POSITION, np.full(qd.shape[1] - 1, MAX_DERIVATIVE)][None, :, None]
     big = np.argwhere(np.abs(qd) > bound)
