@@ -142,7 +142,7 @@ class Plan:
         if self.duration == 0:
             lines = [f"plan: the goal is the start: the robot holds still there (duration 0); checked "
                      f"at rest over the {self.report.tail:g} s tail (gravity), which an export writes"]
-        elif "time_stretch" in self.parameters:  # a retime
+        elif self.method == "retime":  # how much slower or faster the motion plays
             x, tolerance = self.parameters["time_stretch"], getattr(self.request, "tolerance", None)
             source = getattr(self.request, "source", None)
             lines = [f"plan: retime{f' of {source}' if source else ''}, shortest feasible duration "
