@@ -21,7 +21,7 @@ from dynamics.errors import InfeasibleError, InputError, SearchError
 from . import _commandline as options
 from ._commandline import add as _option
 from ._commandline import one_line
-from ._validate import MAX_SAMPLES, max_rate, parse_vector, require_sample_budget
+from ._validate import MAX_SAMPLES
 from .batch.commands import add_batch_parser, add_size_parser
 from .io.outputs import Output, Outputs, file_inputs
 from .simulation.commands import add_simulate_parser
@@ -63,7 +63,7 @@ written, no temporary file stays ("limit-check: terminated by SIGTERM" on stderr
    "joints": [str, ...],
    "checks": [{"joint": str, "quantity": "motor_torque" | "motor_velocity" |
                "spring_torque" | "deflection" | "position", "unit": str,
-               "peak": float (signed value at the largest utilisation),
+               "peak": float (signed value at the largest utilization),
                "time": float [s], "limit": float (nominal), "margin_percent": float
                (headroom to the nominal limit, 100 (1 - |peak|/limit)),
                "violations": [[t0, t1], ...] [s], "rigid_peak": float}, ...],
@@ -293,18 +293,7 @@ def _library() -> LazyNamespace:
     return LazyNamespace(LIBRARY, ("models",))
 
 
-def load_robot(spec: str, lib: LazyNamespace | None = None) -> ElasticRobot:
-    """A bundled model by name, or a robot YAML file by path."""
-    lib = lib or _library()
-    return lib.ElasticRobot.from_file(lib.models.locate(spec))
-
-
 _input = options.reading  # bad input while reading ``what`` (planner._commandline.reading)
-
-
-def _refuse_large(option: str, span: float, rate: float, why: str) -> None:
-    require_sample_budget(span * rate, f"--rate {rate:g} Hz over {span:g} s ({why})",
-                          f"use --rate <= {max_rate(span):.4g}{option}")
 
 
 def _load(args: argparse.Namespace, path: str, robot: ElasticRobot, lib: LazyNamespace) -> Any:
@@ -335,12 +324,7 @@ def _retime(args: argparse.Namespace, robot: ElasticRobot, lib: LazyNamespace) -
         result = lib.retime(robot, motion, margin=args.margin, rate=args.rate,
                             tolerance=args.tolerance, max_duration=args.max_duration,
                             smooth=smooth, width=args.smooth_width, progress=not args.quiet)
-    x = result.parameters["time_stretch"]
-    result.report.notes.append(
-        f"plan: retime of {args.source}, shortest feasible duration {result.duration:.4f} s (to "
-        f"{100 * args.tolerance:g} %): the motion played {x:.4g} times "
-        f"{'slower' if x >= 1 else 'as long'} ({1 / x:.4g} x its speed), "
-        f"{result.evaluations} inverse-dynamics evaluations")
+    result.report.notes.extend(result.summary())
     return result.trajectory, result.report, {
         "trajectory": {"file": str(args.source), "samples": len(getattr(motion, "times", ())),
                        "interpolation": getattr(motion, "method", "")}, "plan": result.to_dict()}
@@ -352,14 +336,11 @@ def _plan(args: argparse.Namespace, robot: ElasticRobot, lib: LazyNamespace) -> 
     if args.smooth is not None or args.smooth_width is not None or args.topic is not None:
         raise InputError("--smooth, --no-smooth, --smooth-width and --topic apply to plan --from FILE only")
     max_duration = 120.0 if args.max_duration is None else args.max_duration
-    # the search checks members up to --max-duration (+20 % tail) on a grid of --rate
-    _refuse_large(" or a smaller --max-duration", 1.2 * max_duration, max(args.rate, 1000.0),
-                  "--max-duration plus the 20 % tail")
     with _input(f"waypoint file {args.waypoints}"):
         waypoints = lib.read_joint_vectors(args.waypoints, robot.joint_names) if args.waypoints else None
     with _input(f"waypoint pose file {args.waypoint_poses}"):
         waypoint_poses = lib.read_poses(args.waypoint_poses) if args.waypoint_poses else None
-    vectors = {option: parse_vector(f"--{option}", text, robot) if text else None
+    vectors = {option: options.parse_vector(f"--{option}", text, robot) if text else None
                for option, text in (("goal", args.goal), ("start", args.start))}
     with _input("the plan request", (InputError,)):  # validated once, by the library
         result = lib.plan(robot, vectors["goal"], vectors["start"], method=args.method,
@@ -413,7 +394,7 @@ def run(args: argparse.Namespace) -> int:
                           Output("--html", args.html, (".html", ".htm"))], _inputs(args))
     lib = _library()
     with _input(f"robot {args.robot}"):
-        robot = load_robot(args.robot, lib)
+        robot = lib.models.load(args.robot)
         if args.payload:
             robot = robot.with_payload(args.payload[0], com=args.payload[1], frame=args.payload_frame)
         elif args.payload_frame is not None:

@@ -7,6 +7,7 @@ A "check" in this toolkit is always the limit check of a trajectory: ``check_lim
 from __future__ import annotations
 
 from dataclasses import dataclass, field, fields
+from collections.abc import Iterable
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -18,22 +19,33 @@ from .ranges import LIMIT_ATTRIBUTE, QUANTITIES, quantity_key
 if TYPE_CHECKING:
     from dynamics.inverse import InverseDynamicsResult
 
-__all__ = ["VERDICTS", "Band", "Bands", "LimitCheck", "LimitReport", "Source"]
+__all__ = ["VERDICTS", "worst_verdict", "Band", "Bands", "LimitCheck", "LimitReport", "Source"]
 
 #: the verdicts of a check, and the exit status the command line gives each
 VERDICTS = {"feasible": 0, "violated": 1, "undecided": 4}
+_SEVERITY = ("violated", "undecided")  # the verdicts worse than feasible, the worst first
 SHOWN_JUMPS = 3  # jumps the table lists (the JSON has every one)
+
+
+def worst_verdict(verdicts: Iterable[str]) -> str:
+    """The worst of some verdicts (keys of VERDICTS): violated before undecided before
+    feasible; "feasible" for none."""
+    given = set(verdicts)
+    unknown = given - set(VERDICTS)
+    if unknown:
+        raise ValueError(f"unknown verdict(s) {sorted(unknown)}; expected {', '.join(VERDICTS)}")
+    return next((v for v in _SEVERITY if v in given), "feasible")
 
 
 @dataclass(frozen=True)
 class LimitCheck:
     """One joint and quantity: peak, its time [s], the limit, headroom and violations.
 
-    ``peak`` is the signed value where the utilisation is largest, in ``unit``; ``limit`` is
+    ``peak`` is the signed value where the utilization is largest, in ``unit``; ``limit`` is
     the nominal magnitude (for positions: the bound on the side of the peak);
     ``margin_percent`` = 100 (1 - rho_peak) is the headroom to the nominal limit;
     ``allowed_percent`` = 100 (1 - margin) (100 for positions); ``violations`` are the
-    intervals ``[t0, t1]`` [s] where the allowed utilisation is exceeded; ``rigid_peak`` is the
+    intervals ``[t0, t1]`` [s] where the allowed utilization is exceeded; ``rigid_peak`` is the
     rigid model's peak of the same quantity (None where the rigid model was not evaluated);
     ``friction_share`` is the motor friction's part of a motor-torque peak (tau_f / tau at the
     peak; None for other quantities and robots without motor friction).
@@ -59,7 +71,7 @@ class LimitCheck:
 
     @property
     def utilization(self) -> float:
-        """Peak utilisation relative to the allowed value (> 1: violated)."""
+        """Peak utilization relative to the allowed value (> 1: violated)."""
         return (100.0 - self.margin_percent) / self.allowed_percent
 
     @property
@@ -97,9 +109,9 @@ class Source:
 
 @dataclass(frozen=True)
 class Band:
-    """The uncertainty band of one peak of a motion known from samples (utilisations: fractions
+    """The uncertainty band of one peak of a motion known from samples (utilizations: fractions
     of the nominal limit): the reported ``peak``, the band [``lo``, ``hi``] that contains the
-    exact peak, the ``allowed`` utilisation (1 - margin), the times [``t_lo``, ``t_hi``] [s]
+    exact peak, the ``allowed`` utilization (1 - margin), the times [``t_lo``, ``t_hi``] [s]
     where the exact peak may lie, and ``variance_share`` (the part of the band at the peak that
     is the noise's rather than the reconstruction's bias)."""
 
@@ -193,8 +205,7 @@ class LimitReport:
             return "violated"
         if self.bands is None:
             return "feasible"
-        verdicts = {b.verdict for b in self.bands}
-        return "violated" if "violated" in verdicts else "undecided" if "undecided" in verdicts else "feasible"
+        return worst_verdict(b.verdict for b in self.bands)
 
     @property
     def q(self) -> np.ndarray:
@@ -218,7 +229,7 @@ class LimitReport:
 
     @property
     def worst(self) -> LimitCheck:
-        """The check with the largest utilisation relative to its allowed value."""
+        """The check with the largest utilization relative to its allowed value."""
         return max(self.checks, key=lambda c: c.utilization)
 
     @property
@@ -311,7 +322,7 @@ class LimitReport:
         return self.table()
 
     def __repr__(self) -> str:
-        verdict = ("feasible" if self.feasible else f"VIOLATED ({len(self.violated)} of "
+        verdict = ("feasible" if self.feasible else f"{self.verdict.upper()} ({len(self.violated)} of "
                    f"{len(self.checks)} checks)")
         worst = ""
         if self.checks:

@@ -32,11 +32,11 @@ from dynamics.errors import InfeasibleError, SearchError
 
 from .. import _validate
 from .._validate import InputError
-from ..limits.check import add_rigid_model, check_at_rest, check_limits
-from ..limits.ranges import QUANTITIES
-from ..trajectories.base import Hold
+from ..limits.check import MIN_RATE, add_rigid_model, check_at_rest, check_limits
+from ..limits.ranges import QUANTITIES, range_violation
+from ..trajectories.base import DEFAULT_TAIL, Hold
 from .families import Family, filtered_step_family, link_side_limits, ruckig_family, toppra_family
-from .search import Alternative, Candidate, Plan, explain, search, search_options
+from .search import Alternative, Member, Plan, explain, search, search_options
 
 if TYPE_CHECKING:
     from dynamics.robot import ElasticRobot
@@ -105,6 +105,7 @@ class PlanRequest:
         if method is not None and (not isinstance(method, str) or method not in METHODS):
             raise _validate.unknown_name("method", method, METHODS, "choose one of")
         margin, rate, tolerance, max_duration = search_options(margin, rate, tolerance, max_duration)
+        _require_grid_budget(rate, max_duration)
         order = _filter_order(robot, order)
         smoothing_time = _smoothing_time(robot, method, smoothing_time)
         if (waypoints is not None or waypoint_poses is not None) and method not in (None, "toppra"):
@@ -166,7 +167,7 @@ def solve(request: PlanRequest) -> Plan:
                       key=lambda f: float(f.build(f.x0)[0].duration))
     best, outcomes = None, []
     for family in families:
-        history: list[Candidate] = []
+        history: list[Member] = []
         bound = best.duration if best is not None else None
         try:
             result = _search(request, family, bound, history)
@@ -195,7 +196,7 @@ def _family(request: PlanRequest, method: str, base: dict[str, np.ndarray]) -> F
 
 
 def _search(request: PlanRequest, family: Family, bound: float | None,
-            history: list[Candidate]) -> Plan:
+            history: list[Member]) -> Plan:
     """The family's plan, held at rest first; below ``bound`` [s] only (module docstring)."""
     robot, first = request.robot, family.build(family.x0)[0]
     max_duration = request.max_duration
@@ -218,7 +219,7 @@ class _Outcome(NamedTuple):
     method: str
     plan: Plan | None
     bound: float | None
-    history: list[Candidate]
+    history: list[Member]
     error: Exception | None
 
 
@@ -249,6 +250,17 @@ def _no_plan(outcomes: list[_Outcome]) -> Exception:
     return InfeasibleError(f"no family has a feasible plan: {message}", first.report)
 
 
+def _require_grid_budget(rate: float, max_duration: float) -> None:
+    """The search checks members up to ``max_duration`` [s] plus their tail on a grid of
+    ``rate`` [Hz] (at least MIN_RATE): refused at once when the longest one would exceed the
+    sample budget, not after the members before it."""
+    span = (1.0 + DEFAULT_TAIL) * max_duration
+    _validate.require_sample_budget(span * max(rate, MIN_RATE),
+                                    f"rate={rate:g} Hz over {span:g} s (max_duration plus the "
+                                    f"{100 * DEFAULT_TAIL:g} % tail)",
+                                    f"use rate <= {_validate.max_rate(span):.4g} or a smaller max_duration")
+
+
 def _filter_order(robot: ElasticRobot, order: Any) -> int:
     need = robot.required_order + 1
     try:
@@ -275,7 +287,7 @@ def _smoothing_time(robot: ElasticRobot, method: str | None, smoothing_time: Any
 
 def _require_in_range(robot: ElasticRobot, label: str, q: np.ndarray) -> None:
     """A point of the path must lie in the joint ranges: else no duration helps."""
-    message = _validate.range_violation(robot, label, q)
+    message = range_violation(robot, label, q)
     if message:
         raise OutsideRangeError(message)
 
@@ -343,6 +355,6 @@ def _hold(request: PlanRequest) -> Plan:
             f"{check.joint} (gravity), limit {check.limit:.6g} {check.unit}"
             + (f", {check.allowed_percent:.3g} % of it allowed" if report.margin else ""), report)
     worst = max((c for c in report.checks if c.quantity != "position"), key=lambda c: c.utilization)
-    cand = Candidate(0.0, 0.0, worst.utilization, f"{worst.joint} {QUANTITIES[worst.quantity][1]}")
+    cand = Member(0.0, 0.0, worst.utilization, f"{worst.joint} {QUANTITIES[worst.quantity][1]}")
     method = request.methods[0] if len(request.methods) == 1 else "hold"
     return Plan(method, hold, report, {"duration": 0.0}, 1, report.samples, [cand])

@@ -20,7 +20,6 @@ from typing import Any
 from dynamics.errors import InfeasibleError, InputError
 
 from .. import _commandline as options
-from .._validate import parse_vector
 
 __all__ = ["SIMULATE_HELP", "add_simulate_parser", "simulate_command"]
 
@@ -164,8 +163,8 @@ def _motion(args: argparse.Namespace, robot: Any, engine: SimpleNamespace) -> tu
                                        "smoothed": args.smooth}, "plan": None}
     if args.smooth:
         raise InputError("--smooth applies to a trajectory file, not to --goal")
-    goal = parse_vector("--goal", args.goal, robot)
-    start = parse_vector("--start", args.start, robot) if args.start else None
+    goal = options.parse_vector("--goal", args.goal, robot)
+    start = options.parse_vector("--start", args.start, robot) if args.start else None
     method = {} if args.method is None else {"method": args.method}
     _progress(args, "planning the motion to --goal")
     with _reading("the plan request"):
@@ -184,7 +183,7 @@ def simulate_command(args: argparse.Namespace) -> int:
                                  engine.Output("--html", args.html, (".html", ".htm"))],
                                 {k: v for k, v in inputs.items() if v})
     with _reading(f"robot {args.robot}"):
-        robot = engine.ElasticRobot.from_file(engine.models.locate(args.robot))
+        robot = engine.models.load(args.robot)
     staged.refuse(engine.file_inputs(robot))
     try:
         motion, described = _motion(args, robot, engine)
