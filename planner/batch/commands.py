@@ -69,7 +69,9 @@ Catalogue YAML: optional `drives:` (a list of candidates shared by joints), `joi
 name -> a list of candidates: names from `drives` or mappings). A candidate: name,
 reduction, rotor_inertia [kg m^2], max_motor_torque [Nm], max_motor_velocity [rad/s],
 stiffness [Nm/rad]; optional max_joint_torque [Nm], max_deflection [rad] (replace the
-YAML's; kept when not given), mass [kg], cost, source (text).
+YAML's; kept when not given), stiffness_cubic [Nm/rad^3] (default 0: the candidate's spring
+replaces the YAML's), motor_friction {viscous, coulomb, stribeck_velocity} (replaces the YAML's;
+kept when not given), mass [kg], cost, source (text).
 
 exit status: 0 a feasible choice, verified together; 1 no feasible choice; 2 bad input (an
 option, the robot, the catalogue, or a motion that cannot be checked), 3 internal error;

@@ -40,7 +40,7 @@ from ..trajectories.base import Trajectory
 from ..trajectories.pieces import PolynomialPieces
 from .noise import NoiseModel, noise_model
 
-__all__ = ["CONSISTENCY", "EXTRA_ORDERS", "MAX_DERIVATIVE", "MAX_SAMPLE_STEP", "TIME_PRECISION", "Comparison", "SampledTrajectory", "derivative_name", "validate_samples",
+__all__ = ["CONSISTENCY", "EXTRA_ORDERS", "MAX_DERIVATIVE", "MAX_SAMPLE_STEP", "Comparison", "SampledTrajectory", "derivative_name", "validate_samples",
            "hermite_pieces", "mid_points", "sample_times", "sample_values", "spline_pieces"]
 
 
@@ -50,9 +50,6 @@ EXTRA_ORDERS = 4  # derivative orders above the robot's K that the Hermite piece
 #: the largest |derivative| [rad/s^k] a trajectory file may give: products of such values in the
 #: inverse dynamics would overflow double precision
 MAX_DERIVATIVE = 1e100
-#: time stamps must be stored to this fraction of the smallest step (their rounding, half an
-#: ulp of the largest |t|, enters every derivative)
-TIME_PRECISION = 1e-7
 #: a median time step of this many seconds or more is refused: no elastic motor torque is
 #: resolved by such samples; it is how a file with t in milliseconds looks
 MAX_SAMPLE_STEP = 1.0
