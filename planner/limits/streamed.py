@@ -57,8 +57,9 @@ def streamed_check(robot: ElasticRobot, trajectory: Any, ranges, margin: float, 
         t = np.arange(a, min(a + CHUNK, count)) * step
         grid = evaluate(robot, trajectory.derivatives, t)
         sig = grid.signals()
+        utilizations = {r.quantity: r.utilization(sig[r.quantity]) for r in ranges}  # once per chunk
         for peak, (r, j) in zip(peaks, labels):
-            rho = r.utilization(sig[r.quantity])[:, j]
+            rho = utilizations[r.quantity][:, j]
             k = int(np.argmax(rho))
             if rho[k] > peak.rho:
                 peak.rho, peak.time, peak.value = float(rho[k]), float(t[k]), float(sig[r.quantity][k, j])

@@ -20,7 +20,7 @@ from __future__ import annotations
 import csv
 import io
 from pathlib import Path
-from typing import Callable
+from typing import Callable, Iterator
 
 import numpy as np
 
@@ -32,6 +32,7 @@ BLOCK_LINES = 100_000
 PRECISION_LINES = 500
 SAMPLE_EVERY = 50
 MAX_LINE_CHARS = 1024**2
+READ_CHARS = 4 * 1024**2  # characters read from the file at a time
 
 
 def _long_line(path: Path, number: int) -> InputError:
@@ -85,6 +86,27 @@ def _block(path: Path, lines: list[str], first_line: int, header: list[str]) -> 
     return _slow_block(path, lines, first_line, header)
 
 
+def _lines(handle) -> Iterator[list[str]]:
+    """The remaining lines of text file ``handle`` (opened with newline=""), READ_CHARS at a
+    time, split as iterating the file splits them (at '\\n', '\\r\\n' or '\\r', ends kept;
+    split in C: a Python step per line cost a third of an hour-long log's reading)."""
+    rest = ""
+    while True:
+        chunk = handle.read(READ_CHARS)
+        if not chunk:
+            break
+        text = rest + chunk
+        cut = text.rfind("\n") + 1 or text.rfind("\r", 0, len(text) - 1) + 1  # a '\r' last may precede '\n'
+        if cut == 0 and len(text) <= MAX_LINE_CHARS:
+            rest = text
+            continue
+        cut = cut or len(text)  # a line longer than the bound: read_table refuses it
+        text, rest = text[:cut], text[cut:]
+        yield io.StringIO(text, newline="").readlines()
+    if rest:
+        yield io.StringIO(rest, newline="").readlines()
+
+
 def read_table(path: Path, check_header: Callable[[list[str]], None] | None = None
                ) -> tuple[list[str], np.ndarray, list[list[str]]]:
     """(header cells, values (T, C), the text cells of the rows the precision is read from);
@@ -108,15 +130,16 @@ def read_table(path: Path, check_header: Callable[[list[str]], None] | None = No
             if check_header is not None:
                 check_header(header)
             blocks, samples, lines, first = [], [], [], line_number + 1
-            for line in handle:
-                line_number += 1
-                if len(line) > MAX_LINE_CHARS:
-                    raise _long_line(path, line_number)
-                lines.append(line)
-                if len(lines) == BLOCK_LINES:
-                    blocks.append(_block(path, lines, first, header))
-                    samples.append(_sample(lines, not samples))
-                    lines, first = [], line_number + 1
+            for part in _lines(handle):
+                longest = max(map(len, part))
+                if longest > MAX_LINE_CHARS:
+                    raise _long_line(path, first + len(lines) + [len(x) for x in part].index(longest))
+                lines += part
+                while len(lines) >= BLOCK_LINES:
+                    block, lines = lines[:BLOCK_LINES], lines[BLOCK_LINES:]
+                    blocks.append(_block(path, block, first, header))
+                    samples.append(_sample(block, not samples))
+                    first += BLOCK_LINES
             if lines:
                 blocks.append(_block(path, lines, first, header))
                 samples.append(_sample(lines, not samples))

@@ -155,7 +155,7 @@ def quantization(values: np.ndarray, printed: np.ndarray | None = None, single: 
     for g in range(orders):
         found = set()
         for j in range(joints):
-            x = values[:, g, j]
+            x = np.unique(values[:, g, j])  # the distinct values: every test below is on them
             top = float(np.abs(x).max())
             grid = _decade_grid(x, top)
             if grid is not None:

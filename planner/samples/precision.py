@@ -52,6 +52,7 @@ DECIMAL_GRIDS = tuple(10.0 ** -d for d in range(0, 13))
 ENCODER_GRIDS = tuple(2 * np.pi / 2.0 ** b for b in range(8, 33))
 GRID_TOLERANCE = 1e-3  # a multiple of the step to this fraction of it
 GRID_MIN_STEPS = 8     # distinct differences needed to claim a grid
+GRID_SCREEN = 4096     # differences every grid is tried on first (the test of all decides)
 
 
 def grid_quantum(values: np.ndarray) -> tuple[float, str] | None:
@@ -67,13 +68,19 @@ def grid_quantum(values: np.ndarray) -> tuple[float, str] | None:
     grids = sorted([(u, f"decimal grid {u:.0e}") for u in DECIMAL_GRIDS]
                    + [(u, f"encoder grid 2 pi / 2^{b}") for b, u in zip(range(8, 33), ENCODER_GRIDS)],
                    reverse=True)
+    screen = d[::max(len(d) // GRID_SCREEN, 1)]  # a grid most differences miss fails here already
     for u, what in grids:
         if u <= 8.0 * rounding:
             break
-        r = d / u
-        if np.all(np.abs(r - np.round(r)) <= GRID_TOLERANCE + rounding / u) and np.all(np.round(r) >= 1):
+        if _on_grid(screen, u, rounding) and _on_grid(d, u, rounding):
             return u, what
     return None
+
+
+def _on_grid(d: np.ndarray, u: float, rounding: float) -> bool:
+    """Every difference ``d`` a whole multiple (at least 1) of ``u`` (grid_quantum's test)."""
+    r = d / u
+    return bool(np.all(np.abs(r - np.round(r)) <= GRID_TOLERANCE + rounding / u) and np.all(np.round(r) >= 1))
 
 
 def float32_quantum(values: np.ndarray, unit: float = 0.0) -> float | None:
