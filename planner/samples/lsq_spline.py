@@ -33,13 +33,17 @@ from typing import Any
 import numpy as np
 from scipy.special import gammaincinv
 
+from dynamics.taylor import factorials
+
 from .._validate import InputError
-from .spline_kernels import band_qr, bspline_basis, bspline_sum, bspline_variance, inverse_band
+from .spline_kernels import BandQR, bspline_basis, bspline_sum, bspline_variance, inverse_band
+from ..trajectories.kernels import taylor_shift
 from ..trajectories.pieces import PolynomialPieces
 
 __all__ = ["TRIM", "SplineFit", "chi2_quantile", "fit_spline", "knot_vector"]
 
 TRIM = 0.99  # the share of the samples whose residual ``SplineFit.trimmed`` counts
+FIT_BLOCK = 100_000  # samples per block of a fit (an hour at 1 kHz is 36 of them)
 
 
 def knot_vector(t0: float, t1: float, spacing: float, degree: int,
@@ -117,10 +121,26 @@ class SplineFit:
 
     def pieces(self) -> PolynomialPieces:
         """The fit as exact local Taylor coefficients (one piece per knot interval)."""
-        p = self.degree
         edges = np.unique(self.knots)
-        fac = np.cumprod(np.r_[1.0, np.arange(1, p + 1)])
-        return PolynomialPieces(edges, self.derivatives(edges[:-1], p) / fac[None, :, None])
+        return PolynomialPieces(edges, self._taylor(edges[:-1]))
+
+    def piecewise_derivatives(self, t: Any, order: int) -> np.ndarray:
+        """s^(k)(t) for k = 0..order (len(t), order+1, N), as :meth:`derivatives` (to rounding),
+        from the local Taylor coefficients of the knot intervals that hold t (the pieces of
+        :meth:`pieces`, built for those intervals only): on a dense grid, a few Horner steps per
+        sample instead of the basis' recursion (half the time)."""
+        edges = np.unique(self.knots)
+        t = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), edges[0], edges[-1])  # as the basis clips
+        index = np.clip(np.searchsorted(edges, t, side="right") - 1, 0, len(edges) - 2)
+        used, local = np.unique(index, return_inverse=True)
+        out = taylor_shift(self._taylor(edges[used]), local.ravel(), t - edges[index], order)
+        out *= factorials(order + 1)[None, :, None]
+        return out
+
+    def _taylor(self, starts: np.ndarray) -> np.ndarray:
+        """(len(starts), p+1, N): s^(k)(b)/k! at knot-interval starts b (right-continuous)."""
+        p = self.degree
+        return self.derivatives(starts, p) / factorials(p + 1)[None, :, None]
 
 
 def chi2_quantile(probability: float, dof: int) -> float:
@@ -135,9 +155,10 @@ def fit_spline(t: np.ndarray, y: np.ndarray, sigma: np.ndarray, spacing: float, 
                covariance: bool = True) -> SplineFit:
     """Least-squares spline of ``degree`` with knot ``spacing`` [s] (and ``breaks``, see
     :func:`knot_vector`; or the given clamped ``knots``) through samples t (T,), y (T, G+1, N)
-    (orders 0..G given), each column weighted by 1/``sigma`` (G+1, N). The normal equations
-    are accumulated in banded form by a compiled kernel, factored by LAPACK's banded Cholesky;
-    ``covariance``: also the band of their inverse (Takahashi, compiled)."""
+    (orders 0..G given), each column weighted by 1/``sigma`` (G+1, N). The samples' rows are
+    rotated into the banded triangular factor by a compiled kernel, FIT_BLOCK samples at a
+    time (:class:`~planner.samples.spline_kernels.BandQR`: memory beyond the basis is one
+    block's); ``covariance``: also the band of the inverse normal matrix (Takahashi, compiled)."""
     t = np.asarray(t, dtype=float)
     G, n_joints = y.shape[1] - 1, y.shape[2]
     if knots is None:
@@ -152,21 +173,29 @@ def fit_spline(t: np.ndarray, y: np.ndarray, sigma: np.ndarray, spacing: float, 
     ratios = sigma / sigma[:1]                                   # weights relative to q's
     keys, group = np.unique(np.round(np.log(ratios.T), 9), axis=0, return_inverse=True)
     group = np.asarray(group).ravel()
+    groups = [np.flatnonzero(group == g_index) for g_index in range(len(keys))]
+    blocks = [slice(a, a + FIT_BLOCK) for a in range(0, len(t), FIT_BLOCK)]
+    qrs = [BandQR(m, degree + 1, len(joints)) for joints in groups]
+    for part in blocks:  # the samples' rows rotated in, a block at a time (memory: one block's)
+        for qr, joints in zip(qrs, groups):
+            qr.add(first[part], values[part], y[part][:, :, joints] / sigma[0, joints],
+                   1.0 / ratios[:, joints[0]], free)              # unit weight for q
     coeffs = np.empty((n, n_joints))
     cov = np.empty((len(keys), m, degree + 1)) if covariance else np.empty((len(keys), 0, degree + 1))
-    residual = np.empty((G + 1, n_joints))
-    for g_index in range(len(keys)):
-        joints = np.flatnonzero(group == g_index)
-        w = 1.0 / ratios[:, joints[0]]                           # unit weight for q
-        c, factor, _ = band_qr(first, values, y[:, :, joints] / sigma[0, joints], w, free, m)
+    for g_index, (qr, joints) in enumerate(zip(qrs, groups)):
+        c, factor, _ = qr.solve()
         c = c * sigma[0, joints]
         if covariance:
             cov[g_index] = inverse_band(factor)
         coeffs[:, joints] = c[free]
-    fitted = bspline_sum(first, values, coeffs)                  # (T, G+1, N)
-    squared = ((fitted - y) / sigma[None]) ** 2
-    residual = np.sqrt(np.mean(squared, axis=0))
+    total = np.zeros((G + 1, n_joints))
+    squared_q = np.empty((len(t), n_joints))
+    for part in blocks:  # the standardized residual, summed in sample order (as one np.mean)
+        squared = ((bspline_sum(first[part], values[part], coeffs) - y[part]) / sigma[None]) ** 2
+        total = np.add.reduce(np.concatenate([total[None], squared]), axis=0)
+        squared_q[part] = squared[:, 0]
+    residual = np.sqrt(total / len(t))
     keep = max(int(TRIM * len(t)), 1)
-    trimmed = np.mean(np.partition(squared[:, 0], keep - 1, axis=0)[:keep], axis=0)
+    trimmed = np.mean(np.partition(squared_q, keep - 1, axis=0)[:keep], axis=0)
     return SplineFit(knots, degree, coeffs, float(spacing), sigma, free, cov, group,
                      sigma[0].copy(), residual, rest, trimmed)

@@ -68,7 +68,7 @@ class SplineTrajectory(OwnSpan):
         self._start = fit.span[0]
 
     def _evaluate(self, t: np.ndarray, order: int, side: str) -> np.ndarray:
-        return self.fit.derivatives(np.clip(t, 0.0, self.duration) + self._start, order)
+        return self.fit.piecewise_derivatives(np.clip(t, 0.0, self.duration) + self._start, order)
 
     def exact_pieces(self) -> PolynomialPieces:
         return self.fit.pieces()
@@ -97,6 +97,7 @@ class LogFits:
     detail: bool = False
     jumps: list[Any] = dataclasses.field(default_factory=list)
     _fits: dict[float, list[SplineFit]] = dataclasses.field(default_factory=dict, repr=False)
+    _global: dict[float, SplineFit] = dataclasses.field(default_factory=dict, repr=False)
 
     def at(self, spacing: float) -> list[SplineFit]:
         """The fits at candidate ``spacing``, one per probe."""
@@ -116,10 +117,14 @@ class LogFits:
         return self.probes != [(0, len(self.times))]
 
     def global_fit(self, spacing: float) -> SplineFit:
-        """The fit of all samples at ``spacing`` (the probes' fit where it is that)."""
+        """The fit of all samples at ``spacing`` (the probes' fit where it is that; computed
+        on first use: the jump scan's fits serve the check where it chooses their spacing)."""
         if not self.long:
             return self.at(spacing)[0]
-        return fit_spline(self.times, self.columns, self.sigma, spacing, self.degree, self.rest)
+        if spacing not in self._global:
+            self._global[spacing] = fit_spline(self.times, self.columns, self.sigma, spacing, self.degree,
+                                               self.rest)
+        return self._global[spacing]
 
     def trajectory(self, spacing: float) -> SplineTrajectory:
         return SplineTrajectory(self.global_fit(spacing))
@@ -212,13 +217,11 @@ def fit_log(times: np.ndarray, columns: np.ndarray, noise: NoiseModel, degree: i
             for f in fs:
                 f.scale = f.scale * excess
                 f.sigma = scaled
-    whole = (lambda h: fits.at(h)[0]) if len(probes) == 1 else (
-        lambda h: fit_spline(times, columns, noise.sigma[:orders], h, degree, rest, covariance=False))
     # jumps are tested against the scatter the samples show, not against detail finer than the
     # knots (a smooth misfit, which a break would fit better than a polynomial); candidates
     # from the finest fit and one of 8 x its spacing
     coarse_spacing = candidates[min(6, len(candidates) - 1)]
     fits.detail = detail
-    fits.jumps = find_jumps(times, columns, [whole(candidates[0]), whole(coarse_spacing)],
+    fits.jumps = find_jumps(times, columns, [fits.global_fit(candidates[0]), fits.global_fit(coarse_spacing)],
                             sigma if detail else noise.sigma[:orders], candidates[0], degree, max_jump_order)
     return fits

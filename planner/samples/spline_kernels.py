@@ -10,9 +10,10 @@
   (of q and its given derivatives), by Givens rotations of each sample's rows into the banded
   triangular factor (FITPACK's scheme, O(samples p^2), no design matrix built): the model
   comparisons of :mod:`.jumps` make many such fits; tested equal to ``numpy.linalg.lstsq``;
-* :func:`band_qr`, :func:`inverse_band` -- a least-squares spline by Givens rotations into its
-  banded triangular factor (FITPACK's scheme again, several right-hand sides, tied coefficients),
-  and the band of the inverse normal matrix (Takahashi's recursion) from that factor.
+* :class:`BandQR`, :func:`inverse_band` -- a least-squares spline by Givens rotations into its
+  banded triangular factor (FITPACK's scheme again, several right-hand sides, tied coefficients,
+  the samples added in blocks), and the band of the inverse normal matrix (Takahashi's
+  recursion) from that factor.
 
 The basis, the sums and the variances (independent per sample) run on one thread per core from
 512 samples on (``dynamics.compiled.split_over_threads``); the residual is one sequential pass
@@ -28,7 +29,7 @@ from numba import njit
 
 from dynamics.compiled import split_over_threads
 
-__all__ = ["band_qr", "bspline_basis", "bspline_variance", "bspline_sum", "inverse_band",
+__all__ = ["BandQR", "bspline_basis", "bspline_variance", "bspline_sum", "inverse_band",
            "lsq_residual"]
 
 _JIT = dict(cache=True, nogil=True, error_model="numpy")
@@ -337,28 +338,39 @@ def _back_substitute(R, z, out):
             out[i, c] = acc / R[i, 0]
 
 
-def band_qr(first: np.ndarray, values: np.ndarray, y: np.ndarray, weights: np.ndarray,
-            free: np.ndarray, m: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The least-squares spline through samples with basis (``first``, ``values``) of
-    :func:`bspline_basis` (orders 0..G), data y (T, G+1, C) of C columns sharing the weights
-    (G+1,) per order, coefficients mapped to ``m`` free ones by ``free``: by Givens rotations
-    into the banded triangular factor (conditioned as the problem, not squared as normal
-    equations are). Returns (coefficients (m, C), the factor's lower band (w, m): L = R^T,
-    A = L L^T, the residual sum of squares (C,))."""
-    width = values.shape[2]
-    R = np.zeros((m, width))
-    z = np.zeros((m, y.shape[2]))
-    chi2 = np.zeros(y.shape[2])
-    _band_qr(np.ascontiguousarray(first, dtype=np.int64), np.ascontiguousarray(values, dtype=np.float64),
-             np.ascontiguousarray(y, dtype=np.float64), np.ascontiguousarray(weights, dtype=np.float64),
-             np.ascontiguousarray(free, dtype=np.int64), int(m), R, z, chi2)
-    top = np.abs(R[:, 0]).max() if m else 1.0
-    tiny = np.abs(R[:, 0]) < 1e-12 * top  # coefficients no sample reaches: a tiny prior
-    R[tiny, 0] = 1e-12 * top
-    R[tiny, 1:] = 0.0
-    coeffs = np.empty_like(z)
-    _back_substitute(R, z, coeffs)
-    lower = np.zeros((width, m))
-    for o in range(width):
-        lower[o, :m - o] = R[:m - o, o]
-    return coeffs, lower, chi2
+class BandQR:
+    """A least-squares spline's banded QR, samples added in blocks (:meth:`add`: the same
+    rotations in the same order as one pass over all of them, memory for one block only),
+    then :meth:`solve`d: ``m`` free coefficients, basis ``width`` p + 1, ``columns`` right-hand
+    sides sharing the weights; by Givens rotations into the banded triangular factor
+    (conditioned as the problem, not squared as normal equations are)."""
+
+    def __init__(self, m: int, width: int, columns: int) -> None:
+        self.m, self.width = int(m), int(width)
+        self.R = np.zeros((self.m, self.width))
+        self.z = np.zeros((self.m, columns))
+        self.chi2 = np.zeros(columns)
+
+    def add(self, first: np.ndarray, values: np.ndarray, y: np.ndarray, weights: np.ndarray,
+            free: np.ndarray) -> None:
+        """Rotate samples with basis (``first``, ``values``) of :func:`bspline_basis` (orders
+        0..G), data y (T, G+1, C), weights (G+1,) per order and the map ``free`` into the factor."""
+        _band_qr(np.ascontiguousarray(first, dtype=np.int64), np.ascontiguousarray(values, dtype=np.float64),
+                 np.ascontiguousarray(y, dtype=np.float64), np.ascontiguousarray(weights, dtype=np.float64),
+                 np.ascontiguousarray(free, dtype=np.int64), self.m, self.R, self.z, self.chi2)
+
+    def solve(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(coefficients (m, C), the factor's lower band (w, m): L = R^T, A = L L^T, the
+        residual sum of squares (C,)); coefficients no sample reaches get a tiny prior."""
+        R, m, width = self.R, self.m, self.width
+        top = np.abs(R[:, 0]).max() if m else 1.0
+        tiny = np.abs(R[:, 0]) < 1e-12 * top  # coefficients no sample reaches: a tiny prior
+        R[tiny, 0] = 1e-12 * top
+        R[tiny, 1:] = 0.0
+        coeffs = np.empty_like(self.z)
+        _back_substitute(R, self.z, coeffs)
+        lower = np.zeros((width, m))
+        for o in range(width):
+            lower[o, :m - o] = R[:m - o, o]
+        return coeffs, lower, self.chi2
+
