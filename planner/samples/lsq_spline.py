@@ -152,13 +152,14 @@ def chi2_quantile(probability: float, dof: int) -> float:
 def fit_spline(t: np.ndarray, y: np.ndarray, sigma: np.ndarray, spacing: float, degree: int,
                rest: tuple[bool, bool] = (False, False),
                breaks: tuple[tuple[float, int], ...] = (), knots: np.ndarray | None = None,
-               covariance: bool = True) -> SplineFit:
+               covariance: bool = True, trimmed: bool = True) -> SplineFit:
     """Least-squares spline of ``degree`` with knot ``spacing`` [s] (and ``breaks``, see
     :func:`knot_vector`; or the given clamped ``knots``) through samples t (T,), y (T, G+1, N)
     (orders 0..G given), each column weighted by 1/``sigma`` (G+1, N). The samples' rows are
     rotated into the banded triangular factor by a compiled kernel, FIT_BLOCK samples at a
     time (:class:`~planner.samples.spline_kernels.BandQR`: memory beyond the basis is one
-    block's); ``covariance``: also the band of the inverse normal matrix (Takahashi, compiled)."""
+    block's); ``covariance``: also the band of the inverse normal matrix (Takahashi, compiled);
+    ``trimmed``: also ``SplineFit.trimmed`` (it holds every sample's residual; else None)."""
     t = np.asarray(t, dtype=float)
     G, n_joints = y.shape[1] - 1, y.shape[2]
     if knots is None:
@@ -189,13 +190,14 @@ def fit_spline(t: np.ndarray, y: np.ndarray, sigma: np.ndarray, spacing: float, 
             cov[g_index] = inverse_band(factor)
         coeffs[:, joints] = c[free]
     total = np.zeros((G + 1, n_joints))
-    squared_q = np.empty((len(t), n_joints))
+    squared_q = np.empty((len(t) if trimmed else 0, n_joints))
     for part in blocks:  # the standardized residual, summed in sample order (as one np.mean)
         squared = ((bspline_sum(first[part], values[part], coeffs) - y[part]) / sigma[None]) ** 2
         total = np.add.reduce(np.concatenate([total[None], squared]), axis=0)
-        squared_q[part] = squared[:, 0]
+        if trimmed:
+            squared_q[part] = squared[:, 0]
     residual = np.sqrt(total / len(t))
     keep = max(int(TRIM * len(t)), 1)
-    trimmed = np.mean(np.partition(squared_q, keep - 1, axis=0)[:keep], axis=0)
+    trim = np.mean(np.partition(squared_q, keep - 1, axis=0)[:keep], axis=0) if trimmed else None
     return SplineFit(knots, degree, coeffs, float(spacing), sigma, free, cov, group,
-                     sigma[0].copy(), residual, rest, trimmed)
+                     sigma[0].copy(), residual, rest, trim)

@@ -36,6 +36,7 @@ RESOLVED = 12  # significant digits a reconstruction resolves in float64 (a fine
 _BASE_SAMPLES = 200_000  # the time base is decided on this many samples at most
 _BASE_SPACINGS = (6, 12, 24)  # knot spacings [samples] of the fits that decide it
 _BASE_DEGREE = 7
+_BLOCK = 65_536  # samples per block of the differences
 
 
 @dataclass(frozen=True)
@@ -129,14 +130,14 @@ def _kind(x: np.ndarray, unit: float, what: str) -> str:
 
 
 def _decade_grid(x: np.ndarray, top: float) -> tuple[float, str] | None:
-    """The grid of the values of the highest decade (10^k <= |x| < 10^(k+1), printed alike by
-    %g) that has enough distinct values to show one."""
+    """The grid of the distinct values ``x`` (sorted) of the highest decade (10^k <= |x| <
+    10^(k+1), printed alike by %g) that has enough of them to show one."""
     if not top > 0:
         return None
     decade = 10.0 ** np.floor(np.log10(top))
     for _ in range(3):
-        part = x[(np.abs(x) >= decade) & (np.abs(x) < 10 * decade)]
-        if np.unique(part).size > GRID_MIN_STEPS:
+        part = x[(np.abs(x) >= decade) & (np.abs(x) < 10 * decade)]  # distinct, as x is
+        if part.size > GRID_MIN_STEPS:
             return grid_quantum(part)
         decade /= 10.0
     return None
@@ -217,7 +218,8 @@ def largest_speed(t: np.ndarray, q: np.ndarray) -> np.ndarray:
     """(N,) the largest |q'| [rad/s] of the samples' differences (per joint)."""
     if len(t) < 2:
         return np.zeros(q.shape[1])
-    return np.abs(np.diff(q, axis=0) / np.diff(t)[:, None]).max(axis=0)
+    return np.max([np.abs(np.diff(q[a:a + _BLOCK + 1], axis=0) / np.diff(t[a:a + _BLOCK + 1])[:, None]).max(axis=0)
+                   for a in range(0, len(t) - 1, _BLOCK)], axis=0)  # in blocks: no (T, N) temporaries
 
 
 def noise_model(stamps: np.ndarray, qd: np.ndarray, *, printed: np.ndarray | None = None,

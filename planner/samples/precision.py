@@ -30,10 +30,30 @@ def _cell_precision(cell: str) -> tuple[int, int]:
     return len((whole + fraction).lstrip("0")), len(fraction) - int(exponent or 0)
 
 
+def _plain_precision(cells: list[str]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(significant digits, finest decimal place, plain) per cell, as :func:`_cell_precision`
+    reads them, for the cells that are plain ASCII decimals ``[+-]digits[.digits]`` (``plain``:
+    the others are left to it), all cells at once."""
+    if not cells:
+        return np.zeros(0, int), np.zeros(0, int), np.zeros(0, bool)
+    text = np.array(cells, dtype=str)
+    c = text.view(np.uint32).reshape(len(cells), -1) if text.itemsize else np.zeros((len(cells), 0), np.uint32)
+    digit, point = (c >= 48) & (c <= 57), c == 46
+    sign = (c == 43) | (c == 45)
+    plain = np.all(digit | point | sign | (c == 0), axis=1) & (point.sum(axis=1) <= 1)
+    plain &= ~sign[:, 1:].any(axis=1) & digit.any(axis=1)
+    fraction = (digit & (np.cumsum(point, axis=1) > 0)).sum(axis=1)
+    significant = (digit & (np.cumsum(digit & (c != 48), axis=1) > 0)).sum(axis=1)
+    return significant, fraction, plain
+
+
 def column_precision(cells: Sequence[str], values: np.ndarray) -> tuple[int, float]:
     """(significant digits d, rounding unit of the column) of text ``cells`` whose numbers
     are ``values``; (17, float precision) where no cell says more."""
-    found = [_cell_precision(cell) for cell in cells]
+    cells = list(cells)
+    digits_of, finest_of, plain = _plain_precision(cells)
+    found = list(zip(digits_of[plain].tolist(), finest_of[plain].tolist()))
+    found += [_cell_precision(cells[i]) for i in np.flatnonzero(~plain)]  # exponents, spaces, ...
     digits = max((d for d, _ in found), default=0)
     finest = max((f for _, f in found), default=-400)
     values = np.abs(np.asarray(values, dtype=float))
@@ -60,7 +80,9 @@ def grid_quantum(values: np.ndarray) -> tuple[float, str] | None:
     every value of ``values`` lies (up to a common offset: an encoder's zero), or None: every
     difference between distinct values is a whole multiple of u, to GRID_TOLERANCE of u plus
     the values' float rounding. Finer than the values' float precision is no grid."""
-    x = np.unique(np.asarray(values, dtype=float).ravel())
+    x = np.asarray(values, dtype=float).ravel()
+    if not np.all(x[1:] > x[:-1]):  # distinct and sorted already: np.unique's answer
+        x = np.unique(x)
     if x.size <= GRID_MIN_STEPS:
         return None
     d = np.diff(x)

@@ -51,6 +51,7 @@ REST_INTERVALS = 40  # knot intervals at each end on which rest is tested
 PROBE_SAMPLES = 60_000  # logs longer than this choose H on probes ...
 PROBES = 2              # ... up to this many windows ...
 PROBE_SPAN = 8.0        # ... of this many seconds
+PROBE_BLOCK = 65_536    # samples per block of the search for them
 
 
 class SplineTrajectory(OwnSpan):
@@ -123,7 +124,7 @@ class LogFits:
             return self.at(spacing)[0]
         if spacing not in self._global:
             self._global[spacing] = fit_spline(self.times, self.columns, self.sigma, spacing, self.degree,
-                                               self.rest)
+                                               self.rest, trimmed=False)  # the probes' decide the excess
         return self._global[spacing]
 
     def trajectory(self, spacing: float) -> SplineTrajectory:
@@ -153,10 +154,11 @@ def _probes(times: np.ndarray, q: np.ndarray) -> list[tuple[int, int]]:
         return [(0, len(times))]
     lag = max(int(round(0.02 / float(np.median(np.diff(times))))), 1)
     span = np.ptp(q, axis=0) + 1e-300
-    v = np.abs(q[lag:] - q[:-lag]) / span
-    a = np.abs(q[2 * lag:] - 2 * q[lag:-lag] + q[:-2 * lag]) / span
-    centres = [float(times[int(np.argmax(v.max(axis=1))) + lag // 2]),
-               float(times[int(np.argmax(a.max(axis=1))) + lag])]
+    n = len(times)
+    fastest = _first_largest(lambda a, b: np.abs(q[a + lag:b + lag] - q[a:b]) / span, n - lag)
+    sharpest = _first_largest(lambda a, b: np.abs(q[a + 2 * lag:b + 2 * lag] - 2 * q[a + lag:b + lag] + q[a:b]) / span,
+                              n - 2 * lag)
+    centres = [float(times[fastest + lag // 2]), float(times[sharpest + lag])]
     out: list[tuple[int, int]] = []
     for centre in centres[:PROBES]:
         start = min(max(centre - PROBE_SPAN / 2, times[0]), times[-1] - PROBE_SPAN)
@@ -164,6 +166,18 @@ def _probes(times: np.ndarray, q: np.ndarray) -> list[tuple[int, int]]:
         if not any(abs(lo - a) < (hi - lo) // 2 for a, _ in out):
             out.append((lo, hi))
     return out
+
+
+def _first_largest(measure, count: int) -> int:
+    """np.argmax(measure(0, count).max(axis=1)), ``measure(a, b)`` (b - a, N) evaluated
+    PROBE_BLOCK rows at a time (no (T, N) temporaries)."""
+    best, where = -np.inf, 0
+    for a in range(0, count, PROBE_BLOCK):
+        largest = measure(a, min(a + PROBE_BLOCK, count)).max(axis=1)
+        k = int(np.argmax(largest))
+        if largest[k] > best:  # the first of equal ones, as argmax
+            best, where = largest[k], a + k
+    return where
 
 
 def _chi2(fit: SplineFit, samples: int) -> np.ndarray:
