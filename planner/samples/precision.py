@@ -52,8 +52,9 @@ def column_precision(cells: Sequence[str], values: np.ndarray) -> tuple[int, flo
     are ``values``; (17, float precision) where no cell says more."""
     cells = list(cells)
     digits_of, finest_of, plain = _plain_precision(cells)
-    found = list(zip(digits_of[plain].tolist(), finest_of[plain].tolist()))
-    found += [_cell_precision(cells[i]) for i in np.flatnonzero(~plain)]  # exponents, spaces, ...
+    found = [_cell_precision(cells[i]) for i in np.flatnonzero(~plain)]  # exponents, spaces, ...
+    if plain.any():
+        found.append((int(digits_of[plain].max()), int(finest_of[plain].max())))
     digits = max((d for d, _ in found), default=0)
     finest = max((f for _, f in found), default=-400)
     values = np.abs(np.asarray(values, dtype=float))

@@ -118,14 +118,17 @@ class LogFits:
         return self.probes != [(0, len(self.times))]
 
     def global_fit(self, spacing: float) -> SplineFit:
-        """The fit of all samples at ``spacing`` (the probes' fit where it is that; computed
-        on first use: the jump scan's fits serve the check where it chooses their spacing)."""
+        """The fit of all samples at ``spacing`` (the probes' fit where it is that; the last
+        two used are kept: the jump scan's fits serve the check where it chooses their spacing)."""
         if not self.long:
             return self.at(spacing)[0]
-        if spacing not in self._global:
-            self._global[spacing] = fit_spline(self.times, self.columns, self.sigma, spacing, self.degree,
-                                               self.rest, trimmed=False)  # the probes' decide the excess
-        return self._global[spacing]
+        fit = self._global.pop(spacing, None) or fit_spline(
+            self.times, self.columns, self.sigma, spacing, self.degree, self.rest,
+            trimmed=False)  # the probes' fits decide the excess
+        self._global[spacing] = fit
+        while len(self._global) > 2:
+            self._global.pop(next(iter(self._global)))  # the least recently used
+        return fit
 
     def trajectory(self, spacing: float) -> SplineTrajectory:
         return SplineTrajectory(self.global_fit(spacing))
