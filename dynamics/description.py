@@ -27,29 +27,38 @@ Everything a description says about the joints is used in one way, in every plan
   naming the link and the value (Drake would warn and substitute values of its own, and a verdict
   would be given for another robot than the one described). Drake parses strictly: any warning of
   its parser is an error.
-- **Geometry** is never loaded: the plant has no SceneGraph, so visual and collision meshes,
-  ``package://`` URIs included, are not resolved and cannot stop a model from loading.
-- **Payloads** (``payload.py``) are rigid bodies welded to a frame of the description.
+- **Geometry** is never loaded into the dynamics' plant: it has no SceneGraph, so visual and
+  collision meshes, ``package://`` URIs included, are not resolved and cannot stop a model from
+  loading.  The robot's :class:`VisualModel` (as Pinocchio's ``RobotWrapper`` keeps the visual
+  model beside the model) builds the visual scene on demand -- a plant with a SceneGraph, for the
+  motion page -- through the same parse (:func:`_add_robot`: strict parser, the same welds, the
+  same friction rewrite), from a copy of the description whose geometry resolves inside the
+  model's folders (``description_files.drawable_copy``); what cannot be drawn is left out with a
+  note.
+- **Payloads** (``payload.py``) are rigid bodies welded to a frame of the description (they have
+  no geometry: the visual scene has none of them).
 """
 
 from __future__ import annotations
 
 import math
 import re
+import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import Parser
-from pydrake.multibody.plant import MultibodyPlant
-from pydrake.multibody.tree import FrameIndex, RigidBodyFrame, RotationalInertia, SpatialInertia
+from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, MultibodyPlant
+from pydrake.multibody.tree import BodyIndex, FrameIndex, RigidBodyFrame, RotationalInertia, SpatialInertia
 
+from .description_files import REMOTE_PACKAGE, drawable_copy, zero_friction
 from .errors import InputError
 from .payload import Payload
 from .values import excerpt, inertia_problem, number
 
-__all__ = ["Description", "load_description", "frame_names", "SUPPORTED_JOINTS"]
+__all__ = ["Description", "VisualModel", "VisualScene", "load_description", "frame_names", "SUPPORTED_JOINTS"]
 
 SUPPORTED_JOINTS = "only revolute (and continuous) joints are supported; fixed joints are welded"
 _KINDS = {"prismatic": "a sliding joint", "planar": "a planar joint (3 DOF)", "ball_rpy": "a ball joint (3 DOF)",
@@ -187,18 +196,126 @@ def _drake_message(err: Exception, text: str) -> str:
     return message
 
 
-def _zero_friction(text: str) -> str:
-    """The description with every <dynamics> Coulomb friction set to 0 (URDF attribute, SDF
-    element; the same lines, so Drake's messages point at the file's)."""
-    text = re.sub(r"(<dynamics\b[^>]*?\bfriction\s*=\s*[\"'])[^\"']*", r"\g<1>0", text)
-    return re.sub(r"<dynamics>.*?</dynamics>", lambda m: re.sub(r"<friction>[^<]*</friction>", "<friction>0</friction>",
-                                                            m.group(0)), text, flags=re.S)
-
-
 def _root_bodies(plant: MultibodyPlant, instances) -> list:
     children = {plant.get_joint(j).child_body().index() for j in plant.GetJointIndices()}
     return [plant.get_body(b) for inst in instances for b in plant.GetBodyIndices(inst)
             if b not in children and b != plant.world_body().index()]
+
+
+def _add_robot(plant: MultibodyPlant, description: Path, text: str, prefix: str = "") -> list:
+    """Add the robot of the file ``description`` (whose content is ``text``) to ``plant``: the one
+    way this robot's files become a Drake plant (the dynamics' plant, the rotor plant's, the visual
+    scene's). Drake's strict parser (a warning is an error), the network package REMOTE_PACKAGE
+    unknown (nothing is fetched), Coulomb friction zeroed where the text gives it (the strict
+    parser refuses it; the toolkit models it, ``drives.py``), the root link the description leaves
+    unattached welded to the world (identity pose). ``prefix`` (e.g. "ghost") scopes the model
+    instances of a second copy ("ghost::iiwa14"). Returns the model instances; raises Drake's
+    RuntimeError for what it cannot parse, InputError for more than one root link."""
+    parser = Parser(plant, prefix) if prefix else Parser(plant)
+    parser.SetStrictParsing()  # a warning (a value Drake would replace by its own) is an error
+    parser.package_map().Remove(REMOTE_PACKAGE)
+    zeroed = zero_friction(text)
+    if zeroed != text:  # the same lines, so that Drake's messages point at the file's
+        instances = parser.AddModelsFromString(zeroed, description.suffix[1:].lower())
+    else:
+        instances = parser.AddModels(str(description))
+    roots = _root_bodies(plant, instances)
+    if len(roots) > 1:
+        names = ", ".join(b.name() for b in roots)
+        raise InputError(f"{description}: more than one root link ({names}); expected one chain or tree")
+    for root in roots:
+        plant.WeldFrames(plant.world_frame(), root.body_frame())
+    return instances
+
+
+@dataclass(frozen=True, repr=False)
+class VisualScene:
+    """The robot's visual geometry in a diagram under construction (:meth:`VisualModel.add_to`).
+
+    plant, scene_graph   the finalized MultibodyPlant of the copies and its SceneGraph
+    position_index       per copy, (N,) indices into the plant's positions of the robot's joints,
+                         in the robot's joint order
+    links                (SceneGraph frame name, joint index) of every body of the first copy
+                         that an elastic joint moves (the first movable joint inboard, through
+                         welds); bodies fixed to the world are left out
+    notes                what could not be drawn (left out of the scene)
+    """
+
+    plant: MultibodyPlant
+    scene_graph: object
+    position_index: tuple[np.ndarray, ...]
+    links: tuple[tuple[str, int], ...]
+    notes: tuple[str, ...]
+
+    def positions(self, *q: np.ndarray) -> np.ndarray:
+        """The plant's positions with the copies' joints at ``q`` (N,) [rad] each, in order."""
+        x = np.zeros(self.plant.num_positions())
+        for index, q_k in zip(self.position_index, q):
+            x[index] = q_k
+        return x
+
+    def __repr__(self) -> str:
+        return f"VisualScene({len(self.position_index)} copies, {len(self.links)} moving links)"
+
+
+@dataclass(frozen=True)
+class VisualModel:
+    """What draws the robot: its description (URDF/SDF path) and its joint order, beside the
+    dynamics' plant (as Pinocchio's ``RobotWrapper`` keeps the visual model beside the model)."""
+
+    description: Path
+    joint_names: tuple[str, ...]
+
+    def add_to(self, builder, prefixes: tuple[str, ...] = ("",)) -> VisualScene:
+        """Add a plant with a SceneGraph to ``builder`` (a ``DiagramBuilder``) holding one copy of
+        the robot's visual geometry per prefix ("" the robot itself, "ghost" a second copy whose
+        model instances are "ghost::<model>"), parsed as the dynamics' plant is (:func:`_add_robot`)
+        from the description with its collision geometry and what cannot be drawn left out
+        (``description_files.drawable_copy``; ``notes`` says what). The plant is finalized; its
+        bodies are at the dynamics' poses for the same joint positions. InputError where Drake
+        cannot parse the geometry."""
+        plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=0.0)
+        with tempfile.TemporaryDirectory(prefix="visual-model-") as scratch:
+            drawable, notes = drawable_copy(self.description, Path(scratch))
+            text = drawable.read_text(encoding="utf-8")
+            try:
+                instances = [_add_robot(plant, drawable, text, prefix) for prefix in prefixes]
+            except RuntimeError as err:  # a mesh Drake cannot read, say
+                raise InputError(f"{self.description}: Drake cannot parse its visual geometry: "
+                                 f"{str(err).splitlines()[0]}") from None
+        plant.Finalize()
+        index = tuple(np.array([_joint(plant, copy, name).position_start() for name in self.joint_names])
+                      for copy in instances)
+        return VisualScene(plant, scene_graph, index, self._moving_links(plant, scene_graph, instances[0]),
+                           tuple(notes))
+
+    def _moving_links(self, plant: MultibodyPlant, scene_graph, instances: list) -> tuple[tuple[str, int], ...]:
+        inspector = scene_graph.model_inspector()
+        inboard = {plant.get_joint(j).child_body().index(): plant.get_joint(j) for j in plant.GetJointIndices()}
+        links = []
+        for b in range(1, plant.num_bodies()):
+            body = plant.get_body(BodyIndex(b))
+            if body.model_instance() not in instances:
+                continue
+            joint = inboard.get(body.index())
+            while joint is not None and joint.num_positions() == 0:
+                joint = inboard.get(joint.parent_body().index())
+            frame = plant.GetBodyFrameIdIfExists(body.index())
+            if joint is None or joint.name() not in self.joint_names or frame is None:
+                continue
+            links.append((inspector.GetName(frame), self.joint_names.index(joint.name())))
+        return tuple(links)
+
+    def __repr__(self) -> str:
+        return f"VisualModel({self.description.name!r}, {len(self.joint_names)} joints)"
+
+
+def _joint(plant: MultibodyPlant, instances: list, name: str):
+    """The joint ``name`` of one of the model ``instances``."""
+    for instance in instances:
+        if plant.HasJointNamed(name, instance):
+            return plant.GetJointByName(name, instance)
+    raise InputError(f"the description has no joint '{name}'")
 
 
 def frame_names(plant: MultibodyPlant) -> list[str]:
@@ -237,13 +354,10 @@ def load_description(description: Path, gravity: np.ndarray, *, damping: dict[st
     friction = _check_text(description, text)
     _check_link_physics(description, text)
     plant = MultibodyPlant(time_step=0.0)  # no SceneGraph: geometry (and its URIs) is never loaded
-    parser = Parser(plant)
-    parser.SetStrictParsing()  # a warning (a value Drake would replace by its own) is an error
     try:
-        if friction:  # read above; Drake's strict parser refuses it, the toolkit models it (drives.py)
-            instances = parser.AddModelsFromString(_zero_friction(raw), description.suffix[1:].lower())
-        else:
-            instances = parser.AddModels(str(description))
+        _add_robot(plant, description, raw)
+    except InputError:
+        raise
     except Exception as err:  # Drake raises RuntimeError with a long message
         raise InputError(f"{description}: Drake cannot parse it: {_drake_message(err, raw)}") from None
     out = Description(plant, friction=friction)
@@ -282,12 +396,6 @@ def load_description(description: Path, gravity: np.ndarray, *, damping: dict[st
     if "package://" in text:
         out.notes.append(f"{description.name}: geometry is not loaded, so its package:// URIs are not resolved "
                          f"(the dynamics need no geometry)")
-    roots = _root_bodies(plant, instances)
-    if len(roots) > 1:
-        names = ", ".join(b.name() for b in roots)
-        raise InputError(f"{description}: more than one root link ({names}); expected one chain or tree")
-    for root in roots:
-        plant.WeldFrames(plant.world_frame(), root.body_frame())
     for k, payload in enumerate(payloads):
         weld_payload(plant, payload, "payload" if k == 0 else f"payload_{k + 1}")
     plant.mutable_gravity_field().set_gravity_vector(gravity)

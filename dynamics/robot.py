@@ -17,7 +17,7 @@ import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import MultibodyForces_
 
-from .description import SUPPORTED_JOINTS, Description, frame_names, load_description
+from .description import SUPPORTED_JOINTS, Description, VisualModel, frame_names, load_description
 from .errors import InputError
 from .model import ChainModel, extract_chain
 from .payload import Payload, make_payload
@@ -228,7 +228,8 @@ class ElasticRobot:
     ``max_joint_torque`` [Nm] and ``max_deflection`` [rad] (NaN where not given),
     ``joint_lower``/``joint_upper`` [rad], ``gravity`` (3,) [m/s^2], ``rotor_axis`` (N, 3) unit axes
     in the carrier (parent) body frames; ``payloads`` (``payload.Payload``), ``notes`` (what was
-    read from the description); ``model`` (the constant operators), ``S_zero``/``C_zero`` (the
+    read from the description); ``visual`` (``description.VisualModel``: what draws the robot, the
+    motion page's scene); ``model`` (the constant operators), ``S_zero``/``C_zero`` (the
     permanent zeros of eq. 29/30), ``joint_orders`` and ``required_order`` (``structure.py``).
     """
 
@@ -287,6 +288,7 @@ class ElasticRobot:
             self.plant, drake_joints, list(self.rotor_axis),
             self.reduction, self.stiffness, self.rotor_inertia, self.damping,
         ), **{field: getattr(self, field) for field in _DRIVE_TERMS}))
+        self.visual = VisualModel(self.description, tuple(self.joint_names))
         self._context = self.plant.CreateDefaultContext()
 
     @classmethod

@@ -13,15 +13,12 @@ from __future__ import annotations
 import html
 import json
 import logging
-import tempfile
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from pydrake.geometry import Meshcat, MeshcatParams, MeshcatVisualizer
-from pydrake.multibody.parsing import Parser
-from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 from pydrake.multibody.tree import BodyIndex
 from pydrake.systems.framework import DiagramBuilder
 
@@ -29,7 +26,6 @@ from ._validate import InputError, positive_number
 from .io import outputs
 from .limits.ranges import QUANTITIES, admissible_ranges
 from .limits.report import LimitReport
-from .page_files import drawable_copy
 
 __all__ = ["write_motion_page", "frame_times", "frame_positions", "page_data"]
 
@@ -213,63 +209,29 @@ def _rounded(x: np.ndarray, decimals: int = 3) -> list[float]:
 
 
 class _Scene:
-    """The robot's visual geometry in its own diagram: plant + scene graph + Meshcat.
-    ``notes`` says what could not be drawn; ``links`` are the bodies to tint."""
+    """The robot's visual scene (``robot.visual``, built by the description) in its own diagram
+    with Meshcat: ``notes`` says what could not be drawn, ``links`` are the bodies to tint."""
 
     def __init__(self, robot: Any, ghost: bool = False):
-        self.robot, self.notes = robot, []
         self.ghost_path = f"{VISUALIZER_PATH}/{GHOST}" if ghost else None
-        description = Path(self.robot.description)
-        with tempfile.TemporaryDirectory(prefix="motion-page-") as scratch:
-            # what cannot be drawn is found here, not by Drake: it parses a glTF whose buffer
-            # is missing, and Meshcat then draws nothing for it
-            drawable, skipped = drawable_copy(description, Path(scratch))
-            if not skipped:  # every visual resolves: the description as it is
-                try:
-                    self._build(description)
-                    return
-                except RuntimeError as err:  # Drake's parser: e.g. a collision mesh it cannot find
-                    first = str(err).splitlines()[0]
-            else:
-                first = skipped[0]
-            self.notes.extend(skipped)
-            for note in skipped:  # on stderr too (where nothing else handles the logger)
-                _LOG.warning("motion page: %s", note)
-            try:
-                self._build(drawable)
-            except RuntimeError as second:
-                raise ValueError(f"{description}: Drake cannot parse its visual geometry: {first} "
-                                 f"(and without the geometry it cannot find: "
-                                 f"{str(second).splitlines()[0]})") from None
-
-    def _build(self, description: Path) -> None:
         builder = DiagramBuilder()
-        plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=0.0)
-        instances = {}
-        for prefix in ("", GHOST) if self.ghost_path else ("",):  # the ghost: the same, renamed
-            parser = Parser(plant, prefix) if prefix else Parser(plant)
-            parser.package_map().Remove("drake_models")  # fetched from the network on demand
-            instances[prefix] = parser.AddModels(str(description))
-            _weld_like(plant, self.robot.plant, prefix)
-        plant.Finalize()
+        self.scene = robot.visual.add_to(builder, ("", GHOST) if ghost else ("",))
+        self.notes = list(self.scene.notes)
+        for note in self.notes:  # on stderr too (where nothing else handles the logger)
+            _LOG.warning("motion page: %s", note)
         with _quiet_drake():  # "Meshcat listening for connections at ..."
-            meshcat = Meshcat(MeshcatParams(host="localhost"))
-        MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat)
-        self.meshcat, self.plant = meshcat, plant
+            self.meshcat = Meshcat(MeshcatParams(host="localhost"))
+        MeshcatVisualizer.AddToBuilder(builder, self.scene.scene_graph, self.meshcat)
+        self.plant = self.scene.plant
         self.diagram = builder.Build()
         self.context = self.diagram.CreateDefaultContext()
-        self.plant_context = plant.GetMyMutableContextFromRoot(self.context)
-        self.position_index, self.ghost_index = (
-            np.array([_joint(plant, instances[prefix], name).position_start() for name in self.robot.joint_names])
-            if prefix in instances else None for prefix in ("", GHOST))
-        self.links = _tinted_links(plant, scene_graph, self.robot.joint_names, instances[""])
+        self.plant_context = self.plant.GetMyMutableContextFromRoot(self.context)
+        self.links = [{"path": f"{VISUALIZER_PATH}/{frame.replace('::', '/')}", "joint": joint}
+                      for frame, joint in self.scene.links]
 
     def _set(self, q: np.ndarray, ghost: np.ndarray | None = None) -> None:
-        x = self.plant.GetPositions(self.plant_context)
-        x[self.position_index] = q
-        if ghost is not None:
-            x[self.ghost_index] = ghost
-        self.plant.SetPositions(self.plant_context, x)
+        self.plant.SetPositions(self.plant_context, self.scene.positions(q) if ghost is None
+                                else self.scene.positions(q, ghost))
 
     def record(self, q: np.ndarray, frame_rate: float, ghost: np.ndarray | None = None) -> str:
         """Meshcat's static page with the frames q (F, N) recorded at k / frame_rate (and the
@@ -295,7 +257,7 @@ class _Scene:
         bodies = [self.plant.get_body(BodyIndex(b)) for b in range(1, self.plant.num_bodies())]
         points = [np.zeros(3)]
         for q_k in q[:: max(1, len(q) // 100)]:
-            self._set(q_k, None if self.ghost_index is None else q_k)
+            self._set(q_k, q_k if self.ghost_path else None)
             points += [self.plant.EvalBodyPoseInWorld(self.plant_context, b).translation()
                        for b in bodies]
         low, high = np.min(points, axis=0), np.max(points, axis=0)
@@ -306,59 +268,6 @@ class _Scene:
                                    target)
         for side in ("top_color", "bottom_color"):  # plain: the gradient shows seams from above
             self.meshcat.SetProperty("/Background/<object>", side, list(BACKGROUND))
-
-
-def _weld_like(plant, reference, prefix: str = "") -> None:
-    """Weld to the world every body that the robot's own plant welds there but that is
-    still free here: the floating root link that ``dynamics.robot.parse_description``
-    welds (the robot's plant is the authority; its welds are mirrored, not re-derived);
-    ``prefix``: of the model instances of a second copy (the ghost)."""
-    world = reference.world_body().index()
-    moved = {plant.get_joint(j).child_body().index() for j in plant.GetJointIndices()}
-    for index in reference.GetJointIndices():
-        joint = reference.get_joint(index)
-        if joint.type_name() != "weld" or joint.parent_body().index() != world:
-            continue
-        child = joint.child_body()
-        name = reference.GetModelInstanceName(child.model_instance())
-        instance = plant.GetModelInstanceByName(f"{prefix}::{name}" if prefix else name)
-        body = plant.GetBodyByName(child.name(), instance)
-        if body.index() in moved:  # the description welds it itself
-            continue
-        X_WB = (joint.frame_on_parent().GetFixedPoseInBodyFrame() @ joint.X_FM()
-                @ joint.frame_on_child().GetFixedPoseInBodyFrame().inverse())
-        plant.WeldFrames(plant.world_frame(), body.body_frame(), X_WB)
-
-
-def _tinted_links(plant, scene_graph, joint_names: list[str], instances: list) -> list[dict]:
-    """Meshcat path of each body of the model ``instances`` and the index of the elastic joint
-    that moves it (the first movable joint inboard, through welds); bodies fixed to the world
-    are left out."""
-    inspector = scene_graph.model_inspector()
-    inboard = {plant.get_joint(j).child_body().index(): plant.get_joint(j)
-               for j in plant.GetJointIndices()}
-    links = []
-    for b in range(1, plant.num_bodies()):
-        body = plant.get_body(BodyIndex(b))
-        if body.model_instance() not in instances:
-            continue
-        joint = inboard.get(body.index())
-        while joint is not None and joint.num_positions() == 0:
-            joint = inboard.get(joint.parent_body().index())
-        frame = plant.GetBodyFrameIdIfExists(body.index())
-        if joint is None or joint.name() not in joint_names or frame is None:
-            continue
-        links.append({"path": f"{VISUALIZER_PATH}/{inspector.GetName(frame).replace('::', '/')}",
-                      "joint": joint_names.index(joint.name())})
-    return links
-
-
-def _joint(plant, instances: list, name: str):
-    """The joint ``name`` of one of the model ``instances``."""
-    for instance in instances:
-        if plant.HasJointNamed(name, instance):
-            return plant.GetJointByName(name, instance)
-    raise ValueError(f"the description has no joint '{name}'")
 
 
 @contextmanager
@@ -404,7 +313,7 @@ def _require_report(robot: Any, report: Any) -> None:
         if not hasattr(report, attribute):
             raise InputError(f"report must be a LimitReport (planner.check_limits), got {report!r}")
     names = list(getattr(robot, "joint_names", []))
-    if list(report.joints) != names or not hasattr(robot, "description"):
+    if list(report.joints) != names or not hasattr(robot, "visual"):
         raise InputError(f"the report is of robot {report.robot} (joints {list(report.joints)}), "
                          f"not of this robot {getattr(robot, 'name', robot)!r} (joints {names})")
     t, q = np.asarray(report.t), np.asarray(report.q)

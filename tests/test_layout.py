@@ -6,7 +6,7 @@ Layers, lowest first; a module may import modules of its own layer and of the la
     dynamics  <  models  <  planner._validate, planner._commandline
               <  planner.trajectories  <  planner.samples  <  planner.limits  <  planner.planning
               <  planner.simulation  <  planner.io  <  planner.batch
-              <  planner.page_files  <  planner.plotting, planner.motion_page
+              <  planner.plotting, planner.motion_page
               <  planner.cli, planner.simulation.commands, planner.warm  <  planner (the package's public namespace)
 
 Every ``import`` statement counts: at module level, inside functions and under
@@ -35,7 +35,6 @@ LAYERS = (
     ("planner.simulation",),
     ("planner.io",),
     ("planner.batch",),
-    ("planner.page_files",),
     ("planner.plotting", "planner.motion_page"),
     ("planner.cli", "planner.simulation.commands", "planner.warm"),
     ("planner",),

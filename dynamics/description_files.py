@@ -1,11 +1,14 @@
-"""The files a robot description draws with, resolved only inside the model's own folders.
+"""A robot description's files as Drake's parser is given them: the one place their XML is rewritten.
 
-:func:`drawable_copy` writes a copy of a URDF/SDF that Drake can parse for drawing (the motion
-page): collision geometry dropped, every visual whose mesh, texture, glTF buffer or image, or
-OBJ material does not resolve inside the description's folder tree or the roots of the
-packages it names (:class:`ModelFiles`) left out with a note, every other file reference made
-absolute. Nothing outside those folders is read, so no unrelated local file is inlined into a
-page.
+- :func:`zero_friction`: every ``<dynamics>`` Coulomb friction set to 0 (Drake's strict parser
+  refuses it; the toolkit models it itself, ``drives.py``), line for line, so that Drake's
+  messages point at the file's lines.
+- :func:`drawable_copy`: a copy of a URDF/SDF that Drake can parse with its geometry (the visual
+  scene of ``description.VisualModel``): collision geometry dropped, every visual whose mesh,
+  texture, glTF buffer or image, or OBJ material does not resolve inside the description's folder
+  tree or the roots of the packages it names (:class:`ModelFiles`) left out with a note, every
+  other file reference made absolute. Nothing outside those folders is read, so no unrelated
+  local file is inlined into a page that draws the scene.
 """
 
 from __future__ import annotations
@@ -19,11 +22,20 @@ from pathlib import Path
 
 from pydrake.multibody.parsing import PackageMap
 
-from ._validate import InputError
+from .errors import InputError
 
-__all__ = ["ModelFiles", "drawable_copy"]
+__all__ = ["ModelFiles", "REMOTE_PACKAGE", "drawable_copy", "zero_friction"]
+
+#: the package Drake fetches from the network on demand: never used (nothing is fetched)
+REMOTE_PACKAGE = "drake_models"
 
 
+def zero_friction(text: str) -> str:
+    """The description with every <dynamics> Coulomb friction set to 0 (URDF attribute, SDF
+    element; the same lines, so Drake's messages point at the file's)."""
+    text = re.sub(r"(<dynamics\b[^>]*?\bfriction\s*=\s*[\"'])[^\"']*", r"\g<1>0", text)
+    return re.sub(r"<dynamics>.*?</dynamics>", lambda m: re.sub(r"<friction>[^<]*</friction>", "<friction>0</friction>",
+                                                            m.group(0)), text, flags=re.S)
 
 
 class ModelFiles:
@@ -35,7 +47,7 @@ class ModelFiles:
 
     def __init__(self, description: Path, text: str, roots: tuple[Path, ...] = ()):
         self.packages = PackageMap()  # what the parser knows: package://drake/...
-        self.packages.Remove("drake_models")  # fetched from the network on demand
+        self.packages.Remove(REMOTE_PACKAGE)
         self.roots = list(roots) or [Path(os.path.realpath(description.parent))]
         for name in sorted(set(re.findall(r"package://([^/\s\"'<>]+)/", text))):
             if self.packages.Contains(name):
@@ -119,7 +131,8 @@ _MAPS = ("bump", "disp", "decal", "refl", "norm")  # an MTL file's texture state
 
 def drawable_copy(description: Path, scratch: Path, roots: tuple[Path, ...] = ()) -> tuple[Path, list[str]]:
     """A copy of the URDF/SDF in ``scratch`` that Drake can parse with geometry: collision
-    geometry dropped (not drawn), visuals whose files do not resolve inside the model's folders
+    geometry dropped (not drawn), Coulomb friction zeroed (:func:`zero_friction`; a model parsed
+    from a string cannot name its meshes by path), visuals whose files do not resolve inside the model's folders
     (:class:`ModelFiles`; ``roots``: those of the model that includes this one) dropped (with a
     note), every other file reference made absolute, included models copied so too. Returns
     its path and the notes."""
@@ -128,7 +141,7 @@ def drawable_copy(description: Path, scratch: Path, roots: tuple[Path, ...] = ()
             ET.register_namespace(prefix, namespace)
         tree = ET.parse(description)
     except ET.ParseError as err:
-        raise ValueError(f"{description}: not valid XML: {err}") from None
+        raise InputError(f"{description}: not valid XML: {err}") from None
     files = ModelFiles(description, description.read_text(encoding="utf-8", errors="replace"), roots)
     parents = {child: parent for parent in tree.iter() for child in parent}
     notes = []
@@ -166,10 +179,11 @@ def drawable_copy(description: Path, scratch: Path, roots: tuple[Path, ...] = ()
             found, why = files.resolve(uri.text or "")
             if found is None:  # its links carry joints: the page cannot leave it out
                 raise InputError(f"{description}: included model '{(uri.text or '').strip()}' {why.rstrip(',')}; "
-                                 f"the motion page draws models from the description's own folders only")
+                                 f"its visual geometry is drawn from the description's own folders only")
             (scratch / f"include_{k}").mkdir()
             copy, more = drawable_copy(found, scratch / f"include_{k}", tuple(files.roots))
             uri.text, notes = str(copy), notes + more
     copy = scratch / description.name
     tree.write(copy, encoding="utf-8", xml_declaration=True)
+    copy.write_text(zero_friction(copy.read_text(encoding="utf-8")), encoding="utf-8")  # parsed from its file
     return copy, notes
