@@ -35,6 +35,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
+from .arguments import non_negative_number, positive_number
 from .drives import drive_forces
 from .errors import InputError
 from .rotor_plant import RotorPlant
@@ -176,7 +177,8 @@ def motor_gains(robot: ElasticRobot, bandwidth: float = DEFAULT_BANDWIDTH,
     """PD gains (kp [Nm/rad], kd [Nm s/rad] at the motor shaft, each (N,)) that put the poles
     of each rotor alone at ``bandwidth`` [Hz] with ``damping_ratio``: ``kp = I w^2``,
     ``kd = 2 zeta I w``, ``w = 2 pi bandwidth``, I the rotor inertia [kg m^2]."""
-    bandwidth, damping_ratio = _positive("bandwidth", bandwidth, "Hz"), _non_negative("damping_ratio", damping_ratio)
+    bandwidth = positive_number("bandwidth", bandwidth, "Hz")
+    damping_ratio = non_negative_number("damping_ratio", damping_ratio)
     w = 2.0 * np.pi * bandwidth
     return robot.rotor_inertia * w**2, 2.0 * damping_ratio * robot.rotor_inertia * w
 
@@ -228,22 +230,5 @@ def _gains(name: str, value: Any, n: int, finite: bool = False) -> np.ndarray:
     except (TypeError, ValueError):
         raise InputError(f"{name} must be a number or {n} numbers, got {value!r}") from None
     if np.any(np.isnan(x)) or np.any(x < 0) or (finite and not np.all(np.isfinite(x))):
-        raise InputError(f"{name} must be {'finite and ' if finite else ''}>= 0, got {value!r}")
-    return x
-
-
-def _positive(name: str, value: Any, unit: str) -> float:
-    x = _non_negative(name, value)
-    if not (0 < x < np.inf):
-        raise InputError(f"{name} must be a positive number [{unit}], got {value!r}")
-    return x
-
-
-def _non_negative(name: str, value: Any) -> float:
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise InputError(f"{name} must be a number, got {value!r}") from None
-    if not x >= 0:
-        raise InputError(f"{name} must be >= 0, got {value!r}")
+        raise InputError(f"{name} must be {'finite ' if finite else ''}numbers >= 0 (one or {n}), got {value!r}")
     return x

@@ -2,8 +2,9 @@
 waypoints and the robot argument of a library call, and the budgets that more than one layer
 holds a value to.
 
-Each function returns the value in the form the code uses (a float array, a float, an int) or
-raises :class:`dynamics.errors.InputError` (a ``ValueError``) whose message names the argument
+The number rules (``number``, ``positive_number``, ``non_negative_number``) are the lower layer's,
+:mod:`dynamics.arguments`, handed on here. Each function returns the value in the form the code
+uses (a float array, a float, an int) or raises :class:`dynamics.errors.InputError` (a ``ValueError``) whose message names the argument
 and says what was expected. Text (command-line options, CSV cells) is a number when
 :func:`parse_number` reads it, here once, so that "a number" means the same everywhere. The
 budgets: no grid of more than ``MAX_SAMPLES`` samples is evaluated (memory and time), no joint
@@ -25,6 +26,7 @@ from typing import TYPE_CHECKING, Any, Sequence
 
 import numpy as np
 
+from dynamics.arguments import non_negative_number, number, positive_number
 from dynamics.errors import InputError, UnknownNameError, unknown_name
 
 if TYPE_CHECKING:
@@ -32,7 +34,7 @@ if TYPE_CHECKING:
 
 __all__ = ["InputError", "MAX_LOG_SAMPLES", "MAX_POSITION", "MAX_SAMPLES", "MAX_TIME", "UnknownNameError",
            "integer", "is_number", "joint_positions", "joint_vector", "margin_fraction", "max_rate",
-           "non_negative_time", "number", "parse_number", "positive_limit", "positive_number",
+           "non_negative_number", "number", "parse_number", "positive_limit", "positive_number",
            "require_robot", "require_sample_budget", "unknown_name", "waypoints"]
 
 MAX_SAMPLES = 2_000_000  # a check or export grid larger than this is refused (memory, time)
@@ -49,32 +51,6 @@ MAX_TIME = 1e7
 
 # ---------------------------------------------------------------------------------------
 # numbers
-
-
-def number(name: str, value: Any) -> float:
-    """``value`` as a float; strings, booleans and None are refused (naming ``name``)."""
-    if value is None or isinstance(value, (str, bytes, bool, np.bool_)):
-        raise InputError(f"{name} must be a number, got {value!r}")
-    try:
-        return float(value)
-    except (TypeError, ValueError) as error:
-        raise InputError(f"{name} must be a number, got {value!r}") from error
-
-
-def positive_number(name: str, value: Any, unit: str = "") -> float:
-    """A finite number > 0 (``unit`` is named in the message, e.g. "Hz")."""
-    x = number(name, value)
-    if not (np.isfinite(x) and x > 0):
-        raise InputError(f"{name} must be a positive finite number{unit and f' [{unit}]'}, got {value!r}")
-    return x
-
-
-def non_negative_time(name: str, value: Any) -> float:
-    """A finite time >= 0 [s]."""
-    x = number(name, value)
-    if not (np.isfinite(x) and x >= 0):
-        raise InputError(f"{name} must be a finite non-negative time [s], got {value!r}")
-    return x
 
 
 def margin_fraction(value: Any) -> float:

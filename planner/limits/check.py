@@ -21,7 +21,7 @@ from typing import TYPE_CHECKING, Any, Sequence
 
 import numpy as np
 
-from .._validate import (MAX_LOG_SAMPLES, MAX_SAMPLES, InputError, margin_fraction, non_negative_time, number,
+from .._validate import (MAX_LOG_SAMPLES, MAX_SAMPLES, InputError, margin_fraction, non_negative_number,
                          positive_number, require_robot, require_sample_budget)
 from ..trajectories.adapters import as_trajectory
 from ..trajectories.base import Trajectory, default_tail, uniform_grid
@@ -57,9 +57,7 @@ def require_trajectory(robot: ElasticRobot, trajectory: Any) -> float:
     if trajectory.num_joints != robot.num_joints:
         raise InputError(f"trajectory has {trajectory.num_joints} joints, "
                          f"robot {robot.name} has {robot.num_joints}")
-    duration = number("trajectory.duration", trajectory.duration)
-    if not (np.isfinite(duration) and duration >= 0):
-        raise InputError(f"trajectory.duration must be finite and non-negative [s], got {duration}")
+    duration = non_negative_number("trajectory.duration", trajectory.duration, "s")
     smoothness = getattr(trajectory, "smoothness", None)
     if smoothness is not None and smoothness < robot.required_order:
         raise InputError(smoothness_message(robot, trajectory, smoothness))
@@ -142,7 +140,7 @@ def check_limits(robot: ElasticRobot, trajectory: Trajectory, *, margin: float =
     margin = margin_fraction(margin)
     rate = positive_number("rate", rate, "Hz")
     if tail is not None:
-        tail = non_negative_time("tail", tail)
+        tail = non_negative_number("tail", tail, "s")
     notes = []
     if rate < MIN_RATE:
         notes.append(f"check grid {MIN_RATE:g} Hz (the {rate:g} Hz asked for is below the "

@@ -312,7 +312,7 @@ def load_trajectory(path: str | Path, robot: ElasticRobot, *, topic: str | None 
     bags: :mod:`planner.samples.bags`, ``topic`` their JointState topic) with its noise model
     (:mod:`planner.samples.noise`; ``time_jitter`` [s]: a stated std of the values' times);
     bad files raise :class:`InputError` naming the file and the column, array, topic or joint."""
-    jitter = 0.0 if time_jitter is None else _validate.non_negative_time("time_jitter", time_jitter)
+    jitter = 0.0 if time_jitter is None else _validate.non_negative_number("time_jitter", time_jitter, "s")
     path = Path(path)
     joints = list(robot.joint_names)
     suffix = path.suffix.lower()

@@ -78,7 +78,7 @@ def simulate(robot: ElasticRobot, motion: Any, *, feedforward: str = "elastic", 
         raise _validate.unknown_name("feedforward", feedforward, FEEDFORWARDS, "choose one of")
     trajectory = as_trajectory(motion, robot.num_joints, robot_name=f"robot {robot.name}")
     duration = require_trajectory(robot, trajectory)
-    settle = _validate.non_negative_time("settle", settle)
+    settle = _validate.non_negative_number("settle", settle, "s")
     rate = _validate.positive_number("rate", rate, "Hz")
     end = duration + settle
     if end <= 0:

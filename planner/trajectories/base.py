@@ -213,8 +213,7 @@ class Hold(Trajectory):
 
 def _grid_rate(span: float, rate: float, name: str) -> float:
     rate = _validate.positive_number(name, rate, "Hz")
-    if not (np.isfinite(span) and span >= 0):
-        raise InputError(f"duration must be finite and non-negative, got {span}")
+    _validate.non_negative_number("duration", span, "s")
     return rate
 
 

@@ -136,14 +136,24 @@ def test_motor_pd_controller():
 
 
 @pytest.mark.parametrize("arguments, message", [
-    ({"bandwidth": 0.0}, "bandwidth must be a positive number"),
-    ({"bandwidth": "fast"}, "bandwidth must be a number"),
-    ({"damping_ratio": -1.0}, "damping_ratio must be >= 0"),
-    ({"kp": [1.0, -1.0]}, "kp must be finite and >= 0"),
-    ({"kd": np.inf}, "kd must be finite"),
+    ({"bandwidth": 0.0}, r"bandwidth must be a positive finite number \[Hz\], got 0.0"),
+    ({"bandwidth": np.inf}, r"bandwidth must be a positive finite number \[Hz\], got inf"),
+    ({"bandwidth": "fast"}, "bandwidth must be a number, got 'fast'"),
+    ({"damping_ratio": -1.0}, "damping_ratio must be a finite number >= 0, got -1.0"),
+    ({"damping_ratio": np.inf}, "damping_ratio must be a finite number >= 0, got inf"),
+    ({"damping_ratio": np.nan}, "damping_ratio must be a finite number >= 0, got nan"),
+    ({"kp": [1.0, -1.0]}, r"kp must be finite numbers >= 0 \(one or 2\), got \[1.0, -1.0\]"),
+    ({"kd": np.inf}, "kd must be finite numbers >= 0"),
     ({"kd": [1.0, 2.0, 3.0]}, "kd must be a number or 2 numbers"),
     ({"torque_limit": 0.0}, "torque_limit must be positive"),
 ])
 def test_bad_controller_arguments_are_named(arguments, message):
     with pytest.raises(InputError, match=message):
         MotorPDController(models.load("planar2"), **arguments)
+
+
+def test_motor_gains_refuse_an_infinite_damping_ratio():
+    """damping_ratio=inf gave kd = inf (a controller that cannot be simulated): refused, naming
+    the value and what is expected."""
+    with pytest.raises(InputError, match=r"^damping_ratio must be a finite number >= 0, got inf$"):
+        motor_gains(models.load("planar2"), damping_ratio=float("inf"))

@@ -256,8 +256,8 @@ def test_only_limits_the_yaml_gives_are_checked():
     ({"rate": float("inf")}, "rate must be a positive"),
     ({"rate": "1000"}, "rate must be a number"),
     ({"rate": 1e9}, r"rate=1e\+09 Hz .* more than the 2,000,000 allowed: use a lower rate"),
-    ({"tail": float("nan")}, "tail must be a finite non-negative"),
-    ({"tail": -1.0}, "tail must be a finite non-negative"),
+    ({"tail": float("nan")}, r"tail must be a finite number >= 0 \[s\], got nan"),
+    ({"tail": -1.0}, r"tail must be a finite number >= 0 \[s\], got -1.0"),
     ({"tail": "1"}, "tail must be a number"),
 ])
 def test_bad_options(arm3, deadline, kwargs, message):
