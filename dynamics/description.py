@@ -19,7 +19,9 @@ Everything a description says about the joints is used in one way, in every plan
   C tanh(qdot / v) of ``drives.py`` only where its YAML gives the Stribeck velocity v
   (``joint_friction: {stribeck_velocity: v}``), and refuses it otherwise.
 - **Joints**: revolute and continuous joints are elastic joints; fixed joints are welded (their
-  bodies merge into the parent link); every other kind (prismatic, planar, ball, universal,
+  bodies merge into the parent link); a ``<mimic>`` joint (Drake couples it to another by a
+  constraint that its inverse dynamics ignores) and any other constraint are refused, naming
+  the joint; every other kind (prismatic, planar, ball, universal,
   screw, a floating joint) is refused.  A root link the description leaves unattached is welded
   to the world; one it explicitly attaches with a ``floating`` joint is refused.
 - **Link physics**: every ``<inertial>`` must be physical -- a finite mass >= 0 and a rotational
@@ -61,6 +63,7 @@ from .values import excerpt, inertia_problem, number
 __all__ = ["Description", "VisualModel", "VisualScene", "load_description", "frame_names", "SUPPORTED_JOINTS"]
 
 SUPPORTED_JOINTS = "only revolute (and continuous) joints are supported; fixed joints are welded"
+MIMIC = "joints coupled by a mimic or a constraint are not supported; give each joint its own drive"
 _KINDS = {"prismatic": "a sliding joint", "planar": "a planar joint (3 DOF)", "ball_rpy": "a ball joint (3 DOF)",
           "universal": "a universal joint (2 DOF)", "screw": "a screw joint",
           "quaternion_floating": "a floating joint (6 DOF)", "rpy_floating": "a floating joint (6 DOF)"}
@@ -96,8 +99,9 @@ def _attribute(tag: str, name: str) -> str | None:
 
 def _check_text(description: Path, text: str) -> dict[str, float]:
     """What Drake reads without a word but the toolkit must see itself: floating joints (Drake
-    leaves the child free, which would then be welded: refused) and Coulomb friction (Drake ignores
-    it): returned as {joint name: C [Nm]} where nonzero."""
+    leaves the child free, which would then be welded: refused), mimic joints (Drake adds a
+    coupler constraint that its inverse dynamics ignores: refused) and Coulomb friction (Drake
+    ignores it): returned as {joint name: C [Nm]} where nonzero."""
     friction = {}
     urdf = description.suffix.lower() == ".urdf"
     for m in re.finditer(r"<joint\b([^>]*)>(.*?)</joint>", text, flags=re.S):
@@ -108,6 +112,11 @@ def _check_text(description: Path, text: str) -> dict[str, float]:
             what = f" attaches '{child.group(1)}'" if child else ""
             raise InputError(f"{description}: joint '{name}'{what} as a floating joint (a floating base); "
                              f"{SUPPORTED_JOINTS}, and a root link left unattached is welded to the world")
+        mimic = re.search(r"<(?:drake:)?mimic\b([^>]*)>", body)
+        if mimic:
+            raise InputError(f"{description}: joint '{name}' mimics joint '{_attribute(mimic.group(1), 'joint') or '?'}' "
+                             f"(<mimic>: Drake couples the two positions by a constraint); the elastic model "
+                             f"drives every joint through its own spring and motor: {MIMIC}")
         if urdf:
             frictions = [_attribute(d, "friction") for d in re.findall(r"<dynamics\b[^>]*>", body)]
         else:
@@ -360,6 +369,9 @@ def load_description(description: Path, gravity: np.ndarray, *, damping: dict[st
         raise
     except Exception as err:  # Drake raises RuntimeError with a long message
         raise InputError(f"{description}: Drake cannot parse it: {_drake_message(err, raw)}") from None
+    if plant.num_constraints():  # a constraint element of Drake's own (<drake:ball_constraint>, ...)
+        raise InputError(f"{description}: Drake adds {plant.num_constraints()} constraint(s) between its bodies "
+                         f"or joints; {MIMIC}")
     out = Description(plant, friction=friction)
     for index in plant.GetJointIndices():
         joint = plant.get_joint(index)

@@ -156,7 +156,7 @@ def drawable_copy(description: Path, scratch: Path, roots: tuple[Path, ...] = ()
                 notes.append(f"link '{link}': texture '{texture.get('filename')}' {why.rstrip(',')}; not drawn")
                 material = parents[texture]
                 material.remove(texture)
-                if not len(material):  # a material without colour or texture is refused
+                if not len(material):  # a material without color or texture is refused
                     parents[material].remove(material)
             else:
                 texture.set("filename", str(found))

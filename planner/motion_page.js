@@ -22,7 +22,7 @@
   let mode = "cursor";
   let shown = null;
 
-  function colour(j) { return PALETTE[j % PALETTE.length]; }
+  function color(j) { return PALETTE[j % PALETTE.length]; }
 
   function element(tag, attributes, parent, text) {
     const e = document.createElement(tag);
@@ -119,7 +119,7 @@
   }
 
   // tint (or restore) the meshes of every link; ratios[j] is joint j's utilization
-  // relative to its allowed level, or null for the model's own colours
+  // relative to its allowed level, or null for the model's own colors
   function tintLinks(ratios) {
     if (typeof MeshCat === "undefined" || !MeshCat.THREE) return;
     let changed = false;
@@ -131,7 +131,7 @@
       node.object.traverse(o => {
         if (!o.isMesh || !o.material) return;
         let state = o.userData.motionPage;
-        if (!state) {  // own copies of the materials, and their colours to restore
+        if (!state) {  // own copies of the materials, and their colors to restore
           o.material = Array.isArray(o.material) ? o.material.map(m => m.clone()) : o.material.clone();
           const materials = Array.isArray(o.material) ? o.material : [o.material];
           state = o.userData.motionPage = {own: materials.map(m => m.color ? m.color.clone() : null), key: "own"};
@@ -182,14 +182,14 @@
   const button = element("button", {type: "button", id: "motion-play"}, controls, "Play");
   button.addEventListener("click", togglePlay);
   const clock = element("span", {class: "clock", id: "motion-time"}, controls, "");
-  const colours = element("label", {class: "colours"}, controls, "links: ");
-  const select = element("select", {id: "motion-colours"}, colours);
+  const colors = element("label", {class: "colors"}, controls, "links: ");
+  const select = element("select", {id: "motion-colors"}, colors);
   for (const [value, text] of [["cursor", "utilization at the cursor"],
-                               ["peak", "peak utilization"], ["own", "model colours"]]) {
+                               ["peak", "peak utilization"], ["own", "model colors"]]) {
     element("option", {value}, select, text);
   }
   select.addEventListener("change", () => { mode = select.value; update(true); });
-  const key = element("div", {class: "tint-key"}, panel, "link colour: ");
+  const key = element("div", {class: "tint-key"}, panel, "link color: ");
   element("span", {class: "ramp"}, key);
   key.appendChild(document.createTextNode(
     " 0 to the allowed level of the joint's most used limit"));
@@ -197,7 +197,7 @@
   const legend = element("div", {class: "legend"}, panel);
   data.joints.forEach((name, j) => {
     const item = element("span", {class: "item"}, legend);
-    element("span", {class: "swatch", style: `background:${colour(j)}`}, item);
+    element("span", {class: "swatch", style: `background:${color(j)}`}, item);
     item.appendChild(document.createTextNode(name));
   });
 
@@ -237,7 +237,7 @@
     }
     for (const s of q.series) {
       const points = s.percent.map((v, i) => `${xOf(t[i]).toFixed(2)},${yOf(v).toFixed(2)}`);
-      svgElement("polyline", {points: points.join(" "), class: "curve", stroke: colour(s.index),
+      svgElement("polyline", {points: points.join(" "), class: "curve", stroke: color(s.index),
                               "data-joint": s.joint}, svg);
     }
     const cursor = svgElement("line", {x1: LEFT, x2: LEFT, y1: TOP - 2, y2: H - BOTTOM + 2,
@@ -262,7 +262,7 @@
   const body = element("tbody", {}, table);
   data.joints.forEach((name, j) => {
     const row = element("tr", {}, body);
-    element("th", {style: `color:${colour(j)}`}, row, name);
+    element("th", {style: `color:${color(j)}`}, row, name);
     data.quantities.forEach((q, k) => {
       const series = q.series.find(s => s.index === j);
       const td = element("td", {}, row, series ? "" : "-");

@@ -476,13 +476,13 @@ def test_the_cursor_follows_playback_and_plots_seek(view, report):
 
 
 def test_screenshot_shows_the_robot_and_the_plots(view, tmp_path, text):
-    """The 3D view shows the robot in its tint colours (links by their joint's peak
+    """The 3D view shows the robot in its tint colors (links by their joint's peak
     utilization), the panel its plots; the PNG is decoded by matplotlib."""
     from matplotlib.colors import rgb_to_hsv
     from matplotlib.image import imread
 
-    view.evaluate("motionPage.seek(1.0), document.getElementById('motion-colours').value = 'peak',"
-                  " document.getElementById('motion-colours').dispatchEvent(new Event('change'))")
+    view.evaluate("motionPage.seek(1.0), document.getElementById('motion-colors').value = 'peak',"
+                  " document.getElementById('motion-colors').dispatchEvent(new Event('change'))")
     view.evaluate(NEXT_FRAME % "0")
     image = imread(view.screenshot(tmp_path / "motion_page.png"))[:, :, :3]
     assert image.shape[:2] == (800, 1200)
@@ -491,20 +491,20 @@ def test_screenshot_shows_the_robot_and_the_plots(view, tmp_path, text):
     differs = np.abs(canvas - background).max(axis=2) > 0.1
     assert differs.mean() > 0.01, "the 3D view is blank"
     hsv = rgb_to_hsv(np.clip(canvas, 0, 1))
-    coloured = hsv[..., 1] > 0.35
+    colored = hsv[..., 1] > 0.35
     data = embedded_data(text)
     for joint in range(7):  # each link's tint (hue) is there, at the peak mode's ratio
         ratio = max(s["peak_percent"] / q["allowed_percent"] for q in data["quantities"]
                     for s in q["series"] if s["index"] == joint)
         hue = (1 - min(ratio, 1)) / 3
-        near = coloured & (np.abs(hsv[..., 0] - hue) < 0.035)
-        assert near.sum() > 20, f"no pixel of link {joint + 1}'s colour (hue {360 * hue:.0f})"
-    for colour in ("#1f77b4", "#ff7f0e", "#2ca02c"):  # the first joints' curves in the plots
-        rgb = np.array([int(colour[k:k + 2], 16) / 255 for k in (1, 3, 5)])
-        assert (np.abs(panel - rgb).max(axis=2) < 0.12).sum() > 50, colour
-    # "model colours" gives every tinted mesh its own colour back
+        near = colored & (np.abs(hsv[..., 0] - hue) < 0.035)
+        assert near.sum() > 20, f"no pixel of link {joint + 1}'s color (hue {360 * hue:.0f})"
+    for color in ("#1f77b4", "#ff7f0e", "#2ca02c"):  # the first joints' curves in the plots
+        rgb = np.array([int(color[k:k + 2], 16) / 255 for k in (1, 3, 5)])
+        assert (np.abs(panel - rgb).max(axis=2) < 0.12).sum() > 50, color
+    # "model colors" gives every tinted mesh its own color back
     view.evaluate("(s => (s.value = 'own', s.dispatchEvent(new Event('change'))))"
-                  "(document.getElementById('motion-colours'))")
+                  "(document.getElementById('motion-colors'))")
     same, other = view.evaluate(NEXT_FRAME % """(() => { let same = 0, other = 0;
         viewer.scene.traverse(o => { const state = o.userData.motionPage; if (!state) return;
           (Array.isArray(o.material) ? o.material : [o.material]).forEach((m, k) => {

@@ -144,3 +144,16 @@ def test_bad_derivative_arrays():
         qd[2, 3, 1] = bad
         with pytest.raises(ValueError, match="NaN or inf: sample 2, derivative 3, joint 'j2'"):
             dynamics.inverse_dynamics(robot, qd)
+
+
+def test_a_mimic_joint_is_refused(planar2):
+    """A URDF <mimic> makes Drake add a coupler constraint (q_j2 = 2 q_j1 + 0.1) that its inverse
+    dynamics and the elastic model ignore: the robot loaded, and gave torques for motions that
+    break the coupling. Refused, naming both joints."""
+    path, _ = planar2
+    urdf = path.parent / "planar2.urdf"
+    text = urdf.read_text()
+    end = text.index("</joint>", text.index('<joint name="j2"'))
+    urdf.write_text(text[:end] + '<mimic joint="j1" multiplier="2" offset="0.1"/>' + text[end:])
+    with pytest.raises(ValueError, match=r"planar2.urdf: joint 'j2' mimics joint 'j1' .*give each joint its own drive"):
+        dynamics.ElasticRobot.from_file(path)
