@@ -50,6 +50,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from pydrake.geometry import SceneGraph
 from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, MultibodyPlant
@@ -251,7 +252,7 @@ class VisualScene:
     """
 
     plant: MultibodyPlant
-    scene_graph: object
+    scene_graph: SceneGraph
     position_index: tuple[np.ndarray, ...]
     links: tuple[tuple[str, int], ...]
     notes: tuple[str, ...]

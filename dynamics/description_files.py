@@ -3,6 +3,8 @@
 - :func:`zero_friction`: every ``<dynamics>`` Coulomb friction set to 0 (Drake's strict parser
   refuses it; the toolkit models it itself, ``drives.py``), line for line, so that Drake's
   messages point at the file's lines.
+- :func:`without_transmissions`: the ``<transmission>`` blocks removed (a robot with drives of
+  its own, ``verification.soft_drives``).
 - :func:`drawable_copy`: a copy of a URDF/SDF that Drake can parse with its geometry (the visual
   scene of ``description.VisualModel``): collision geometry dropped, every visual whose mesh,
   texture, glTF buffer or image, or OBJ material does not resolve inside the description's folder
@@ -24,7 +26,7 @@ from pydrake.multibody.parsing import PackageMap
 
 from .errors import InputError
 
-__all__ = ["ModelFiles", "REMOTE_PACKAGE", "drawable_copy", "zero_friction"]
+__all__ = ["ModelFiles", "REMOTE_PACKAGE", "drawable_copy", "without_transmissions", "zero_friction"]
 
 #: the package Drake fetches from the network on demand: never used (nothing is fetched)
 REMOTE_PACKAGE = "drake_models"
@@ -36,6 +38,12 @@ def zero_friction(text: str) -> str:
     text = re.sub(r"(<dynamics\b[^>]*?\bfriction\s*=\s*[\"'])[^\"']*", r"\g<1>0", text)
     return re.sub(r"<dynamics>.*?</dynamics>", lambda m: re.sub(r"<friction>[^<]*</friction>", "<friction>0</friction>",
                                                             m.group(0)), text, flags=re.S)
+
+
+def without_transmissions(text: str) -> str:
+    """The description without its ``<transmission>`` blocks (whose gear ratio and rotor inertia a
+    drive of its own replaces: ``verification.soft_drives``)."""
+    return re.sub(r"<transmission\b.*?</transmission>", "", text, flags=re.S)
 
 
 class ModelFiles:

@@ -15,7 +15,6 @@ for descriptions edited by hand (a payload link added, transmissions removed).
 
 from __future__ import annotations
 
-import re
 from pathlib import Path
 from typing import Callable
 
@@ -26,6 +25,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import MultibodyForces_
 from scipy.interpolate import make_interp_spline
 
+from .description_files import without_transmissions
 from .drives import joint_friction, motor_friction
 from .rotor_plant import RotorPlant
 
@@ -50,7 +50,7 @@ def soft_drives(path: Path, directory: Path, drive: dict = SOFT_DRIVE):
     text = description.read_text()
     if "<transmission" in text:
         description = directory / f"soft_{description.name}"
-        description.write_text(re.sub(r"<transmission\b.*?</transmission>", "", text, flags=re.S))
+        description.write_text(without_transmissions(text))
     data["description"] = str(description)
     for joint in data["joints"]:
         for key in ("stiffness_cubic", "motor_friction", "joint_friction"):

@@ -1,7 +1,8 @@
 """A self-contained HTML page that plays a checked motion in 3D, beside its limit plots.
 
-:func:`write_motion_page` draws the robot's own visual geometry with Drake's Meshcat,
-records the motion offline (no server is needed to view the page), takes Meshcat's
+:func:`write_motion_page` draws the robot's own visual geometry with Drake's Meshcat (the
+scene ``robot.visual`` builds, ``dynamics.description.VisualModel``: this module parses no
+file), records the motion offline (no server is needed to view the page), takes Meshcat's
 ``StaticHtml()`` and adds a panel: the utilization of every checked limit over time per
 joint, with a time cursor that follows the animation (clicking or dragging in a plot seeks
 it), and links tinted by the utilization of their joint. The page fetches nothing from the
@@ -52,8 +53,8 @@ def write_motion_page(path: str | Path, robot: Any, report: LimitReport, *,
                       motion: tuple[Any, Any] | None = None, ghost: tuple[Any, Any] | None = None) -> Path:
     """Write ``report``'s motion of ``robot`` as one self-contained HTML file at ``path``.
 
-    ``robot`` is the ``dynamics.ElasticRobot`` the report was computed for (its
-    ``description`` is drawn) and ``report`` a :class:`~planner.limits.LimitReport` of
+    ``robot`` is the ``dynamics.ElasticRobot`` the report was computed for (its visual model
+    ``robot.visual`` is drawn) and ``report`` a :class:`~planner.limits.LimitReport` of
     :func:`planner.check_limits` (or ``plan(...).report``): it holds the time grid
     ``report.t`` [s], the joint positions ``report.q`` [rad] and all the signals. The page
     plays q(t) over the report's whole span, the motion and its tail, in real time at
@@ -73,7 +74,8 @@ def write_motion_page(path: str | Path, robot: Any, report: LimitReport, *,
     so and each is logged as a warning (logger ``planner.motion_page``). The file appears only
     when it is complete (written next to ``path``, then renamed). Returns ``path``. Raises ValueError
     (InputError) for a path that does not end in .html/.htm, a report of another robot,
-    or a bad frame rate; FileNotFoundError if the directory of ``path`` does not exist.
+    a bad frame rate, or visual geometry Drake cannot parse; FileNotFoundError if the directory
+    of ``path`` does not exist.
     """
     path = Path(path)
     if path.suffix.lower() not in (".html", ".htm"):
