@@ -316,7 +316,8 @@ class LimitReport:
         lines.insert(1, "  ".join("-" * w for w in widths))
         jumps = self.jumps[:SHOWN_JUMPS] + ([f"... and {len(self.jumps) - SHOWN_JUMPS} more jump(s) (--json "
                                               f"lists every one)"] if len(self.jumps) > SHOWN_JUMPS else [])
-        return "\n".join([head, *self.notes, *jumps, "", *lines, "", self.summary()])
+        noise = [self.noise] if self.noise else []  # the noise model of a file: stated in every report
+        return "\n".join([head, *noise, *self.notes, *jumps, "", *lines, "", self.summary()])
 
     def __str__(self) -> str:
         return self.table()

@@ -111,6 +111,7 @@ def test_the_15ms_recording_jumps_where_a_joint_breaks_away_and_smoothing_decide
     checked = report(SINGULARITY)
     assert_sane(checked)
     assert "5 decimals" in checked.noise and "15 ms clock" in checked.noise
+    assert checked.noise in str(checked).splitlines()  # the text report (limit-check check) states it
     omega = (np.asarray(ROBOT.max_motor_torque) / (np.asarray(ROBOT.rotor_inertia) *
                                                     np.asarray(ROBOT.max_motor_velocity)))
     prior = [n for n in checked.notes if "physical prior" in n]
