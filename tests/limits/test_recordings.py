@@ -140,8 +140,19 @@ def test_the_undecided_shake_says_what_decides_it_and_smoothing_decides_it():
 
 
 @pytest.mark.slow
+def test_the_pour_is_feasible_and_its_summary_states_the_widest_band():
+    checked = report(POUR)
+    assert_sane(checked)
+    assert checked.verdict == "feasible" and not checked.jumps and checked.decide is None
+    widest = max(checked.bands, key=lambda b: b.hi / b.allowed)
+    assert widest.hi < widest.allowed
+    assert f"highest band {100 * widest.lo:.2f}..{100 * widest.hi:.2f} %" in checked.summary()
+    assert widest.joint in checked.summary()
+
+
+@pytest.mark.slow
 @pytest.mark.parametrize("name, every, decimals", [
-    (SINGULARITY, 2, None), (SINGULARITY, 1, 4), (SHAKE, 1, 4)])
+    (POUR, 2, None), (SINGULARITY, 1, 4), (SHAKE, 1, 4)])
 def test_decimated_or_rerounded_recordings_overlap_the_full_rate_bands(name, every, decimals, tmp_path):
     full = report(name)
     coarse = planner.check_file(ROBOT, variant(name, tmp_path, every=every, decimals=decimals))
