@@ -8,6 +8,9 @@
   ``limit-check`` calls (``planner.cli``), each function imported when a command first uses it.
 * :func:`defer_import` -- a third-party module another library imports but our commands never use
   (``matplotlib.pyplot``, imported by ``toppra``) stays unloaded until its first use.
+* :func:`deferred_names` -- the same for ``from module import name`` while another library is
+  imported (``toppra.interpolator``'s ``from scipy.interpolate import CubicSpline, ...``): that
+  library's names stand for the module's until first used; everyone else imports the module.
 
 Where a single function needs a heavy third-party library that its module does not otherwise use
 (``scipy.interpolate`` for a pydrake B-spline, ``scipy.optimize`` for locating a jump), that
@@ -16,13 +19,14 @@ function imports it itself: the import sits where the library is used.
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import importlib.machinery
 import sys
 import types
-from typing import Any, Callable
+from typing import Any, Callable, Iterator
 
-__all__ = ["LazyNamespace", "defer_import", "lazy_namespace"]
+__all__ = ["LazyNamespace", "defer_import", "deferred_names", "lazy_namespace"]
 
 
 def lazy_namespace(package: str | None, namespace: dict[str, Any], exports: dict[str, str],
@@ -123,3 +127,47 @@ def defer_import(name: str) -> None:
     sys.modules[name] = stand_in
     if parent:  # as an import of it would have set it
         setattr(sys.modules[parent], child, stand_in)
+
+
+class _DeferredName:
+    """``module.name`` before ``module`` is imported: a call or an attribute imports it and
+    forwards to the real object (a class's constructor or its class methods)."""
+
+    def __init__(self, module: str, name: str) -> None:
+        self._module, self._name = module, name
+
+    def _target(self) -> Any:
+        return getattr(importlib.import_module(self._module), self._name)
+
+    def __call__(self, *args, **kwargs) -> Any:
+        return self._target()(*args, **kwargs)
+
+    def __getattr__(self, name: str) -> Any:
+        if name.startswith("__"):
+            raise AttributeError(name)
+        return getattr(self._target(), name)
+
+    def __repr__(self) -> str:
+        return f"<deferred {self._module}.{self._name}>"
+
+
+@contextlib.contextmanager
+def deferred_names(module: str, names: tuple[str, ...]) -> Iterator[None]:
+    """While the block runs, ``from module import name`` (``name`` in ``names``) gives a stand-in
+    (called or asked for an attribute, it imports ``module`` and forwards to the real object);
+    afterwards ``module`` is importable as usual (the stand-ins stay only where the block's
+    imports put them). For a library that imports names at module level for code paths we do
+    not take (toppra's spline paths, which import ``scipy.interpolate``). No-op if ``module`` is
+    imported already."""
+    if module in sys.modules:
+        yield
+        return
+    stand_in = types.ModuleType(module, f"stand-in for {module} (dynamics._lazy.deferred_names)")
+    for name in names:
+        setattr(stand_in, name, _DeferredName(module, name))
+    sys.modules[module] = stand_in
+    try:
+        yield
+    finally:
+        if sys.modules.get(module) is stand_in:
+            del sys.modules[module]

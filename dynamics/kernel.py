@@ -18,10 +18,10 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
-from numba import njit
 
+from . import native
+from .native import njit
 from .taylor import NEWTON_STEPS
 
 __all__ = ["BLOCK"]
@@ -466,7 +466,7 @@ def _block(qd, t0, nb, B, model, work, out):
     tau, theta, theta_dot, theta_ddot, u, deflection, motor_friction.  Loops over samples run
     over the B lanes (B a compile-time constant); lanes past nb repeat the last sample and are
     not stored.  ``model``: ``CompiledModel.arguments``; ``work``: ``_work``."""
-    numba.literally(B)  # compiled per block length: B = 1 is scalar code, B = BLOCK vectorized
+    native.literally(B)  # compiled per block length: B = 1 is scalar code, B = BLOCK vectorized
     order, rigid, parent, child_ptr, child_idx, th_len, f_len, E, r, M, axis, drives, grav, fact, perm = model
     red, stiff, rin, damp, cubic = drives[0], drives[1], drives[2], drives[3], drives[4]  # compiled.DRIVE_ROWS
     m_visc, m_coul, m_strb, j_coul, j_strb = drives[5], drives[6], drives[7], drives[8], drives[9]

@@ -14,8 +14,9 @@ they share the machine's load of the moment (target: each <= 1.0 s wall median o
 Per command: median and min of the wall time and of the process's CPU time (user + system:
 less sensitive to the load of other processes than the wall time), then one more run of each
 with ``python -X importtime`` and ``NUMBA_DEBUG_CACHE=1``: the import time per top-level package
-(self times summed), the numba kernels loaded from the cache and the ones compiled (0 after the
-warm step, ``python -m planner.warm``). ``--base DIR`` also runs another checkout of the package
+(self times summed), the kernel files that ran their ahead-of-time build (``dynamics/native.py``,
+made by the warm step ``python -m planner.warm``), the numba kernels loaded from the cache and
+the ones compiled (both 0 when every kernel used is an AOT one). ``--base DIR`` also runs another checkout of the package
 (e.g. ``git worktree add /tmp/base main``) in the same rounds, with ``PYTHONPATH=DIR``, for an
 old-vs-new comparison under the same load.
 """
@@ -48,14 +49,17 @@ def commands(log: Path) -> dict[str, list[str]]:
             "check": ["check", str(log), "--robot", "iiwa14"]}
 
 
-def run(argv: list[str], source: Path | None, *flags: str, env: dict | None = None) -> tuple[float, float, str]:
-    """One fresh process: (wall [s], CPU user + system [s], stderr + stdout)."""
+def run(argv: list[str], source: Path | None, *flags: str, env: dict | None = None,
+        prelude: str = "") -> tuple[float, float, str]:
+    """One fresh process (``prelude``: Python run before the command): (wall [s], CPU user +
+    system [s], stderr + stdout)."""
     env = {**os.environ, **(env or {})}
     if source is not None:
         env["PYTHONPATH"] = str(source)
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
-    done = subprocess.run([sys.executable, *flags, "-c", ENTRY, *argv], capture_output=True, text=True,
+    code = f"{prelude}\n{ENTRY}" if prelude else ENTRY
+    done = subprocess.run([sys.executable, *flags, "-c", code, *argv], capture_output=True, text=True,
                           env=env, cwd=source or ROOT)
     wall = time.perf_counter() - start
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -65,14 +69,23 @@ def run(argv: list[str], source: Path | None, *flags: str, env: dict | None = No
     return wall, cpu, done.stderr + done.stdout
 
 
-def breakdown(argv: list[str], source: Path | None) -> tuple[dict[str, float], int, int]:
-    """Import self time [s] per top-level package, numba kernels loaded from the cache, compiled."""
-    _, _, out = run(argv, source, "-X", "importtime", env={"NUMBA_DEBUG_CACHE": "1"})
+#: printed at the exit of the breakdown's run: the kernel files that use their AOT build
+NATIVE = ("import atexit, sys; atexit.register(lambda: print('AOT', len(getattr(sys.modules.get("
+          "'dynamics.native'), 'native_modules', dict)())))")
+
+
+def breakdown(argv: list[str], source: Path | None) -> tuple[dict[str, float], int, int, int]:
+    """Import self time [s] per top-level package, kernel files run AOT, numba kernels loaded
+    from the cache, compiled."""
+    env = {"NUMBA_DEBUG_CACHE": "1"}
+    _, _, out = run(argv, source, "-X", "importtime", env=env, prelude=NATIVE)
     groups: dict[str, float] = collections.Counter()
     for self_us, name in re.findall(r"^import time:\s+(\d+) \|\s+\d+ \| *(\S+)", out, re.MULTILINE):
         top = name.split(".")[0]
         groups[top if top in GROUPS else "other"] += int(self_us) * 1e-6
-    return dict(groups), out.count("[cache] data loaded"), out.count("[cache] data saved")
+    aot = re.search(r"^AOT (\d+)$", out, re.MULTILINE)
+    return (dict(groups), int(aot.group(1)) if aot else 0, out.count("[cache] data loaded"),
+            out.count("[cache] data saved"))
 
 
 def main() -> int:
@@ -100,11 +113,11 @@ def main() -> int:
               f"{np.median(cpu):5.2f} s, min {cpu.min():5.2f} s   (limit-check {' '.join(argv[:1])} ...)")
     print("import time per package (self times, one run with -X importtime; s), numba kernels:")
     for case, (argv, source) in cases.items():
-        groups, loaded, compiled = breakdown(argv, source)
+        groups, aot, loaded, compiled = breakdown(argv, source)
         parts = ", ".join(f"{name} {seconds:.2f}" for name, seconds in
                           sorted(groups.items(), key=lambda item: -item[1]) if seconds >= 0.01)
-        print(f"  {case:13s} total {sum(groups.values()):.2f}: {parts}; numba: {loaded} loaded from "
-              f"the cache, {compiled} compiled")
+        print(f"  {case:13s} total {sum(groups.values()):.2f}: {parts}; kernel files AOT: {aot}; numba: "
+              f"{loaded} loaded from the cache, {compiled} compiled")
     return 0
 
 

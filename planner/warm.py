@@ -1,6 +1,8 @@
-"""Warm numba's on-disk cache: ``python -m planner.warm`` runs limit-check's commands once on
-small inputs, so that every compiled kernel they use is compiled and cached now (minutes on a
-new checkout) and the first real command afterwards loads them from the cache (no compile).
+"""Warm the compiled kernels: ``python -m planner.warm`` runs limit-check's commands once on
+small inputs with numba's JIT kernels, so that every kernel they use is compiled and cached now
+(minutes on a new checkout), then compiles those kernels ahead of time
+(:func:`dynamics.native.build`: a C extension per kernel file, built with gcc, another minute or
+two): the first real command afterwards imports no numba and compiles nothing.
 
 numba caches a kernel beside its source file (``__pycache__/*.nbi``, ``*.nbc``; or under
 ``NUMBA_CACHE_DIR``), keyed by the source file's path, size and modification time: a fresh clone
@@ -13,8 +15,10 @@ It runs, in one process (through :func:`planner.cli.main`, output discarded):
 2. ``limit-check check log.csv --robot iiwa14``, the export's positions at 9 digits (a log:
    the least-squares spline kernels, the jump tests).
 
-Exit status 0 when both ran (whatever their verdict), else the failing command's status (2 bad
-input, 3 an internal error).
+Then the AOT build of the kernel files the commands used (:data:`KERNELS`); a failed build
+(no C compiler, a numba without ``numba.pycc``) is reported on stderr and leaves the JIT kernels
+in use. Exit status 0 when both commands ran (whatever their verdict), else the failing
+command's status (2 bad input, 3 an internal error).
 """
 
 from __future__ import annotations
@@ -27,9 +31,14 @@ from pathlib import Path
 
 import numpy as np
 
+from dynamics import native
+
 from .cli import main as limit_check
 
-__all__ = ["COMMANDS", "warm"]
+__all__ = ["COMMANDS", "KERNELS", "warm"]
+
+#: the kernel files (modules) the commands use, compiled ahead of time after the commands ran
+KERNELS = ("dynamics.kernel", "planner.trajectories.kernels", "planner.samples.spline_kernels")
 
 #: the commands run, ``{export}`` and ``{log}`` standing for the files written on the way
 COMMANDS = (
@@ -47,8 +56,10 @@ def _positions_log(export: Path, log: Path) -> None:
     np.savetxt(log, rows, delimiter=",", header=header, comments="", fmt="%.9g")
 
 
-def warm() -> int:
-    """Run :data:`COMMANDS` once (stdout discarded); 0 if each ran to a verdict (exit 0, 1, 4)."""
+def warm(build: bool = True) -> int:
+    """Run :data:`COMMANDS` once with the JIT kernels (stdout discarded), then (``build``) build
+    :data:`KERNELS` ahead of time; 0 if each command ran to a verdict (exit 0, 1, 4)."""
+    native.use_jit()  # the kernel files are imported by the commands: numba's kernels
     with tempfile.TemporaryDirectory(prefix="limit-check-warm-") as folder:
         files = {"export": Path(folder) / "ff.csv", "log": Path(folder) / "log.csv"}
         for command in COMMANDS:
@@ -60,6 +71,9 @@ def warm() -> int:
             if status not in (0, 1, 4):
                 print(f"planner.warm: limit-check {' '.join(argv)} exited {status}", file=sys.stderr)
                 return status
+    if build:
+        for line in native.build(tuple(module for module in KERNELS if module in sys.modules)):
+            print(f"planner.warm: {line}", file=sys.stderr)
     return 0
 
 

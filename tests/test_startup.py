@@ -1,6 +1,8 @@
 """A command that starts fast: limit-check's ``plan`` and ``check`` import only what they use,
-and after the warm step (``python -m planner.warm``, run by ``make``) they compile no numba kernel.
-No timing here: the start-up time is measured in ``examples/benchmark_startup.py``."""
+and after the warm step (``python -m planner.warm``, run by ``make``) they run the kernels
+compiled ahead of time (``dynamics/native.py``): numba is not imported, nothing is compiled, and
+the output is the JIT kernels' to the last digit. No timing here: the start-up time is measured
+in ``examples/benchmark_startup.py``."""
 
 from __future__ import annotations
 
@@ -36,8 +38,10 @@ def limit_check(argv: list[str], prelude: str = "", env: dict | None = None) -> 
 
 LOADED = ("import atexit, sys\n"
           "atexit.register(lambda: print('MODULES', sorted(m for m in ('toppra', 'scipy.interpolate', "
-          "'scipy.stats', 'scipy.optimize', 'matplotlib', 'matplotlib.pyplot', 'numpy.f2py', 'ruckig') "
-          "if type(sys.modules.get(m)).__name__ == 'module')))")  # imported, and not a deferred stand-in
+          "'scipy.stats', 'scipy.optimize', 'scipy.sparse', 'matplotlib', 'matplotlib.pyplot', 'numpy.f2py', "
+          "'ruckig', 'numba') if type(sys.modules.get(m)).__name__ == 'module')))")  # imported, not a stand-in
+NATIVE = ("import atexit\nfrom dynamics import native\n"
+          "atexit.register(lambda: print('NATIVE', sorted(native.native_modules())))")
 
 
 def modules_of(done: subprocess.CompletedProcess) -> str:
@@ -45,18 +49,31 @@ def modules_of(done: subprocess.CompletedProcess) -> str:
     return next(line for line in done.stdout.splitlines() if line.startswith("MODULES"))
 
 
+def aot_built() -> bool:
+    """Whether the warm step's AOT build of the kernel files is current (else the JIT kernels run)."""
+    code = ("from dynamics import native, kernel\nimport planner.trajectories.kernels, "
+            "planner.samples.spline_kernels\nprint(len(native.native_modules()))")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=300)
+    return done.stdout.strip() == "3"
+
+
 @pytest.mark.slow
-def test_check_of_a_log_loads_no_planner_library_and_no_scipy_interpolate(tmp_path):
+def test_check_of_a_log_loads_no_planner_library_no_scipy_interpolate_and_no_numba(tmp_path):
+    if not aot_built():
+        pytest.skip("no current AOT build of the kernels (python -m planner.warm): numba runs them")
     done = limit_check(["check", str(positions_log(tmp_path / "log.csv", 2.0)), "--robot", "iiwa14"], LOADED)
     assert modules_of(done) == "MODULES []"
 
 
 @pytest.mark.slow
-def test_plan_defers_matplotlib_that_toppra_imports():
+def test_plan_defers_matplotlib_scipy_interpolate_and_numba():
     """toppra and Ruckig load (every family is searched); matplotlib and pyplot, which toppra
-    imports, and numpy.f2py, which scipy imports, stay stand-ins that never run."""
+    imports, scipy.interpolate (toppra's spline paths) and scipy.sparse (its ECOS wrapper),
+    numpy.f2py, which scipy imports, stay stand-ins that never run; the kernels are the AOT ones."""
+    if not aot_built():
+        pytest.skip("no current AOT build of the kernels (python -m planner.warm): numba runs them")
     done = limit_check(PLAN, LOADED)
-    assert modules_of(done) == "MODULES ['ruckig', 'scipy.interpolate', 'scipy.optimize', 'toppra']"
+    assert modules_of(done) == "MODULES ['ruckig', 'toppra']"
 
 
 def test_a_deferred_module_runs_in_place_on_first_use():
@@ -74,14 +91,36 @@ def test_a_deferred_module_runs_in_place_on_first_use():
 
 
 @pytest.mark.slow
-def test_after_the_warm_step_plan_and_check_compile_nothing(tmp_path):
-    """``python -m planner.warm`` (what make runs after the install) leaves numba's cache warm
-    for the two commands: each loads its kernels from the cache and compiles none."""
+def test_after_the_warm_step_plan_and_check_run_the_aot_kernels(tmp_path):
+    """``python -m planner.warm`` (what make runs after the install) builds the kernels ahead of
+    time: each command runs them (the kernel files it uses load their AOT extension), imports no
+    numba and so compiles nothing (numba's JIT kernels stay warm in its cache for the fallback)."""
     warm = subprocess.run([sys.executable, "-m", "planner.warm"], capture_output=True, text=True, cwd=ROOT,
                           timeout=1800)
     assert warm.returncode == 0, warm.stderr
+    if "AOT build failed" in warm.stderr or "no AOT build" in warm.stderr:
+        pytest.skip(f"the AOT build is not possible here: {warm.stderr.strip()[-300:]}")
+    uses = {"plan": ["dynamics.kernel", "planner.trajectories.kernels"],
+            "check": ["dynamics.kernel", "planner.samples.spline_kernels", "planner.trajectories.kernels"]}
     for argv in (PLAN, ["check", str(positions_log(tmp_path / "log.csv")), "--robot", "iiwa14"]):
-        done = limit_check(argv, env={"NUMBA_DEBUG_CACHE": "1"})
-        assert done.returncode in (0, 1, 4), done.stderr
-        assert done.stdout.count("[cache] data saved") == 0, f"limit-check {argv[0]} compiled a kernel"
-        assert done.stdout.count("[cache] data loaded") >= 3, done.stdout[:400]
+        done = limit_check(argv, f"{LOADED}\n{NATIVE}")
+        assert "'numba'" not in modules_of(done), f"limit-check {argv[0]} imported numba"
+        native = next(line for line in done.stdout.splitlines() if line.startswith("NATIVE"))
+        assert native == f"NATIVE {uses[argv[0]]}", done.stdout[-400:]
+
+
+@pytest.mark.slow
+def test_the_aot_kernels_print_what_the_jit_kernels_print(tmp_path):
+    """The plan's printed lines and its export, and a check's report, with the AOT kernels and
+    with numba's (``ELASTIC_MOTION_JIT=1``): identical to the last character."""
+    if not aot_built():
+        pytest.skip("no current AOT build of the kernels (python -m planner.warm)")
+    log = str(positions_log(tmp_path / "log.csv", 3.0))
+    outputs = {}
+    for mode, env in (("aot", {}), ("jit", {"ELASTIC_MOTION_JIT": "1"})):
+        export = tmp_path / f"{mode}.csv"
+        plan = limit_check([*PLAN[:-1], "--export", str(export)], env=env)
+        check = limit_check(["check", log, "--robot", "iiwa14"], env=env)
+        assert plan.returncode in (0, 1, 4) and check.returncode in (0, 1, 4), plan.stderr + check.stderr
+        outputs[mode] = (plan.stdout.replace(str(export), "EXPORT"), export.read_bytes(), check.stdout)
+    assert outputs["aot"] == outputs["jit"]

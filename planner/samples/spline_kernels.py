@@ -24,9 +24,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from dynamics.compiled import split_over_threads
+from dynamics.native import njit
 
 __all__ = ["band_qr", "bspline_basis", "bspline_variance", "bspline_sum", "inverse_band",
            "lsq_residual"]

@@ -29,10 +29,10 @@ import functools
 import math
 
 import numpy as np
-from numba import njit
 
 from dynamics import taylor
 from dynamics.compiled import split_over_threads
+from dynamics.native import njit
 
 __all__ = ["path_series", "step_motion", "step_response", "taylor_shift"]
 
