@@ -27,7 +27,7 @@ PACKAGES = ("dynamics", "models", "planner")
 LAYERS = (
     ("dynamics",),
     ("models",),
-    ("planner._validate", "planner._commandline"),
+    ("planner._validate", "planner._commandline", "planner._special"),
     ("planner.trajectories",),
     ("planner.samples",),
     ("planner.limits",),

@@ -38,7 +38,7 @@ def limit_check(argv: list[str], prelude: str = "", env: dict | None = None) -> 
 
 LOADED = ("import atexit, sys\n"
           "atexit.register(lambda: print('MODULES', sorted(m for m in ('toppra', 'scipy.interpolate', "
-          "'scipy.stats', 'scipy.optimize', 'scipy.sparse', 'matplotlib', 'matplotlib.pyplot', 'numpy.f2py', "
+          "'scipy.stats', 'scipy.optimize', 'scipy.sparse', 'scipy.special', 'matplotlib', 'matplotlib.pyplot', 'numpy.f2py', "
           "'ruckig', 'numba') if type(sys.modules.get(m)).__name__ == 'module')))")  # imported, not a stand-in
 NATIVE = ("import atexit\nfrom dynamics import native\n"
           "atexit.register(lambda: print('NATIVE', sorted(native.native_modules())))")
@@ -69,11 +69,22 @@ def test_check_of_a_log_loads_no_planner_library_no_scipy_interpolate_and_no_num
 def test_plan_defers_matplotlib_scipy_interpolate_and_numba():
     """toppra and Ruckig load (every family is searched); matplotlib and pyplot, which toppra
     imports, scipy.interpolate (toppra's spline paths) and scipy.sparse (its ECOS wrapper),
-    numpy.f2py, which scipy imports, stay stand-ins that never run; the kernels are the AOT ones."""
+    scipy.special (planner._special imports its ufuncs alone) and numpy.f2py stay stand-ins that
+    never run; the kernels are the AOT ones."""
     if not aot_built():
         pytest.skip("no current AOT build of the kernels (python -m planner.warm): numba runs them")
     done = limit_check(PLAN, LOADED)
     assert modules_of(done) == "MODULES ['ruckig', 'toppra']"
+
+
+def test_the_planners_special_functions_are_scipy_specials():
+    """planner._special's functions (imported without the scipy.special package) are the very
+    objects scipy.special gives."""
+    import scipy.special
+
+    from planner import _special
+    for name in _special.__all__:
+        assert getattr(_special, name) is getattr(scipy.special, name), name
 
 
 def test_a_deferred_module_runs_in_place_on_first_use():

@@ -31,8 +31,8 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy.special import gammaincinv
 
+from .._special import gammaincinv
 from .._validate import InputError
 from .spline_kernels import band_qr, bspline_basis, bspline_sum, bspline_variance, inverse_band
 from ..trajectories.pieces import PolynomialPieces

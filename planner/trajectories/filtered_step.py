@@ -35,8 +35,8 @@ import math
 from typing import Any
 
 import numpy as np
-from scipy.special import gammainc, gammainccinv, gammaln
 
+from .._special import gammainc, gammainccinv, gammaln
 from .. import _validate
 from .._validate import InputError
 from . import kernels

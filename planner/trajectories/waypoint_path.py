@@ -57,8 +57,8 @@ import math
 from typing import Any
 
 import numpy as np
-from scipy.special import betainc, eval_jacobi
 
+from .._special import betainc, eval_jacobi
 from .. import _validate
 from .._validate import InputError
 from . import kernels
