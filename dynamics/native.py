@@ -38,6 +38,7 @@ import os
 import shutil
 import sys
 import tempfile
+import threading
 import types
 from pathlib import Path
 from typing import Any, Callable
@@ -55,6 +56,7 @@ _NATIVE: dict[str, types.ModuleType | None] = {}  # kernel module -> its AOT ext
 _SIGNATURES: dict[str, dict[str, list[tuple[tuple, str]]]] = {}  # kernel module -> name -> (spec, symbol)
 _TWINS: dict[str, types.ModuleType] = {}
 _FORCED: set[str] = set()  # kernel modules being run as JIT twins
+_TWIN_LOCK = threading.Lock()  # a kernel's threads may ask for the twin at once
 
 
 def use_jit(jit: bool = True) -> None:
@@ -219,20 +221,21 @@ def jit_twin(module: str) -> types.ModuleType:
     """Kernel module ``module`` run once more with numba's JIT decorator (its functions have the
     same module name and file, so numba's on-disk cache serves them): the fallback of a
     :class:`NativeKernel`, and the reference the AOT build is tested against."""
-    twin = _TWINS.get(module)
-    if twin is None:
-        original = sys.modules[module]
-        if _NATIVE.get(module) is None:  # the module is the JIT one already
-            return original
-        twin = types.ModuleType(module, original.__doc__)
-        twin.__file__, twin.__package__ = original.__file__, original.__package__
-        code = compile(Path(original.__file__).read_text(), original.__file__, "exec")
-        _FORCED.add(module)
-        try:
-            exec(code, vars(twin))
-        finally:
-            _FORCED.discard(module)
-        _TWINS[module] = twin
+    original = sys.modules[module]
+    if _NATIVE.get(module) is None:  # the module is the JIT one already
+        return original
+    with _TWIN_LOCK:
+        twin = _TWINS.get(module)
+        if twin is None:
+            twin = types.ModuleType(module, original.__doc__)
+            twin.__file__, twin.__package__ = original.__file__, original.__package__
+            code = compile(Path(original.__file__).read_text(), original.__file__, "exec")
+            _FORCED.add(module)
+            try:
+                exec(code, vars(twin))
+            finally:
+                _FORCED.discard(module)
+            _TWINS[module] = twin
     return twin
 
 
@@ -253,6 +256,19 @@ def _compile_with_own_options(dispatchers: dict) -> Callable:
         return original(typing, target, function, args, return_type, flags, **kwargs)
 
     return original, compile_extra
+
+
+def _install(built: Path, library: Path, listing: Path, signatures: str) -> None:
+    """The built extension and its signature list into place, each by an atomic rename, the list
+    last (a process that finds the list finds the whole extension); older builds removed."""
+    library.parent.mkdir(exist_ok=True)
+    for old in library.parent.glob(f"{library.name.split('_aot_')[0]}_aot_*"):
+        old.unlink()
+    partial = library.parent / f".{library.name}.partial"
+    shutil.copyfile(built, partial)
+    os.replace(partial, library)
+    partial.write_text(signatures)
+    os.replace(partial, listing)
 
 
 def build(modules: tuple[str, ...]) -> list[str]:
@@ -305,12 +321,11 @@ def build(modules: tuple[str, ...]) -> list[str]:
                 continue
             finally:
                 pycc_compiler.compile_extra = original
-            library.parent.mkdir(exist_ok=True)
-            for old in library.parent.glob(f"{source.stem}_aot_*"):
-                old.unlink()
-            built = next(Path(folder).glob(f"{name}*"))
-            shutil.move(str(built), library)
-        listing.write_text(json.dumps({"module": module, "numba": numba.__version__, "functions": listed},
-                                      indent=1))  # written last: its presence means the build is whole
+            try:
+                _install(next(Path(folder).glob(f"{name}*")), library, listing, json.dumps(
+                    {"module": module, "numba": numba.__version__, "functions": listed}, indent=1))
+            except OSError as error:  # a read-only installation: the JIT kernels stay
+                report.append(f"{module}: AOT build not installed ({error}); the JIT kernels are used")
+                continue
         report.append(f"{module}: {sum(map(len, exports.values()))} signatures into {library.name}")
     return report

@@ -314,15 +314,14 @@ def test_compiled_model_is_cached_per_model_and_not_kept_alive(robots):
     assert ref() is None and key not in compiled._MODELS
 
 
-def test_a_second_process_loads_the_compiled_code_from_the_cache(robots):
-    """After this process has compiled (and cached) the kernel, a new process compiles nothing:
-    every compiled function it calls comes from numba's on-disk cache."""
+def test_a_second_process_loads_the_compiled_code_from_the_cache():
+    """After one process has compiled (and cached) the JIT kernel, a new process compiles
+    nothing: every compiled function it calls comes from numba's on-disk cache. (Both with
+    ``ELASTIC_MOTION_JIT=1``: numba's kernels, not the warm step's AOT build, dynamics/native.py.)"""
+    import os
     import subprocess
     import sys
 
-    robot = robots["planar2"]
-    dynamics.inverse_dynamics(robot, random_states(2, robot.required_order, 300, seed=1))  # blocks, threads, singles
-    dynamics.FeedForward(robot)(random_states(2, robot.required_order, 1, seed=1)[0])
     script = (
         "import numpy as np, dynamics, models\n"
         "from dynamics import kernel\n"
@@ -333,7 +332,10 @@ def test_a_second_process_loads_the_compiled_code_from_the_cache(robots):
         "for f in (kernel._serial, kernel._singles, kernel._work):\n"
         "    print(f.__name__, sum(f.stats.cache_hits.values()), sum(f.stats.cache_misses.values()))\n"
     )
-    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=600, check=True)
+    env = {**os.environ, "ELASTIC_MOTION_JIT": "1"}
+    for _ in range(2):  # the first one compiles what is not cached yet
+        done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=600,
+                              check=True, env=env)
     rows = [line.split() for line in done.stdout.split("\n") if line.strip()]
     assert [row[0] for row in rows] == ["_serial", "_singles", "_work"], done.stdout
     for name, hits, misses in rows:
