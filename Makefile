@@ -6,7 +6,7 @@ STAMP  := $(VENV)/.installed
 BENCH  := $(VENV)/.bench-installed
 DOCS   := $(VENV)/.docs-installed
 WARM   := $(VENV)/.numba-warm
-# the files of the compiled (numba) kernels: numba's cache of each is keyed by its file
+# the files of the compiled (numba) kernels and of their AOT build: the caches are keyed by them
 KERNELS := dynamics/kernel.py dynamics/taylor.py dynamics/native.py planner/trajectories/kernels.py \
            planner/samples/spline_kernels.py
 
@@ -19,8 +19,10 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 # numba's on-disk cache of every kernel the commands use, compiled once here (minutes on a new
-# checkout, seconds when warm): the first limit-check afterwards compiles nothing. Again when a
-# kernel file changed (its cache is keyed by the file's path, size and modification time).
+# checkout, seconds when warm), then the same kernels compiled ahead of time (dynamics/native.py,
+# gcc): the first limit-check afterwards imports no numba and compiles nothing. Again when a
+# kernel file changed (numba's cache is keyed by the file's path, size and modification time, the
+# AOT build by a hash of the file).
 $(WARM): $(STAMP) $(KERNELS)
 	$(PY) -m planner.warm
 	touch $(WARM)

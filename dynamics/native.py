@@ -112,13 +112,17 @@ def _load(module: str) -> types.ModuleType | None:
         source = Path(sys.modules[module].__file__)
         name, library, listing = _files(source)
         if library.exists() and listing.exists():
-            spec = importlib.util.spec_from_file_location(name, library)
-            found = importlib.util.module_from_spec(spec)
-            spec.loader.exec_module(found)
-            sys.modules[name] = found
-            signatures = json.loads(listing.read_text())["functions"]
-            _SIGNATURES[module] = {fn: [(_parse(spec_), symbol) for spec_, symbol in entries]
-                                   for fn, entries in signatures.items()}
+            try:
+                spec = importlib.util.spec_from_file_location(name, library)
+                found = importlib.util.module_from_spec(spec)
+                spec.loader.exec_module(found)
+                signatures = json.loads(listing.read_text())["functions"]
+                _SIGNATURES[module] = {fn: [(_parse(types_), symbol) for types_, symbol in entries]
+                                       for fn, entries in signatures.items()}
+            except (ImportError, OSError, ValueError, KeyError, TypeError):  # a damaged build: JIT
+                found = None
+            else:
+                sys.modules[name] = found
     _NATIVE[module] = found
     return found
 
