@@ -186,7 +186,7 @@ class NativeKernel:
     compiled function; with any others, the JIT twin's (``jit``)."""
 
     def __init__(self, function: Callable, entries: list[tuple[tuple, Callable]]) -> None:
-        self.py_func, self._entries = function, entries
+        self.py_func, self._entries, self._jit = function, entries, None
         self.__name__, self.__doc__ = function.__name__, function.__doc__
 
     def __call__(self, *args):
@@ -195,12 +195,14 @@ class NativeKernel:
             for types_, compiled in self._entries:
                 if types_ == spec:
                     return compiled(*args)
-        return self.jit(*args)
+        return (self._jit or self.jit)(*args)
 
     @property
     def jit(self) -> Callable:
         """numba's JIT dispatcher of this function (compiled, or loaded from numba's cache, now)."""
-        return getattr(jit_twin(self.py_func.__module__), self.__name__)
+        if self._jit is None:
+            self._jit = getattr(jit_twin(self.py_func.__module__), self.__name__)
+        return self._jit
 
     def __repr__(self) -> str:
         return f"NativeKernel({self.__name__}, {len(self._entries)} signatures)"
