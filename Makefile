@@ -7,7 +7,7 @@ BENCH  := $(VENV)/.bench-installed
 DOCS   := $(VENV)/.docs-installed
 WARM   := $(VENV)/.numba-warm
 # the files of the compiled (numba) kernels: numba's cache of each is keyed by its file
-KERNELS := dynamics/kernel.py planner/trajectories/kernels.py planner/samples/spline_kernels.py
+KERNELS := dynamics/kernel.py planner/trajectories/kernels.py planner/samples/spline_kernels.py planner/samples/jump_kernels.py
 
 .PHONY: demo test docs benchmark clean browser figures warm
 

@@ -17,7 +17,7 @@ _EXPORTS = {
     "OUTPUT_ONLY": "files", "load_trajectory": "files", "read_joint_vectors": "files",
     "SampledTrajectory": "sampled", "derivative_name": "sampled",
 }
-_MODULES = ("bags", "clock", "csv_table", "files", "jumps", "lsq_spline", "noise", "precision",
+_MODULES = ("bags", "clock", "csv_table", "files", "jump_kernels", "jumps", "lsq_spline", "noise", "precision",
             "reconstruction", "sampled", "spline_kernels")
 __all__ = sorted(_EXPORTS)
 __getattr__, __dir__ = lazy_namespace(__name__, globals(), _EXPORTS, _MODULES)

@@ -53,6 +53,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.polynomial import legendre
 
+from .jump_kernels import prefix_factors, residuals
 from .lsq_spline import chi2_quantile, knot_vector
 from .spline_kernels import lsq_residual
 
@@ -86,10 +87,36 @@ class Jump:
     z: float
 
 
+@functools.lru_cache(maxsize=None)
+def _legendre_derivatives(degree: int, g: int) -> np.ndarray:
+    """(degree + 1, degree + 1): row i the Legendre coefficients of P_i^(g), padded."""
+    def derivative(row):
+        d = legendre.legder(row, g)
+        return np.pad(d, (0, degree + 1 - len(d)))
+    return np.array([derivative(row) for row in np.eye(degree + 1)])
+
+
+@functools.lru_cache(maxsize=None)
+def _taylor_terms(degree: int, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The Legendre coefficients of (u - tau)^m / m!, m = k..degree, as sum_i C[:, i] u^i
+    (-tau)^(m - i) / (i! (m - i)!): (C (degree + 1, degree + 1) the Legendre coefficients of
+    the monomials, the exponents m - i (degree + 1, M) and the factors 1 / (i! (m - i)!), zero
+    where i > m)."""
+    C = np.array([np.pad(legendre.poly2leg(row), (0, degree + 1 - len(legendre.poly2leg(row))))
+                  for row in np.eye(degree + 1)]).T
+    i, m = np.arange(degree + 1)[:, None], np.arange(k, degree + 1)[None, :]
+    factor = np.where(i <= m, 1.0 / (np.vectorize(math.factorial)(i) * np.vectorize(math.factorial)(np.maximum(m - i, 0))), 0.0)
+    return C, np.maximum(m - i, 0), factor
+
+
 class _Window:
     """The samples of one window in u = (t - centre) / half (derivatives scaled to u), their
-    weights, and the smooth part of every model projected out once per degree: a break's
-    residual is then a least-squares problem in its few one-sided terms only."""
+    weights, and the least-squares factors of the polynomial of degree ``top`` on every prefix
+    and every suffix of its samples (:func:`~planner.samples.jump_kernels.prefix_factors`):
+    every model of the module docstring is then a small solve -- the smooth polynomial of
+    degree d the whole window's factor; a break of order k at tau between the samples s - 1
+    and s a polynomial p on the first s samples and p + sum_(m >= k) beta_m (u - tau)^m / m!
+    on the rest (the terms (u - tau)_+^m / m!), least squares in the two sides' factors."""
 
     def __init__(self, x: np.ndarray, y: np.ndarray, sigma: np.ndarray) -> None:
         self.centre, self.half = 0.5 * (x[0] + x[-1]), 0.5 * (x[-1] - x[0])
@@ -98,20 +125,21 @@ class _Window:
         self.y = (y * powers[None, :]).T.ravel() / np.repeat(sigma * powers, len(x))  # weighted
         self.w = 1.0 / (sigma * powers)
         self.orders, self.size = y.shape[1], y.size
-        self._smooth: dict[int, tuple[np.ndarray, np.ndarray, float]] = {}
         self.spacing = float(np.median(np.diff(self.u)))
+        self.top = int(min(_MAX_DEGREE, y.size // 4 - 1))  # a break has 2 (d + 1) parameters: at most half the data
+        if self.top >= 1:
+            n = len(x)
+            rows = self.smooth_design(self.top).reshape(self.orders, n, -1).transpose(1, 0, 2)
+            data = self.y.reshape(self.orders, n).T
+            self._left = prefix_factors(rows, data)
+            self._right = prefix_factors(rows[::-1], data[::-1])
+            self._rss_left, self._rss_right = self._degrees(self._left), self._degrees(self._right)
 
     def smooth_design(self, degree: int) -> np.ndarray:
         """The weighted design of the Legendre polynomials P_0..P_degree(u) (well conditioned
         on [-1, 1]) and their derivatives, all orders stacked."""
         vander = legendre.legvander(self.u, degree)
-        eye = np.eye(degree + 1)
-        def derivative(row, g):  # Legendre coefficients of the g-th derivative, padded
-            d = legendre.legder(row, g)
-            return np.pad(d, (0, degree + 1 - len(d)))
-
-        rows = [vander] + [vander @ np.array([derivative(row, g) for row in eye]).T
-                           for g in range(1, self.orders)]
+        rows = [vander] + [vander @ _legendre_derivatives(degree, g).T for g in range(1, self.orders)]
         return np.concatenate([r * wg for r, wg in zip(rows, self.w)])
 
     def break_design(self, breaks: tuple[int, ...], tau: float) -> np.ndarray:
@@ -124,24 +152,41 @@ class _Window:
             rows.append(np.stack(cols, axis=1) * self.w[g])
         return np.concatenate(rows)
 
-    def _projection(self, degree: int) -> tuple[np.ndarray, np.ndarray, float]:
-        if degree not in self._smooth:
-            q, _ = np.linalg.qr(self.smooth_design(degree))
-            rest = self.y - q @ (q.T @ self.y)
-            self._smooth[degree] = (q, rest, float(rest @ rest))
-        return self._smooth[degree]
+    @staticmethod
+    def _degrees(factors) -> np.ndarray:
+        """(n + 1, p): the residual of the fit of each degree 0..top on each prefix."""
+        R, z, rss = factors
+        tail = np.cumsum((z ** 2)[:, ::-1], axis=1)[:, ::-1]  # sum_(i >= d) z_i^2
+        return rss[:, None] + np.concatenate([tail[:, 1:], np.zeros((len(rss), 1))], axis=1)
 
-    def chi2(self, degree: int, breaks: tuple[int, ...] = (), tau: float = 0.0) -> float:
-        """The least-squares residual of the polynomial of ``degree`` plus the one-sided terms."""
-        q, rest, smooth = self._projection(degree)
-        if not breaks:
-            return smooth
-        b = self.break_design(breaks, tau)
-        b = b - q @ (q.T @ b)
-        scale = np.maximum(np.abs(b).max(axis=0), 1e-300)
-        coef, *_ = np.linalg.lstsq(b / scale, rest, rcond=None)
-        r = rest - (b / scale) @ coef
-        return float(r @ r)
+    def _side(self, factors, rss, count: np.ndarray, degree: int):
+        """(R (T, d+1, d+1), z (T, d+1), rss of degree d) of the first ``count`` samples."""
+        R, z, _ = factors
+        return R[count, :degree + 1, :degree + 1], z[count, :degree + 1], rss[count, degree]
+
+    def free_breaks(self, taus: np.ndarray) -> np.ndarray:
+        """(T, top + 1) the residual of the break of order 0 (two free polynomials: each
+        side's own fit) of each degree 0..top at each of ``taus``."""
+        split = np.searchsorted(self.u, taus, side="left")  # samples with u < tau on the left
+        return self._rss_left[split] + self._rss_right[len(self.u) - split]
+
+    def chi2(self, degree: int, k: int | None = None, tau=0.0) -> np.ndarray | float:
+        """The least-squares residual of the polynomial of ``degree`` (``k`` None), or of it
+        plus the one-sided terms of orders k..degree at each ``tau`` [in u units]."""
+        if k is None:
+            return float(self._rss_left[len(self.u), degree])
+        taus = np.atleast_1d(np.asarray(tau, float))
+        if k == 0:
+            return self.free_breaks(taus)[:, degree]
+        split = np.searchsorted(self.u, taus, side="left")  # samples with u < tau on the left
+        RL, zL, chiL = self._side(self._left, self._rss_left, split, degree)
+        RR, zR, chiR = self._side(self._right, self._rss_right, len(self.u) - split, degree)
+        C, exponents, factor = _taylor_terms(degree, k)
+        terms = C @ ((-taus[:, None, None]) ** exponents * factor)      # (T, d+1, M)
+        zero = np.zeros((len(taus), degree + 1, terms.shape[2]))
+        a = np.concatenate([np.concatenate([RL, zero], axis=2), np.concatenate([RR, RR @ terms], axis=2)], axis=1)
+        rhs = np.concatenate([zL, zR], axis=1)
+        return chiL + chiR + residuals(a, rhs)
 
     def jump(self, degree: int, k: int, tau: float) -> tuple[float, float]:
         """(size, standard error) of the jump of order k at tau [in u units]."""
@@ -160,20 +205,33 @@ def _smooth(window: _Window, top: int) -> tuple[float, float]:
                for d in range(1, top + 1))
 
 
+_GRID = 9  # points per stage of a break's refinement
+
+
 def _locate(window: _Window, degree: int, k: int, inside: np.ndarray) -> tuple[float, float]:
     """(chi^2, tau) of the break of order k: the best sample interval among ``inside`` (u
-    between samples), then the best tau within one sample interval of it."""
-    breaks = tuple(range(k, degree + 1))
-    chi = [window.chi2(degree, breaks, tau) for tau in inside]
+    between samples), then the best tau within one sample interval of it (k >= 1: a grid,
+    a finer grid about its best point, and the vertex of the parabola through the best three)."""
+    chi = window.chi2(degree, k, inside)
     i = int(np.argmin(chi))
     a, b = max(inside[i] - window.spacing, -1.0), min(inside[i] + window.spacing, 1.0)
     if k == 0 or b <= a:
-        return chi[i], float(inside[i])
-    from scipy.optimize import minimize_scalar  # its 0.5 s import only where a jump is located
-
-    found = minimize_scalar(lambda tau: window.chi2(degree, breaks, tau), bounds=(a, b),
-                            method="bounded", options={"xatol": 1e-12})
-    return (float(found.fun), float(found.x)) if found.fun < chi[i] else (chi[i], float(inside[i]))
+        return float(chi[i]), float(inside[i])
+    best = (float(chi[i]), float(inside[i]))
+    for _ in range(2):
+        grid = np.linspace(a, b, _GRID)
+        values = window.chi2(degree, k, grid)
+        j = int(np.argmin(values))
+        best = min(best, (float(values[j]), float(grid[j])))
+        step = grid[1] - grid[0]
+        a, b = grid[max(j - 1, 0)], grid[min(j + 1, _GRID - 1)]
+    if 0 < j < _GRID - 1:
+        (f0, f1, f2), h = values[j - 1:j + 2], step
+        curvature = f0 - 2 * f1 + f2
+        if curvature > 0:
+            vertex = grid[j] + 0.5 * h * (f0 - f2) / curvature
+            best = min(best, (float(window.chi2(degree, k, vertex)[0]), float(vertex)))
+    return best
 
 
 def _spline_bic(x, y, sigma, spacing: float, degree: int) -> tuple[float, float]:
@@ -194,7 +252,7 @@ def _test(x, y, sigma, max_order, spacing=None, degree=None):
     x (n,) [s], y (n, G+1), sigma (G+1,); ``spacing`` [s] and ``degree`` of the smooth spline
     that competes too."""
     window = _Window(x, y, sigma)
-    top = int(min(_MAX_DEGREE, y.size // 4 - 1))  # a break has 2 (d + 1) parameters: at most half the data
+    top = window.top
     if top < 1:
         return "unfit", None
     smooth_bic, smooth_fit = _smooth(window, top)
@@ -208,10 +266,11 @@ def _test(x, y, sigma, max_order, spacing=None, degree=None):
     _, tau0 = _locate(window, min(top, 5), 0, inside)
     near = inside[np.abs(inside - tau0) <= 2.5 * window.spacing + 1e-12]
     # the break's polynomial degree: the least BIC of the most flexible break near tau0
+    free = window.free_breaks(near)  # (taus, degrees): _locate of order 0 at every degree at once
     scores = []
     for d in range(1, top + 1):
-        chi_d, tau_d = _locate(window, d, 0, near)
-        scores.append((chi_d + 2 * (d + 1) * math.log(y.size), d, chi_d, tau_d))
+        i = int(np.argmin(free[:, d]))
+        scores.append((float(free[i, d]) + 2 * (d + 1) * math.log(y.size), d, float(free[i, d]), float(near[i])))
     _, degree, chi0, tau0 = min(scores)
     best = (0, chi0, tau0)
     for k in range(1, min(max_order, degree) + 1):
@@ -239,7 +298,7 @@ def _agrees(x, y, sigma, k: int, tau: float, size: float) -> bool:
     tau [s] as ``size`` (within AGREE standard errors or 10 %): else the jump a longer window
     showed was the misfit of a polynomial too short for it, not a jump."""
     window = _Window(x, y, sigma)
-    top = int(min(_MAX_DEGREE, y.size // 4 - 1))
+    top = window.top
     if top < k:
         return True
     degree = min(range(k, top + 1), key=lambda d: window.chi2(d) + (d + 1) * math.log(window.size))
