@@ -10,8 +10,9 @@ for every coefficient vector c; with the columns ordered by degree, the fit of d
 leading (d + 1) x (d + 1) block, and its residual is rss + sum_(i > d) z_i^2. So one pass gives
 the fits of every degree on every prefix (and, on the reversed samples, every suffix): the
 models of a window's break, which differ only in where the samples split, cost a small solve
-each instead of a least-squares problem over all the window's rows; :func:`residuals` solves
-those small problems (a few dozen rows), many at once, by the same rotations.
+each instead of a least-squares problem over all the window's rows; :func:`break_residuals` solves
+those small problems (the left side's factor and the right side's rows, with the one-sided
+terms), many at once, by the same rotations.
 
 Conditioned as the problem (rotations, not normal equations). Cached on disk as the other
 kernels are.
@@ -24,7 +25,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["prefix_factors", "residuals"]
+__all__ = ["break_residuals", "prefix_factors"]
 
 
 _JIT = dict(cache=True, nogil=True, error_model="numpy")
@@ -74,25 +75,56 @@ def _prefix_factors(rows, y, R, z, rss):
 
 
 @njit(**_JIT)
-def _residuals(a, b, out):
-    count, m, p = a.shape
-    R, z, row = np.zeros((p, p)), np.zeros(p), np.empty(p)
-    for t in range(count):
+def _breaks(RL, zL, chiL, RR, zR, chiR, u, degree, taus, C, exponents, factor, out):
+    p, M, n = degree + 1, exponents.shape[1], len(u)
+    w = p + M
+    R, z, row = np.zeros((w, w)), np.zeros(w), np.empty(w)
+    terms, monomial, power = np.empty((p, M)), np.empty((p, M)), np.empty(p)
+    for t in range(len(taus)):
+        tau = taus[t]
+        s = np.searchsorted(u, tau)  # samples with u < tau on the left
+        power[0] = 1.0
+        for e in range(1, p):
+            power[e] = power[e - 1] * -tau
+        for j in range(p):
+            for m in range(M):
+                monomial[j, m] = power[exponents[j, m]] * factor[j, m]
+        for i in range(p):  # Legendre coefficients of (u - tau)^m / m!
+            for m in range(M):
+                acc = 0.0
+                for j in range(p):
+                    acc += C[i, j] * monomial[j, m]
+                terms[i, m] = acc
         R[:] = 0.0
         z[:] = 0.0
-        acc = 0.0
-        for i in range(m):
-            row[:] = a[t, i]
-            rest = _rotate_in(R, z, row, b[t, i])
+        for i in range(p):  # the left side's factor as it is
+            for o in range(i, p):
+                R[i, o] = RL[s, i, o]
+            z[i] = zL[s, i]
+        acc = chiL[s, degree] + chiR[n - s, degree]
+        for i in range(p):  # the right side's rows: its polynomial and the one-sided terms
+            for o in range(p):
+                row[o] = RR[n - s, i, o]
+            for m in range(M):
+                v = 0.0
+                for o in range(i, p):
+                    v += RR[n - s, i, o] * terms[o, m]
+                row[p + m] = v
+            rest = _rotate_in(R, z, row, zR[n - s, i])
             acc += rest * rest
         out[t] = acc
 
 
-def residuals(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """(T,) the least-squares residual sums of squares min_x ||a_t x - b_t||^2 of T small
-    problems, a (T, m, p), b (T, m), by the same rotations."""
-    out = np.empty(a.shape[0])
-    _residuals(np.ascontiguousarray(a, dtype=np.float64), np.ascontiguousarray(b, dtype=np.float64), out)
+def break_residuals(left, right, u: np.ndarray, degree: int, taus: np.ndarray, terms) -> np.ndarray:
+    """(T,) chi^2 of the break at each of ``taus`` (module docstring): ``left``, ``right`` the
+    factors (R, z, residual per degree (n + 1, p)) of the prefixes and of the reversed
+    suffixes, ``u`` the samples, ``terms`` (C, exponents, factor): the Legendre coefficients of
+    the one-sided terms (u - tau)^m / m! as sum_j C[:, j] (-tau)^exponents[j, m] factor[j, m]."""
+    out = np.empty(len(taus))
+    C, exponents, factor = terms
+    _breaks(left[0], left[1], left[2], right[0], right[1], right[2], np.ascontiguousarray(u, dtype=np.float64),
+            int(degree), np.ascontiguousarray(taus, dtype=np.float64), np.ascontiguousarray(C[:degree + 1, :degree + 1]),
+            np.ascontiguousarray(exponents, dtype=np.int64), np.ascontiguousarray(factor), out)
     return out
 
 

@@ -53,7 +53,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.polynomial import legendre
 
-from .jump_kernels import prefix_factors, residuals
+from .jump_kernels import break_residuals, prefix_factors
 from .lsq_spline import chi2_quantile, knot_vector
 from .spline_kernels import lsq_residual
 
@@ -178,15 +178,8 @@ class _Window:
         taus = np.atleast_1d(np.asarray(tau, float))
         if k == 0:
             return self.free_breaks(taus)[:, degree]
-        split = np.searchsorted(self.u, taus, side="left")  # samples with u < tau on the left
-        RL, zL, chiL = self._side(self._left, self._rss_left, split, degree)
-        RR, zR, chiR = self._side(self._right, self._rss_right, len(self.u) - split, degree)
-        C, exponents, factor = _taylor_terms(degree, k)
-        terms = C @ ((-taus[:, None, None]) ** exponents * factor)      # (T, d+1, M)
-        zero = np.zeros((len(taus), degree + 1, terms.shape[2]))
-        a = np.concatenate([np.concatenate([RL, zero], axis=2), np.concatenate([RR, RR @ terms], axis=2)], axis=1)
-        rhs = np.concatenate([zL, zR], axis=1)
-        return chiL + chiR + residuals(a, rhs)
+        return break_residuals((*self._left[:2], self._rss_left), (*self._right[:2], self._rss_right), self.u,
+                               degree, taus, _taylor_terms(degree, k))
 
     def jump(self, degree: int, k: int, tau: float) -> tuple[float, float]:
         """(size, standard error) of the jump of order k at tau [in u units]."""
@@ -205,33 +198,38 @@ def _smooth(window: _Window, top: int) -> tuple[float, float]:
                for d in range(1, top + 1))
 
 
-_GRID = 9  # points per stage of a break's refinement
+_GRID, _LEVELS = 9, 6  # points per level of a break's refinement, levels (each 4 x finer)
 
 
-def _locate(window: _Window, degree: int, k: int, inside: np.ndarray) -> tuple[float, float]:
+@functools.lru_cache(maxsize=None)
+def _order_limit(k: int) -> float:
+    """The ORDER_QUANTILE quantile of chi^2 with k degrees of freedom (once per k)."""
+    return chi2_quantile(ORDER_QUANTILE, k)
+
+
+def _locate(window: _Window, degree: int, k: int, inside: np.ndarray, refine: bool = True) -> tuple[float, float]:
     """(chi^2, tau) of the break of order k: the best sample interval among ``inside`` (u
-    between samples), then the best tau within one sample interval of it (k >= 1: a grid,
-    a finer grid about its best point, and the vertex of the parabola through the best three)."""
+    between samples), then (k >= 1) the best tau within one sample interval of it: _LEVELS
+    grids, each about the best point of the last, and the vertex of the parabola through the
+    last three; ``refine`` False: the best of ``inside``)."""
     chi = window.chi2(degree, k, inside)
     i = int(np.argmin(chi))
     a, b = max(inside[i] - window.spacing, -1.0), min(inside[i] + window.spacing, 1.0)
-    if k == 0 or b <= a:
+    if k == 0 or b <= a or not refine:
         return float(chi[i]), float(inside[i])
-    best = (float(chi[i]), float(inside[i]))
-    for _ in range(2):
+    for _ in range(_LEVELS):
         grid = np.linspace(a, b, _GRID)
         values = window.chi2(degree, k, grid)
         j = int(np.argmin(values))
-        best = min(best, (float(values[j]), float(grid[j])))
-        step = grid[1] - grid[0]
         a, b = grid[max(j - 1, 0)], grid[min(j + 1, _GRID - 1)]
+    taus = [grid[j]]
     if 0 < j < _GRID - 1:
-        (f0, f1, f2), h = values[j - 1:j + 2], step
-        curvature = f0 - 2 * f1 + f2
-        if curvature > 0:
-            vertex = grid[j] + 0.5 * h * (f0 - f2) / curvature
-            best = min(best, (float(window.chi2(degree, k, vertex)[0]), float(vertex)))
-    return best
+        f0, f1, f2 = values[j - 1:j + 2]
+        if f0 - 2 * f1 + f2 > 0:
+            taus.append(grid[j] + 0.5 * (grid[1] - grid[0]) * (f0 - f2) / (f0 - 2 * f1 + f2))
+    values = np.r_[values[j], window.chi2(degree, k, np.array(taus[1:]))] if len(taus) > 1 else values[j:j + 1]
+    j = int(np.argmin(values))
+    return (float(values[j]), float(taus[j])) if values[j] < chi[i] else (float(chi[i]), float(inside[i]))
 
 
 def _spline_bic(x, y, sigma, spacing: float, degree: int) -> tuple[float, float]:
@@ -272,14 +270,19 @@ def _test(x, y, sigma, max_order, spacing=None, degree=None):
         i = int(np.argmin(free[:, d]))
         scores.append((float(free[i, d]) + 2 * (d + 1) * math.log(y.size), d, float(free[i, d]), float(near[i])))
     _, degree, chi0, tau0 = min(scores)
-    best = (0, chi0, tau0)
+    best, taus = (0, chi0, tau0), np.union1d(near, [tau0])
     for k in range(1, min(max_order, degree) + 1):
-        chi_k, tau_k = _locate(window, degree, k, np.union1d(near, [tau0]))
-        if chi_k - chi0 <= chi2_quantile(ORDER_QUANTILE, k):
+        if _locate(window, degree, k, taus, refine=False)[0] - chi0 <= _order_limit(k):
+            best = (k, None, None)  # fits before the refinement, so after it: refined if it is the order
+            continue
+        chi_k, tau_k = _locate(window, degree, k, taus)
+        if chi_k - chi0 <= _order_limit(k):
             best = (k, chi_k, tau_k)
         else:
             break
     k, chi_k, tau = best
+    if chi_k is None:
+        chi_k, tau = _locate(window, degree, k, taus)
     params = degree + 1 + (degree + 1 - k)
     if chi_k / max(y.size - params, 1) > FIT:  # no single break fits at this scale
         return ("smooth" if smooth_fit <= FIT else "unfit"), None
