@@ -53,7 +53,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.polynomial import legendre
 
-from .jump_kernels import break_residuals, prefix_factors
+from .jump_kernels import break_residuals, least_break, prefix_factors
 from .lsq_spline import chi2_quantile, knot_vector
 from .spline_kernels import lsq_residual
 
@@ -181,6 +181,11 @@ class _Window:
         return break_residuals((*self._left[:2], self._rss_left), (*self._right[:2], self._rss_right), self.u,
                                degree, taus, _taylor_terms(degree, k))
 
+    def least_break(self, degree: int, k: int, bounds: tuple[float, float]) -> tuple[float, float]:
+        """(chi^2, tau) of the break of order k (k >= 1) at its best tau in ``bounds``."""
+        return least_break((*self._left[:2], self._rss_left), (*self._right[:2], self._rss_right), self.u,
+                           degree, bounds, _taylor_terms(degree, k))
+
     def jump(self, degree: int, k: int, tau: float) -> tuple[float, float]:
         """(size, standard error) of the jump of order k at tau [in u units]."""
         breaks = tuple(range(k, degree + 1))
@@ -198,9 +203,6 @@ def _smooth(window: _Window, top: int) -> tuple[float, float]:
                for d in range(1, top + 1))
 
 
-_GRID, _LEVELS = 9, 6  # points per level of a break's refinement, levels (each 4 x finer)
-
-
 @functools.lru_cache(maxsize=None)
 def _order_limit(k: int) -> float:
     """The ORDER_QUANTILE quantile of chi^2 with k degrees of freedom (once per k)."""
@@ -209,27 +211,16 @@ def _order_limit(k: int) -> float:
 
 def _locate(window: _Window, degree: int, k: int, inside: np.ndarray, refine: bool = True) -> tuple[float, float]:
     """(chi^2, tau) of the break of order k: the best sample interval among ``inside`` (u
-    between samples), then (k >= 1) the best tau within one sample interval of it: _LEVELS
-    grids, each about the best point of the last, and the vertex of the parabola through the
-    last three; ``refine`` False: the best of ``inside``)."""
+    between samples), then (k >= 1) the best tau within one sample interval of it (Brent's
+    bounded search, compiled: :func:`~planner.samples.jump_kernels.least_break`); ``refine``
+    False: the best of ``inside``."""
     chi = window.chi2(degree, k, inside)
     i = int(np.argmin(chi))
     a, b = max(inside[i] - window.spacing, -1.0), min(inside[i] + window.spacing, 1.0)
     if k == 0 or b <= a or not refine:
         return float(chi[i]), float(inside[i])
-    for _ in range(_LEVELS):
-        grid = np.linspace(a, b, _GRID)
-        values = window.chi2(degree, k, grid)
-        j = int(np.argmin(values))
-        a, b = grid[max(j - 1, 0)], grid[min(j + 1, _GRID - 1)]
-    taus = [grid[j]]
-    if 0 < j < _GRID - 1:
-        f0, f1, f2 = values[j - 1:j + 2]
-        if f0 - 2 * f1 + f2 > 0:
-            taus.append(grid[j] + 0.5 * (grid[1] - grid[0]) * (f0 - f2) / (f0 - 2 * f1 + f2))
-    values = np.r_[values[j], window.chi2(degree, k, np.array(taus[1:]))] if len(taus) > 1 else values[j:j + 1]
-    j = int(np.argmin(values))
-    return (float(values[j]), float(taus[j])) if values[j] < chi[i] else (float(chi[i]), float(inside[i]))
+    found = window.least_break(degree, k, (a, b))
+    return found if found[0] < chi[i] else (float(chi[i]), float(inside[i]))
 
 
 def _spline_bic(x, y, sigma, spacing: float, degree: int) -> tuple[float, float]:
