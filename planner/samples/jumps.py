@@ -29,6 +29,12 @@ of q hides):
   polynomial of degree d (Legendre basis) plus one-sided terms (u - tau)_+^m / m!, m = k..d (every derivative
   from the k-th may jump; the velocity rows use their derivatives), d the least BIC of the
   break of order 0 (as few parameters as the samples need: more would absorb the jump);
+* **computed** from the least-squares factors of the window's polynomial of the largest degree
+  on every prefix and every suffix of its samples (one compiled Givens pass each,
+  :mod:`.jump_kernels`): the smooth fit of every degree, the break of order 0 (each side its own
+  polynomial) of every degree at every split at once, a break of order k >= 1 a small solve in
+  the two sides' factors -- the same least squares as the design of the whole window, in
+  O(p^2) per tau instead of O(n p^2);
 * **order**: tau is located by the most flexible break (k = 0), then refined for each k; the
   order is the largest k whose break fits as well as the break of order 0 (chi^2 within the
   ORDER_QUANTILE quantile of chi^2 with k degrees of freedom): derivatives below it do not

@@ -151,3 +151,48 @@ def test_false_alarms_at_most_one_percent_over_seeds():
     jump (measured: 0 of 300)."""
     total = sum(false_alarms(config, 50) for config in FALSE_ALARM_CONFIGS.values())
     assert total <= 3, total
+
+
+DETECTABLE = 1e4  # the detectability of a true jump (below): reported when above this
+MISSED = {("toppra ConstAccel", False, 12): "j1, j2: none of their q'' jumps (up to 1e8 noise stds) reported",
+          ("toppra spline", False, 9): "j3: 1 of its 10 detectable q''' jumps reported",
+          ("ruckig", True, 9): "j1: 2 of its 6 jerk steps reported"}
+
+
+def detectability(jump, sigma) -> float:
+    """What a jump J of q^(k) does to the given column q^(g) (g <= k) that shows it most over
+    10 samples, in units of that column's noise std (the log's stated noise model):
+    max_g |J| (10 h)^(k-g) / (k-g)! / sigma_g."""
+    from math import factorial
+    return max(abs(jump.size) * (10 * STEP) ** (jump.order - g) / factorial(jump.order - g) / sigma[g, jump.joint]
+               for g in range(sigma.shape[0]) if g <= jump.order)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["toppra ConstAccel", "toppra spline", "ruckig", "cubic spline", "quintic spline"])
+@pytest.mark.parametrize("velocities", [False, True])
+@pytest.mark.parametrize("digits", [9, 12])
+def test_peers_every_detectable_jump_reported(tmp_path, name, velocities, digits, request):
+    """Recall: every true jump of the peer's own object (its knots, the size of the step in its
+    own derivative, at least 10 samples from either end) whose detectability exceeds DETECTABLE
+    is reported with its order, time within two samples and size within 10 % -- up to
+    _CANDIDATES per joint (what find_jumps reports at most): a joint with more detectable jumps
+    has that many reported, every one true."""
+    if (name, velocities, digits) in MISSED:
+        request.applymarker(pytest.mark.xfail(strict=True, reason=MISSED[(name, velocities, digits)]))
+    motion = peer(name)
+    t = np.arange(int(motion.duration / STEP) + 1) * STEP
+    write_log(tmp_path / "peer.csv", t, motion.columns(t, velocities), digits)
+    log = samples.load_trajectory(tmp_path / "peer.csv", Arm3)
+    found = fit_log(log.times, log.samples, log.noise, DEGREE, MAX_ORDER).jumps
+    assert all(matches(j, motion.jumps, STEP) for j in found)
+    cap = samples.jumps._CANDIDATES
+    for joint in range(3):
+        detectable = [x for x in motion.jumps if x.joint == joint and 10 * STEP < x.time < motion.duration - 10 * STEP
+                      and detectability(x, log.noise.sigma) > DETECTABLE]
+        reported = [j for j in found if j.joint == joint]
+        if len(detectable) <= cap:
+            missed = [x for x in detectable if not any(matches(j, [x], STEP) for j in reported)]
+            assert not missed, f"{name}, joint {joint}: {missed} not reported"
+        else:
+            assert len(reported) >= cap, f"{name}, joint {joint}: {len(reported)} of {len(detectable)} detectable reported"
