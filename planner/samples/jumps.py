@@ -165,11 +165,6 @@ class _Window:
         tail = np.cumsum((z ** 2)[:, ::-1], axis=1)[:, ::-1]  # sum_(i >= d) z_i^2
         return rss[:, None] + np.concatenate([tail[:, 1:], np.zeros((len(rss), 1))], axis=1)
 
-    def _side(self, factors, rss, count: np.ndarray, degree: int):
-        """(R (T, d+1, d+1), z (T, d+1), rss of degree d) of the first ``count`` samples."""
-        R, z, _ = factors
-        return R[count, :degree + 1, :degree + 1], z[count, :degree + 1], rss[count, degree]
-
     def free_breaks(self, taus: np.ndarray) -> np.ndarray:
         """(T, top + 1) the residual of the break of order 0 (two free polynomials: each
         side's own fit) of each degree 0..top at each of ``taus``."""

@@ -196,3 +196,40 @@ def test_peers_every_detectable_jump_reported(tmp_path, name, velocities, digits
             assert not missed, f"{name}, joint {joint}: {missed} not reported"
         else:
             assert len(reported) >= cap, f"{name}, joint {joint}: {len(reported)} of {len(detectable)} detectable reported"
+
+
+def test_window_models_are_the_direct_least_squares():
+    """The window's residuals from its prefix and suffix factors (smooth of every degree, the
+    free break at every split, breaks of order k >= 1 at taus between and at samples, the
+    bounded search's minimum) equal numpy.linalg.lstsq on the window's whole design: Legendre
+    polynomials plus the one-sided terms (u - tau)_+^m / m!, their derivatives in the velocity
+    rows, weighted by the noise."""
+    from planner.samples.jumps import _Window
+
+    rng = np.random.default_rng(3)
+    x = np.arange(41) * 1e-3
+    t = x - 0.0203
+    y = np.stack([np.sin(3 * x) + np.where(t > 0, t ** 3, 0.0), 3 * np.cos(3 * x) + np.where(t > 0, 3 * t ** 2, 0.0)], axis=1)
+    sigma = np.array([1e-7, 1e-4])
+    window = _Window(x, y + rng.normal(size=y.shape) * sigma, sigma)
+
+    def direct(degree, breaks=(), tau=0.0):
+        a = window.smooth_design(degree)
+        if breaks:
+            a = np.column_stack([a, window.break_design(breaks, tau)])
+        a = a / np.abs(a).max(axis=0)
+        r = window.y - a @ np.linalg.lstsq(a, window.y, rcond=None)[0]
+        return r @ r
+
+    def close(a, b):  # to 1e-4: the degree-11 design's own conditioning (they differ by ~1e-5);
+        return abs(a - b) <= 1e-4 * max(abs(b), 1.0)  # the tests' thresholds are 15-40 units of chi^2
+
+    for d in (1, 4, window.top):
+        assert close(window.chi2(d), direct(d))
+        taus = np.array([-0.41, -0.1, window.u[20], 0.013, 0.37])
+        for k in range(d + 1):
+            for tau, found in zip(taus, window.chi2(d, k, taus)):
+                assert close(found, direct(d, tuple(range(k, d + 1)), tau)), (d, k, tau)
+    chi, tau = window.least_break(window.top, 3, (-0.1, 0.1))
+    assert close(chi, direct(window.top, tuple(range(3, window.top + 1)), tau))
+    assert all(direct(window.top, tuple(range(3, window.top + 1)), tau + h) >= chi - 1e-6 * chi for h in (-1e-4, 1e-4))  # a minimum
