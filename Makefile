@@ -8,7 +8,7 @@ DOCS   := $(VENV)/.docs-installed
 WARM   := $(VENV)/.numba-warm
 # the files of the compiled (numba) kernels and of their AOT build: the caches are keyed by them
 KERNELS := dynamics/kernel.py dynamics/taylor.py dynamics/native.py planner/trajectories/kernels.py \
-           planner/samples/spline_kernels.py
+           planner/samples/spline_kernels.py planner/samples/jump_kernels.py
 
 .PHONY: demo test docs benchmark clean browser figures warm
 

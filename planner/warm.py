@@ -38,7 +38,8 @@ from .cli import main as limit_check
 __all__ = ["COMMANDS", "KERNELS", "warm"]
 
 #: the kernel files (modules) the commands use, compiled ahead of time after the commands ran
-KERNELS = ("dynamics.kernel", "planner.trajectories.kernels", "planner.samples.spline_kernels")
+KERNELS = ("dynamics.kernel", "planner.trajectories.kernels", "planner.samples.spline_kernels",
+           "planner.samples.jump_kernels")
 
 #: the commands run, ``{export}`` and ``{log}`` standing for the files written on the way
 COMMANDS = (

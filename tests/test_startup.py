@@ -51,10 +51,11 @@ def modules_of(done: subprocess.CompletedProcess) -> str:
 
 def aot_built() -> bool:
     """Whether the warm step's AOT build of the kernel files is current (else the JIT kernels run)."""
-    code = ("from dynamics import native, kernel\nimport planner.trajectories.kernels, "
-            "planner.samples.spline_kernels\nprint(len(native.native_modules()))")
+    code = ("from dynamics import native\nfrom planner.warm import KERNELS\nimport importlib\n"
+            "[importlib.import_module(module) for module in KERNELS]\n"
+            "print(len(native.native_modules()) == len(KERNELS))")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=300)
-    return done.stdout.strip() == "3"
+    return done.stdout.strip() == "True"
 
 
 @pytest.mark.slow
