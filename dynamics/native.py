@@ -1,12 +1,13 @@
 """The compiled kernels ahead of time: numba's kernels built into a C extension by the warm step.
 
 A kernel file (``dynamics/kernel.py``, ``planner/trajectories/kernels.py``,
-``planner/samples/spline_kernels.py``) decorates its compiled functions with :func:`njit` from
-here, not numba's. When the file's ahead-of-time (AOT) build is present and current, the kernels
-it exports are functions of that C extension (it needs numpy only: importing it takes about a
-millisecond, where ``import numba`` and loading numba's cached kernels took about 0.7 s); else
-every function is numba's JIT dispatcher, exactly as ``numba.njit`` gives it (its on-disk cache
-as before). The build is one cache more, like numba's: invisible and always valid.
+``planner/samples/spline_kernels.py``, ``planner/samples/jump_kernels.py``) decorates its
+compiled functions with :func:`njit` from here, not numba's. When the file's ahead-of-time (AOT)
+build is present and current, the kernels it exports are functions of that C extension (it needs
+numpy only: importing it takes about a millisecond, where ``import numba`` and loading numba's
+cached kernels took about 0.7 s); else every function is numba's JIT dispatcher, exactly as
+``numba.njit`` gives it (its on-disk cache as before). The build is one cache more, like
+numba's: invisible and always valid.
 
 * **Built** by :func:`build`, which ``python -m planner.warm`` (run by ``make`` after the
   install) calls after running the commands with the JIT kernels: every signature the commands
