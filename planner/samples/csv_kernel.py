@@ -1,4 +1,5 @@
-"""A compiled reader of plain decimal CSV rows (numba), exact where it answers.
+"""A compiled reader of plain decimal CSV rows (numba, built ahead of time as the other kernel
+files are: :mod:`dynamics.native`), exact where it answers.
 
 :func:`parse_decimals` reads bytes of lines of ``columns`` comma-separated cells, each a plain
 decimal ``[+-]digits[.digits][e[+-]digits]``, into float64 by Clinger's fast path: a decimal
@@ -14,7 +15,8 @@ before (:mod:`planner.samples.csv_table`, which names what is wrong). An hour of
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from dynamics.native import njit
 
 __all__ = ["parse_decimals"]
 
@@ -22,7 +24,7 @@ _EXACT_POWERS = np.array([10.0 ** k for k in range(23)])  # 10^0..10^22: exact d
 _LARGEST = 2 ** 53  # integers up to this are exact doubles
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def _parse(buf, columns, powers, out):
     """Rows parsed into out (rows, columns), or -1 where the fast path does not apply."""
     n, i, row, rows = len(buf), 0, 0, out.shape[0]

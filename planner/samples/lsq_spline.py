@@ -31,10 +31,10 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy.special import gammaincinv
 
 from dynamics.taylor import factorials
 
+from .._special import gammaincinv
 from .._validate import InputError
 from .spline_kernels import BandQR, bspline_basis, bspline_sum, bspline_variance, inverse_band
 from ..trajectories.kernels import taylor_shift

@@ -25,9 +25,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from dynamics.compiled import split_over_threads
+from dynamics.native import njit
 
 __all__ = ["BandQR", "bspline_basis", "bspline_variance", "bspline_sum", "inverse_band",
            "lsq_residual"]
