@@ -11,11 +11,19 @@ KERNELS := dynamics/kernel.py planner/trajectories/kernels.py planner/samples/sp
 
 .PHONY: demo test docs benchmark clean browser figures warm
 
+# one pip run installs the project with the test and docs extras (make test builds the site:
+# a second `pip install -e` for the docs alone re-resolved and rebuilt the project, ~30 s).
+# The stamp before the warm step: a warm stamp older than the install stamp made `make test`
+# run the warm step a second time on every new checkout. compileall writes the bytecode of the
+# project's modules, which Python does not write where PYTHONDONTWRITEBYTECODE is set (as on the
+# project's machines): else every process (each pytest-xdist worker, each limit-check, Dask or
+# pool process a test starts) compiles them again, 2-3 s for all of them at load 13.
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --quiet --disable-pip-version-check -e '.[test]'
-	$(PY) -m planner.warm && touch $(WARM)
+	$(PY) -m pip install --quiet --disable-pip-version-check -e '.[test,docs]'
 	touch $(STAMP)
+	$(PY) -m compileall -q dynamics planner models >/dev/null
+	$(PY) -m planner.warm && touch $(WARM)
 
 # numba's on-disk cache of every kernel the commands use, compiled once here (minutes on a new
 # checkout, seconds when warm): the first limit-check afterwards compiles nothing. Again when a
@@ -40,9 +48,11 @@ test: $(STAMP) $(WARM) browser docs
 	MPLBACKEND=Agg $(PY) -m pytest -q -n auto --durations=10
 
 # the documentation site (docs/, mkdocs.yml) into build/site, warnings as errors; the docs extra
-# (mkdocs-material, mkdocstrings) from PyPI once, then the build needs no network
+# (mkdocs-material, mkdocstrings) comes with the set-up above; a .venv set up before it had
+# them gets them here, once; then the build needs no network
 $(DOCS): $(STAMP)
-	$(PY) -m pip install --quiet --disable-pip-version-check -e '.[test,docs]'
+	$(PY) -c "import mkdocs, material, mkdocstrings_handlers.python" 2>/dev/null || \
+	  $(PY) -m pip install --quiet --disable-pip-version-check -e '.[test,docs]'
 	touch $(DOCS)
 
 docs: $(DOCS)

@@ -23,6 +23,9 @@ from planner.motion_page import frame_positions, frame_times, write_motion_page
 from . import browser
 
 ROBOT = "lbr2"
+# one pytest-xdist worker runs this module: the page and the chromium that shows it (module
+# fixtures) are made once, not on each worker
+pytestmark = pytest.mark.xdist_group("motion_page")
 DURATION = 1.5  # [s] of the step; the report adds a 0.3 s tail
 FPS = 30.0
 # http(s) strings in Meshcat's own script that are never fetched when the page is viewed:

@@ -23,6 +23,9 @@ from planner import batch, cli
 from planner.io import export_feedforward
 
 ROBOT = "arm3"
+# one pytest-xdist worker runs this module: the library's serial rows and the Dask cluster
+# (module fixtures, tens of seconds) are computed once, not on each worker
+pytestmark = pytest.mark.xdist_group("batch")
 
 
 @pytest.fixture(scope="module")

@@ -148,20 +148,26 @@ def test_too_few_derivatives_are_refused():
         dynamics.inverse_dynamics(robot, np.zeros((3, 2, 2)), rigid=True)
 
 
+#: the robots of ``robots(random_arms)``, one test each (a worker of its own under pytest-xdist)
+ROBOTS = BUNDLED + ["random2", "random4", "random6", "orthogonal5", "heavy_rotor4"]
+
+
 @pytest.mark.slow
-def test_elastic_torques_make_the_simulated_robot_follow_the_path(random_arms):
+@pytest.mark.parametrize("which", range(len(ROBOTS)), ids=ROBOTS)
+def test_elastic_torques_make_the_simulated_robot_follow_the_path(random_arms, which):
     """Forward simulation of the rotor plant driven by the computed tau(t), started in the state
     the solution gives at t = 0, with exactly ``required_order`` derivatives: the links follow
     the desired q to 1e-7 rad over 2 s; the rigid variant's torques miss by far more.  Robots with
     friction (iiwa14, panda, ur3e) get their torques at every time the integrator asks for: the
     tanh of the friction turns within the 0.5 ms of the interpolated torques' grid."""
-    for robot in robots(random_arms):
-        friction = bool(np.any(robot.model.motor_coulomb) or np.any(robot.model.joint_coulomb))
-        elastic = simulate_tracking_error(robot, lambda qd: dynamics.inverse_dynamics(robot, qd), exact=friction)
-        rigid = simulate_tracking_error(robot, lambda qd: dynamics.inverse_dynamics(robot, qd, rigid=True),
-                                        rtol=1e-8)
-        assert elastic <= 1e-7, (robot.name, elastic)
-        assert rigid >= 1e3 * max(elastic, 1e-9), (robot.name, rigid, elastic)
+    assert len(ROBOTS) == len(BUNDLED) + len(random_arms), "name the new robot in ROBOTS"
+    robot = models.load(BUNDLED[which]) if which < len(BUNDLED) else random_arms[which - len(BUNDLED)]
+    friction = bool(np.any(robot.model.motor_coulomb) or np.any(robot.model.joint_coulomb))
+    elastic = simulate_tracking_error(robot, lambda qd: dynamics.inverse_dynamics(robot, qd), exact=friction)
+    rigid = simulate_tracking_error(robot, lambda qd: dynamics.inverse_dynamics(robot, qd, rigid=True),
+                                    rtol=1e-8)
+    assert elastic <= 1e-7, (robot.name, elastic)
+    assert rigid >= 1e3 * max(elastic, 1e-9), (robot.name, rigid, elastic)
 
 
 PENDULUM_URDF = """<?xml version="1.0"?>
