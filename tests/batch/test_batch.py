@@ -39,7 +39,8 @@ def library(tmp_path_factory):
         step = planner.filtered_step([0.0] * 3, [1.0, -0.5, 0.8], order=16, duration=duration)
         export_feedforward(d / f"{name}.csv", robot, step)
         files.append(str(d / f"{name}.csv"))
-    export_feedforward(d / "slow.npz", robot, planner.filtered_step([0.0] * 3, [0.5] * 3, duration=3.0))
+    # an NPZ: half the step of the CSVs over 1.5 s (a 3 s one took 3.5 times the check time)
+    export_feedforward(d / "slow.npz", robot, planner.filtered_step([0.0] * 3, [0.5] * 3, duration=1.5))
     files.insert(1, str(d / "slow.npz"))
     (d / "garbage.csv").write_text("t,j1,j2,j3\n0,0,0,0\n0.001,abc,0,0\n")
     planar = models.load("planar2")  # joints j1, j2: not arm3's
@@ -214,10 +215,10 @@ def test_command_table_csv_json_and_exit_status(library, serial_rows, tmp_path, 
     assert out_csv.stat().st_mode & 0o777 == 0o666 & ~_umask()
 
     assert cli.main(["batch", files[0], files[1], "--robot", ROBOT, "--workers", "0", "--quiet"]) == 0
-    assert cli.main(["batch", files[0], files[2], "--robot", ROBOT, "--workers", "0", "--quiet"]) == 1
     capsys.readouterr()
-    assert cli.main(["batch", files[2], "--robot", ROBOT, "--workers", "0", "--json", "-"]) == 1
-    assert json.loads(capsys.readouterr().out) == [serial_rows[2].to_dict()]
+    # some violated, none in error: 1; --json -: the rows as JSON on stdout
+    assert cli.main(["batch", files[0], files[2], "--robot", ROBOT, "--workers", "0", "--json", "-"]) == 1
+    assert json.loads(capsys.readouterr().out) == [serial_rows[0].to_dict(), serial_rows[2].to_dict()]
     # a directory stands for its .csv and .npz files, sorted
     folder = tmp_path / "folder"
     folder.mkdir()
@@ -271,7 +272,7 @@ def test_subcommands_plug_into_limit_check(library, capsys):
         for action in sub.choices[name]._actions:
             if action.option_strings and action.dest not in ("help", "quiet"):
                 assert action.help and "e.g." in action.help, (name, action.option_strings)
-    args = parser.parse_args(["batch", library[1][0], "--robot", ROBOT, "--workers", "0", "--quiet"])
+    args = parser.parse_args(["batch", library[1][1], "--robot", ROBOT, "--workers", "0", "--quiet"])
     assert cli.run(args) == 0
     assert args.handler(args) == 0
     assert "feasible" in capsys.readouterr().out
