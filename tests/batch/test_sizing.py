@@ -134,7 +134,6 @@ def test_bad_catalogues(motions, change, message):
         planner.size_drives("planar2", motions[:1], change)
 
 
-@pytest.mark.slow  # sizing on exported files (their checks): 176 s in the fast subset at load 12
 def test_size_command(motions, tmp_path, capsys):
     catalogue = tmp_path / "drives.yaml"
     catalogue.write_text(yaml.safe_dump(CATALOGUE))

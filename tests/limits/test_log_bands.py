@@ -156,7 +156,6 @@ def test_undecided_near_the_limit_names_what_decides_it():
     assert "undecided" in checked.decide and ("digit" in checked.decide or "--smooth" in checked.decide)
 
 
-@pytest.mark.slow  # the checks of an exported file (its jump tests): 98 s in the fast subset at load 12
 def test_the_toolkits_export_checks_as_it_is(tmp_path):
     """A plan's --export (q, q_dot, q_ddot at 17 digits) checked as a file: its verdict and
     peaks are the plan's (within the bands), no scatter is reported (detail finer than the

@@ -60,7 +60,6 @@ def test_retime_of_a_too_fast_log_is_the_boundary(planar2, tmp_path):
     assert brute_force(planar2, faster) > 1.0
 
 
-@pytest.mark.slow  # a log file retimed, checked at each step of the search: 143 s in the fast subset at load 12
 def test_retime_speeds_up_a_slow_log_and_exports(planar2, tmp_path, capsys):
     slow = planner.filtered_step([0.0, 0.0], GOAL, order=16, duration=3.0)
     path = write_log(tmp_path / "slow.csv", slow)
