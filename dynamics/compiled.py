@@ -4,8 +4,8 @@ Per model, ``compiled_model`` derives once the flat arrays the kernel reads (par
 children of every link as CSR arrays, the operators, signed-permutation forms of the fixed
 rotations) and caches them while the ``ChainModel`` lives; the per-call orders (theta lengths
 o_j + 1, force lengths max o along the path + 1) are cached on it per (rigid, joint_orders).
-Large batches are spread over one Python thread per core (the compiled code releases the GIL),
-which take chunks of blocks in turn; one sample runs the scalar B = 1 code on the calling thread.
+Large batches are spread over one Python thread per core when numba's JIT kernels run (they
+release the GIL; the AOT build holds it and runs on one thread), which take chunks of blocks in turn; one sample runs the scalar B = 1 code on the calling thread.
 
 ``FeedForward`` is the online entry point: built once per robot, it evaluates one sample's
 derivatives in one compiled call (``kernel._one``): on lbr2 12-16 us on the machine of the
@@ -24,7 +24,7 @@ from typing import Callable, NamedTuple
 
 import numpy as np
 
-from . import taylor
+from . import native, taylor
 from .errors import InputError
 from .kernel import BLOCK, _one, _serial, _singles, _work
 from .model import ChainModel
@@ -140,9 +140,10 @@ def split_over_threads(work: Callable[[int, int], None], count: int, minimum: in
     """Run ``work(start, stop)`` over ``range(count)`` in chunks of ``step`` (default: two
     chunks per thread), taken in turn by one thread per core (the kernel's pool and the calling
     thread, so that a core busy with other work takes fewer) when ``count`` >= ``minimum``, else
-    in one call. ``work`` must release the GIL (a ``nogil`` kernel) and treat its samples
-    independently: the result then does not depend on how the range was split."""
-    threads = _threads() if count >= minimum else 1  # (the affinity query is a system call)
+    in one call; in one call too while the AOT kernels are in use (they hold the GIL:
+    ``native.HOLDS_GIL``). ``work`` must release the GIL (a ``nogil`` kernel) and treat its
+    samples independently: the result then does not depend on how the range was split."""
+    threads = _threads() if count >= minimum and native.concurrent() else 1  # (affinity: a system call)
     if threads < 2:
         work(0, count)
         return

@@ -12,8 +12,8 @@ numba's: invisible and always valid.
 * **Built** by :func:`build`, which ``python -m planner.warm`` (run by ``make`` after the
   install) calls after running the commands with the JIT kernels: every signature the commands
   compiled is compiled again by ``numba.pycc`` (C compiler: gcc), with each function's own numba
-  options (``nogil``: the extension releases the GIL as the JIT code does; ``error_model``,
-  ``fastmath``) for this machine's CPU, into ``__pycache__/<file>_aot_<key>`` beside the kernel
+  options but ``nogil`` (``error_model``, ``fastmath``; the extension holds the GIL:
+  :data:`HOLDS_GIL`, so the AOT kernels run on one thread) for this machine's CPU, into ``__pycache__/<file>_aot_<key>`` beside the kernel
   file, with a JSON list of the exported signatures.
 * **Current** when its key matches: a hash of the kernel file, of ``dynamics/taylor.py``
   (whose ``NEWTON_STEPS`` the kernels freeze), of numpy's version and of this CPU's features. An
@@ -46,9 +46,15 @@ from typing import Any, Callable
 
 import numpy as np
 
-__all__ = ["NativeKernel", "build", "jit_twin", "njit", "native_modules", "use_jit"]
+__all__ = ["HOLDS_GIL", "NativeKernel", "build", "concurrent", "jit_twin", "njit", "native_modules", "use_jit"]
 
 ENV = "ELASTIC_MOTION_JIT"
+#: The AOT functions hold the GIL while they run (built without ``nogil``): with it released, a
+#: full test run aborted once in CPython's garbage collector while another thread was inside an
+#: AOT kernel (2026-12-25, not reproduced in isolation). So only the JIT kernels run on several
+#: threads (:func:`concurrent`); the recipe is in every build key.
+HOLDS_GIL = True
+_RECIPE = b"aot: GIL held"
 #: hashed into every key: the file whose constants the kernels freeze (taylor.NEWTON_STEPS)
 SHARED = Path(__file__).with_name("taylor.py")
 
@@ -91,7 +97,7 @@ def _cpu() -> str:
 def key(source: Path) -> str:
     """The build key of a kernel file: 16 hex digits."""
     digest = hashlib.sha256()
-    for part in (source.read_bytes(), SHARED.read_bytes(), np.__version__.encode(), _cpu().encode()):
+    for part in (source.read_bytes(), SHARED.read_bytes(), np.__version__.encode(), _cpu().encode(), _RECIPE):
         digest.update(hashlib.sha256(part).digest())
     return digest.hexdigest()[:16]
 
@@ -126,6 +132,12 @@ def _load(module: str) -> types.ModuleType | None:
                 sys.modules[name] = found
     _NATIVE[module] = found
     return found
+
+
+def concurrent() -> bool:
+    """Whether the kernels may run on several threads at once: only while no AOT extension is
+    in use (they hold the GIL, :data:`HOLDS_GIL`; numba's JIT kernels release it)."""
+    return not any(_NATIVE.values())
 
 
 def native_modules() -> dict[str, str]:
@@ -253,13 +265,16 @@ def jit_twin(module: str) -> types.ModuleType:
 
 def _compile_with_own_options(dispatchers: dict) -> Callable:
     """pycc's ``compile_extra`` with each function's numba options (pycc compiles every export
-    with default flags: no ``nogil``, Python's error model, no ``fastmath``)."""
+    with default flags: Python's error model, no ``fastmath``) but ``nogil``: the extension
+    holds the GIL (:data:`HOLDS_GIL`)."""
     from numba.pycc import compiler as pycc_compiler
     original = pycc_compiler.compile_extra
 
     def compile_extra(typing, target, function, args, return_type, flags, **kwargs):
         dispatcher = dispatchers[function]
-        flags = dispatcher.targetdescr.options.parse_as_flags(flags, dispatcher.targetoptions)
+        options = {name: value for name, value in dispatcher.targetoptions.items() if name != "nogil"}
+        flags = dispatcher.targetdescr.options.parse_as_flags(flags.copy(), options)
+        flags.release_gil = False  # see HOLDS_GIL
         return original(typing, target, function, args, return_type, flags, **kwargs)
 
     return original, compile_extra

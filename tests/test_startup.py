@@ -113,8 +113,8 @@ def test_after_the_warm_step_plan_and_check_run_the_aot_kernels(tmp_path):
     if "AOT build failed" in warm.stderr or "no AOT build" in warm.stderr:
         pytest.skip(f"the AOT build is not possible here: {warm.stderr.strip()[-300:]}")
     uses = {"plan": ["dynamics.kernel", "planner.trajectories.kernels"],
-            "check": ["dynamics.kernel", "planner.samples.jump_kernels", "planner.samples.spline_kernels",
-                      "planner.trajectories.kernels"]}
+            "check": ["dynamics.kernel", "planner.samples.csv_kernel", "planner.samples.jump_kernels",
+                      "planner.samples.spline_kernels", "planner.trajectories.kernels"]}
     for argv in (PLAN, ["check", str(positions_log(tmp_path / "log.csv")), "--robot", "iiwa14"]):
         done = limit_check(argv, f"{LOADED}\n{NATIVE}")
         assert "'numba'" not in modules_of(done), f"limit-check {argv[0]} imported numba"

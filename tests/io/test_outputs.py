@@ -157,6 +157,7 @@ def test_interrupt_or_error_midway_leaves_no_temporary_file(tmp_path):
 TERMINATED_MIDWAY = """
 import os, signal, sys
 from planner import cli
+signal.signal(getattr(signal, sys.argv[1]), signal.SIG_DFL)  # as a shell starts it (under nohup: ignored)
 fsync = os.fsync
 def signalled(fd):  # the export is written but not yet renamed: the signal arrives now
     os.kill(os.getpid(), getattr(signal, sys.argv[1]))
