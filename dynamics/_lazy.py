@@ -13,8 +13,8 @@
   library's names stand for the module's until first used; everyone else imports the module.
 
 Where a single function needs a heavy third-party library that its module does not otherwise use
-(``scipy.interpolate`` for a pydrake B-spline, ``scipy.optimize`` for locating a jump), that
-function imports it itself: the import sits where the library is used.
+(``scipy.interpolate`` for a pydrake B-spline, ``scipy.optimize.nnls`` for a catalogue drive's
+wind-up fit), that function imports it itself: the import sits where the library is used.
 """
 
 from __future__ import annotations
