@@ -2,7 +2,8 @@
 spacing on probe windows, but its jumps are scanned on fits of all its samples -- a jump far
 from the probes is found as it is in a short log (the closed form: a cubic's acceleration step
 added to a smooth motion), the fits of blocks of samples are the fit of all of them, and the
-compiled CSV reader gives the doubles Python's float gives."""
+compiled CSV reader gives the doubles Python's float gives, and the print precision read for all
+plain cells at once is each cell's own."""
 
 from __future__ import annotations
 
@@ -63,3 +64,26 @@ def test_plain_decimals_parse_to_the_doubles_python_gives():
     for text in ("1,2\n\n3,4", "1,2\n#x", "1, 2", "1,2,3", "nan,1", "1e400,1", "1\r2,3", "1.2.3,4",
                  "12345678901234567,1", '"1",2', "1e-30,2"):
         assert parse_decimals(text, text.count("\n") + 1, 2) is None, text
+
+
+
+def test_the_columns_precision_read_at_once_is_each_cells():
+    """precision.column_precision reads plain decimal cells all at once (numpy): for each such
+    cell its digits and finest place are those the per-cell reading (_cell_precision, the text's
+    own digits) gives, on cells of every plain form (signs, leading and trailing zeros, '.5',
+    '5.', '-0.0'); cells it does not take as plain (exponents, spaces, '00-1.5') are left to the
+    per-cell code, and every plain-looking one is taken."""
+    from planner.samples.precision import _cell_precision, _plain_precision
+    rng = np.random.default_rng(7)
+    forms = ["{:.{p}f}", "+{:.{p}f}", "{:.{p}f}0", "00{:.{p}f}", "{:.{p}e}", " {:.{p}f}"]
+    for _ in range(20):
+        values = rng.normal(scale=10.0 ** rng.integers(-4, 4), size=40)
+        cells = [forms[rng.integers(len(forms))].format(v, p=int(rng.integers(0, 9))) for v in values]
+        cells += [".5", "5.", "-0.0", "-000", "7", "00-1.5", "1e-3", "."]
+        significant, finest, plain = _plain_precision(cells)
+        for cell, d, f, is_plain in zip(cells, significant, finest, plain):
+            looks_plain = all(ch in "0123456789.+-" for ch in cell) and cell.count(".") <= 1 \
+                and not any(ch in "+-" for ch in cell[1:]) and any(ch.isdigit() for ch in cell)
+            assert bool(is_plain) == looks_plain, cell
+            if is_plain:
+                assert (int(d), int(f)) == _cell_precision(cell), cell
