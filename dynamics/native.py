@@ -54,7 +54,6 @@ ENV = "ELASTIC_MOTION_JIT"
 #: AOT kernel (2026-12-25, not reproduced in isolation). So only the JIT kernels run on several
 #: threads (:func:`concurrent`); the recipe is in every build key.
 HOLDS_GIL = True
-_RECIPE = b"aot: GIL held"
 #: hashed into every key: the file whose constants the kernels freeze (taylor.NEWTON_STEPS)
 SHARED = Path(__file__).with_name("taylor.py")
 
@@ -94,10 +93,16 @@ def _cpu() -> str:
         return platform.processor()
 
 
+def _recipe() -> bytes:
+    """How the extension is built, in its key: an extension built by another recipe (the
+    ``nogil`` one before :data:`HOLDS_GIL`) has another key and is never loaded."""
+    return b"aot: GIL held" if HOLDS_GIL else b"aot: nogil"
+
+
 def key(source: Path) -> str:
     """The build key of a kernel file: 16 hex digits."""
     digest = hashlib.sha256()
-    for part in (source.read_bytes(), SHARED.read_bytes(), np.__version__.encode(), _cpu().encode(), _RECIPE):
+    for part in (source.read_bytes(), SHARED.read_bytes(), np.__version__.encode(), _cpu().encode(), _recipe()):
         digest.update(hashlib.sha256(part).digest())
     return digest.hexdigest()[:16]
 
@@ -137,7 +142,7 @@ def _load(module: str) -> types.ModuleType | None:
 def concurrent() -> bool:
     """Whether the kernels may run on several threads at once: only while no AOT extension is
     in use (they hold the GIL, :data:`HOLDS_GIL`; numba's JIT kernels release it)."""
-    return not any(_NATIVE.values())
+    return not (HOLDS_GIL and any(_NATIVE.values()))
 
 
 def native_modules() -> dict[str, str]:
@@ -272,9 +277,10 @@ def _compile_with_own_options(dispatchers: dict) -> Callable:
 
     def compile_extra(typing, target, function, args, return_type, flags, **kwargs):
         dispatcher = dispatchers[function]
-        options = {name: value for name, value in dispatcher.targetoptions.items() if name != "nogil"}
+        options = {name: value for name, value in dispatcher.targetoptions.items()
+                   if not (HOLDS_GIL and name == "nogil")}
         flags = dispatcher.targetdescr.options.parse_as_flags(flags.copy(), options)
-        flags.release_gil = False  # see HOLDS_GIL
+        flags.release_gil = flags.release_gil and not HOLDS_GIL
         return original(typing, target, function, args, return_type, flags, **kwargs)
 
     return original, compile_extra

@@ -88,6 +88,55 @@ def test_the_build_key_follows_the_kernel_file(tmp_path):
     assert native.key(source) != native.key(native.Path(kernel.__file__))
 
 
+def test_the_build_key_holds_the_recipe(monkeypatch):
+    """A build made with the GIL released (the recipe before ``HOLDS_GIL``) has another key, so
+    the rule "AOT kernels on one thread" never loads it."""
+    source = native.Path(kernel.__file__)
+    held = native.key(source)
+    monkeypatch.setattr(native, "HOLDS_GIL", False)
+    assert native.key(source) != held
+
+
+def test_an_aot_kernel_holds_the_gil_and_the_split_runs_in_one_call(iiwa_inputs):
+    """While the AOT inverse-dynamics kernel runs, a Python thread that stamps the clock as fast
+    as it can stamps nothing: the longest pause between its stamps is at least most of the
+    kernel's own time (the kernel holds the GIL: ``native.HOLDS_GIL``; a kernel that released
+    it would leave pauses of a switch interval, 5 ms). And ``split_over_threads`` runs the whole
+    range in one call on the calling thread."""
+    import threading
+    import time
+    aot_or_skip("dynamics.kernel")
+    assert not native.concurrent()
+    qd, args, sizes = iiwa_inputs[0]
+    qd = np.concatenate([qd] * 12)  # 3600 samples: tens of ms in the kernel
+    out = np.empty((7, qd.shape[0], qd.shape[2]))
+    work, work1 = kernel._work(*sizes, kernel.BLOCK), kernel._work(*sizes, 1)
+
+    def call() -> float:
+        start = time.perf_counter()
+        kernel._serial(qd, 0, qd.shape[0], qd.shape[0], args, work, work1, out)
+        return time.perf_counter() - start
+
+    alone = min(call() for _ in range(3))
+    stamps, done = [], threading.Event()
+
+    def stamp() -> None:
+        while not done.is_set():
+            stamps.append(time.perf_counter())
+
+    ticker = threading.Thread(target=stamp)
+    ticker.start()
+    while not stamps:
+        time.sleep(0.001)
+    call()
+    done.set()
+    ticker.join()
+    assert np.diff(stamps).max() > 0.75 * alone, (alone, np.diff(stamps).max())
+    calls = []
+    compiled.split_over_threads(lambda a, b: calls.append((a, b, threading.get_ident())), 100_000)
+    assert calls == [(0, 100_000, threading.get_ident())]
+
+
 def test_argument_types_are_numbas():
     """The spec of a value is the spec of its numba type (what the build records)."""
     numba = pytest.importorskip("numba")
