@@ -4,8 +4,9 @@ Per model, ``compiled_model`` derives once the flat arrays the kernel reads (par
 children of every link as CSR arrays, the operators, signed-permutation forms of the fixed
 rotations) and caches them while the ``ChainModel`` lives; the per-call orders (theta lengths
 o_j + 1, force lengths max o along the path + 1) are cached on it per (rigid, joint_orders).
-Large batches are spread over one Python thread per core when numba's JIT kernels run (they
-release the GIL; the AOT build holds it and runs on one thread), which take chunks of blocks in turn; one sample runs the scalar B = 1 code on the calling thread.
+Large batches are spread over one Python thread per core (the kernels release the GIL, numba's
+JIT ones and the AOT build alike), which take chunks of blocks in turn, the garbage collector
+paused meanwhile; one sample runs the scalar B = 1 code on the calling thread.
 
 ``FeedForward`` is the online entry point: built once per robot, it evaluates one sample's
 derivatives in one compiled call (``kernel._one``): on lbr2 12-16 us on the machine of the
@@ -15,11 +16,13 @@ of its later runs.
 
 from __future__ import annotations
 
+import contextlib
+import gc
 import itertools
 import os
+import queue
 import threading
 import weakref
-from concurrent.futures import ThreadPoolExecutor
 from typing import Callable, NamedTuple
 
 import numpy as np
@@ -125,24 +128,76 @@ def _threads() -> int:
         return os.cpu_count() or 1
 
 
-_POOL: list = []
 _LOCAL = threading.local()
 
 
-def _pool() -> ThreadPoolExecutor:
-    if not _POOL:
-        _POOL.append(ThreadPoolExecutor(max_workers=max(1, _threads() - 1), thread_name_prefix="elastic-kernel"))
-    return _POOL[0]
+class _Helpers:
+    """The kernel's helper threads (one per core but the caller's), started on first use. A
+    helper waits for a job in C (``queue.SimpleQueue``) and after the job signals in C and waits
+    again: past its signal it allocates no Python object, so a garbage collection can start on
+    it only while a job runs, and :func:`split_over_threads` pauses the collector then."""
+
+    def __init__(self, count: int) -> None:
+        self.jobs: queue.SimpleQueue = queue.SimpleQueue()
+        self.done: queue.SimpleQueue = queue.SimpleQueue()
+        self.count = count
+        for k in range(count):
+            threading.Thread(target=self._serve, name=f"elastic-kernel-{k}", daemon=True).start()
+
+    def _serve(self) -> None:
+        jobs, done = self.jobs, self.done
+        while True:
+            job = jobs.get()
+            try:
+                job()
+            except BaseException as error:  # handed to the caller, which raises it
+                done.put(error)
+            else:
+                done.put(None)
+
+
+_HELPERS: list[_Helpers] = []
+_HELPERS_LOCK = threading.Lock()
+_GC_LOCK = threading.Lock()
+_GC_STATE = [0, False]  # sections running, whether the collector was enabled before the first
+
+
+def _helpers() -> _Helpers:
+    with _HELPERS_LOCK:
+        if not _HELPERS:
+            _HELPERS.append(_Helpers(max(1, _threads() - 1)))
+    return _HELPERS[0]
+
+
+@contextlib.contextmanager
+def _collector_paused():
+    """No automatic garbage collection while the helper threads run Python: a collection started
+    on a helper would destroy cyclic garbage there, and some objects must die on the thread that
+    made them (Drake's ``Meshcat``: its destructor asserts the main thread, else the process
+    aborts)."""
+    with _GC_LOCK:
+        if _GC_STATE[0] == 0:
+            _GC_STATE[1] = gc.isenabled()
+            gc.disable()
+        _GC_STATE[0] += 1
+    try:
+        yield
+    finally:
+        with _GC_LOCK:
+            _GC_STATE[0] -= 1
+            if _GC_STATE[0] == 0 and _GC_STATE[1]:
+                gc.enable()
 
 
 def split_over_threads(work: Callable[[int, int], None], count: int, minimum: int = 512,
                        step: int | None = None) -> None:
     """Run ``work(start, stop)`` over ``range(count)`` in chunks of ``step`` (default: two
-    chunks per thread), taken in turn by one thread per core (the kernel's pool and the calling
-    thread, so that a core busy with other work takes fewer) when ``count`` >= ``minimum``, else
-    in one call; in one call too while the AOT kernels are in use (they hold the GIL:
-    ``native.HOLDS_GIL``). ``work`` must release the GIL (a ``nogil`` kernel) and treat its
-    samples independently: the result then does not depend on how the range was split."""
+    chunks per thread), taken in turn by one thread per core (the kernel's helper threads and
+    the calling thread, so that a core busy with other work takes fewer) when ``count`` >=
+    ``minimum``, else in one call; in one call too while ``native.concurrent()`` says no.
+    ``work`` must release the GIL (a ``nogil`` kernel) and treat its samples independently: the
+    result then does not depend on how the range was split. The garbage collector is paused
+    while the helpers run (:func:`_collector_paused`)."""
     threads = _threads() if count >= minimum and native.concurrent() else 1  # (affinity: a system call)
     if threads < 2:
         work(0, count)
@@ -154,10 +209,17 @@ def split_over_threads(work: Callable[[int, int], None], count: int, minimum: in
         while (c := next(counter)) < chunks:  # itertools.count is atomic under the GIL
             work(c * step, min(c * step + step, count))
 
-    helpers = [_pool().submit(worker) for _ in range(threads - 1)]
-    worker()
-    for helper in helpers:
-        helper.result()
+    helpers = _helpers()
+    used = min(threads - 1, helpers.count)
+    with _collector_paused():
+        for _ in range(used):
+            helpers.jobs.put(worker)
+        try:
+            worker()
+        finally:
+            errors = [error for error in (helpers.done.get() for _ in range(used)) if error is not None]
+    if errors:
+        raise errors[0]
 
 
 def _thread_work(n: int, order: int, Lmax: int, TLmax: int, B: int) -> tuple:

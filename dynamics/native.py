@@ -12,8 +12,8 @@ numba's: invisible and always valid.
 * **Built** by :func:`build`, which ``python -m planner.warm`` (run by ``make`` after the
   install) calls after running the commands with the JIT kernels: every signature the commands
   compiled is compiled again by ``numba.pycc`` (C compiler: gcc), with each function's own numba
-  options but ``nogil`` (``error_model``, ``fastmath``; the extension holds the GIL:
-  :data:`HOLDS_GIL`, so the AOT kernels run on one thread) for this machine's CPU, into ``__pycache__/<file>_aot_<key>`` beside the kernel
+  options (``nogil``, ``error_model``, ``fastmath``; :data:`HOLDS_GIL` would build them holding
+  the GIL) for this machine's CPU, into ``__pycache__/<file>_aot_<key>`` beside the kernel
   file, with a JSON list of the exported signatures.
 * **Current** when its key matches: a hash of the kernel file, of ``dynamics/taylor.py``
   (whose ``NEWTON_STEPS`` the kernels freeze), of numpy's version and of this CPU's features. An
@@ -49,11 +49,12 @@ import numpy as np
 __all__ = ["HOLDS_GIL", "NativeKernel", "build", "concurrent", "jit_twin", "njit", "native_modules", "use_jit"]
 
 ENV = "ELASTIC_MOTION_JIT"
-#: The AOT functions hold the GIL while they run (built without ``nogil``): with it released, a
-#: full test run aborted once in CPython's garbage collector while another thread was inside an
-#: AOT kernel (2026-12-25, not reproduced in isolation). So only the JIT kernels run on several
-#: threads (:func:`concurrent`); the recipe is in every build key.
-HOLDS_GIL = True
+#: Whether the AOT functions hold the GIL while they run (built without ``nogil``). They release
+#: it, as the JIT kernels do: the one abort it was blamed for (2026-12-25, a clean-clone run: the
+#: GC in a kernel thread) was Drake's ``Meshcat`` destroyed off the main thread by a collection
+#: that an allocation on a kernel thread started; ``compiled.split_over_threads`` pauses the
+#: collector while its threads run. The recipe is in every build key.
+HOLDS_GIL = False
 #: hashed into every key: the file whose constants the kernels freeze (taylor.NEWTON_STEPS)
 SHARED = Path(__file__).with_name("taylor.py")
 
@@ -94,8 +95,9 @@ def _cpu() -> str:
 
 
 def _recipe() -> bytes:
-    """How the extension is built, in its key: an extension built by another recipe (the
-    ``nogil`` one before :data:`HOLDS_GIL`) has another key and is never loaded."""
+    """How the extension is built, in its key: an extension built by another recipe (holding
+    the GIL or not, :data:`HOLDS_GIL`; or before the recipe was keyed) has another key and is
+    never loaded."""
     return b"aot: GIL held" if HOLDS_GIL else b"aot: nogil"
 
 
@@ -140,8 +142,9 @@ def _load(module: str) -> types.ModuleType | None:
 
 
 def concurrent() -> bool:
-    """Whether the kernels may run on several threads at once: only while no AOT extension is
-    in use (they hold the GIL, :data:`HOLDS_GIL`; numba's JIT kernels release it)."""
+    """Whether the kernels may run on several threads at once: always while the AOT build
+    releases the GIL as numba's JIT kernels do; with :data:`HOLDS_GIL`, only while no AOT
+    extension is in use."""
     return not (HOLDS_GIL and any(_NATIVE.values()))
 
 
@@ -270,8 +273,8 @@ def jit_twin(module: str) -> types.ModuleType:
 
 def _compile_with_own_options(dispatchers: dict) -> Callable:
     """pycc's ``compile_extra`` with each function's numba options (pycc compiles every export
-    with default flags: Python's error model, no ``fastmath``) but ``nogil``: the extension
-    holds the GIL (:data:`HOLDS_GIL`)."""
+    with default flags: Python's error model, no ``fastmath``, the GIL held); without ``nogil``
+    where :data:`HOLDS_GIL`."""
     from numba.pycc import compiler as pycc_compiler
     original = pycc_compiler.compile_extra
 

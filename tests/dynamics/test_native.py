@@ -89,35 +89,27 @@ def test_the_build_key_follows_the_kernel_file(tmp_path):
 
 
 def test_the_build_key_holds_the_recipe(monkeypatch):
-    """A build made with the GIL released (the recipe before ``HOLDS_GIL``) has another key, so
-    the rule "AOT kernels on one thread" never loads it."""
+    """A build made holding the GIL (the recipe of ``HOLDS_GIL``) and one made releasing it have
+    different keys: neither is loaded by the other's rule."""
     source = native.Path(kernel.__file__)
-    held = native.key(source)
-    monkeypatch.setattr(native, "HOLDS_GIL", False)
-    assert native.key(source) != held
+    current = native.key(source)
+    monkeypatch.setattr(native, "HOLDS_GIL", not native.HOLDS_GIL)
+    assert native.key(source) != current
 
 
-def test_an_aot_kernel_holds_the_gil_and_the_split_runs_in_one_call(iiwa_inputs):
-    """While the AOT inverse-dynamics kernel runs, a Python thread that stamps the clock as fast
-    as it can stamps nothing: the longest pause between its stamps is at least most of the
-    kernel's own time (the kernel holds the GIL: ``native.HOLDS_GIL``; a kernel that released
-    it would leave pauses of a switch interval, 5 ms). And ``split_over_threads`` runs the whole
-    range in one call on the calling thread."""
+def test_an_aot_kernel_releases_the_gil(iiwa_inputs):
+    """While the AOT inverse-dynamics kernel runs (about a second), a Python thread that stamps
+    the clock as fast as it can keeps stamping: its longest pause is a small part of the call
+    (the kernel releases the GIL, ``native.HOLDS_GIL`` False; one holding it would pause the
+    thread for the whole call)."""
     import threading
     import time
     aot_or_skip("dynamics.kernel")
-    assert not native.concurrent()
+    assert native.concurrent() and not native.HOLDS_GIL
     qd, args, sizes = iiwa_inputs[0]
-    qd = np.concatenate([qd] * 12)  # 3600 samples: tens of ms in the kernel
+    qd = np.concatenate([qd] * 60)  # 18000 samples
     out = np.empty((7, qd.shape[0], qd.shape[2]))
     work, work1 = kernel._work(*sizes, kernel.BLOCK), kernel._work(*sizes, 1)
-
-    def call() -> float:
-        start = time.perf_counter()
-        kernel._serial(qd, 0, qd.shape[0], qd.shape[0], args, work, work1, out)
-        return time.perf_counter() - start
-
-    alone = min(call() for _ in range(3))
     stamps, done = [], threading.Event()
 
     def stamp() -> None:
@@ -128,13 +120,73 @@ def test_an_aot_kernel_holds_the_gil_and_the_split_runs_in_one_call(iiwa_inputs)
     ticker.start()
     while not stamps:
         time.sleep(0.001)
-    call()
+    start = time.perf_counter()
+    kernel._serial(qd, 0, qd.shape[0], qd.shape[0], args, work, work1, out)
+    call = time.perf_counter() - start
     done.set()
     ticker.join()
-    assert np.diff(stamps).max() > 0.75 * alone, (alone, np.diff(stamps).max())
-    calls = []
-    compiled.split_over_threads(lambda a, b: calls.append((a, b, threading.get_ident())), 100_000)
-    assert calls == [(0, 100_000, threading.get_ident())]
+    during = np.array([s for s in stamps if start <= s])
+    assert np.diff(np.concatenate([[start], during])).max() < 0.5 * call, call
+
+
+def test_the_collector_is_paused_while_the_helper_threads_run():
+    """split_over_threads runs the chunks on several threads with automatic garbage collection
+    off, and leaves the collector as it found it (on, or off)."""
+    import gc
+    import threading
+    if compiled._threads() < 2:
+        pytest.skip("one core: no helper threads")
+    for enabled in (True, False):
+        (gc.enable if enabled else gc.disable)()
+        seen = []
+        compiled.split_over_threads(lambda a, b: seen.append((threading.get_ident(), gc.isenabled())), 4096)
+        assert seen and not any(on for _, on in seen)
+        assert gc.isenabled() == enabled
+    gc.enable()
+
+
+MESHCAT_GARBAGE = """
+import numpy as np
+from pydrake.geometry import Meshcat, MeshcatParams
+import models
+from dynamics import compiled, kernel, native
+robot = models.load("lbr2")
+model = robot.model
+qd = np.random.default_rng(3).normal(size=(8 * kernel.BLOCK, robot.required_order + 1, 7))
+orders = compiled.compiled_model(model).orders(False, model.joint_orders)
+args, sizes = compiled.compiled_model(model).arguments(orders), (7, orders.order) + compiled._sizes(orders)
+serial = compiled.run(model, qd, orders, parallel=False)
+
+def chunk(start, stop):  # compiled.run's chunk, with garbage-collector pressure on its thread
+    pressure = [(k,) for k in range(1000)]
+    kernel._serial(qd, start, stop, stop, args, compiled._thread_work(*sizes, kernel.BLOCK),
+                   compiled._thread_work(*sizes, 1), out)
+
+for _ in range(8):
+    garbage = {"meshcat": Meshcat(MeshcatParams(host="localhost"))}
+    garbage["self"] = garbage  # a cycle: only the collector frees it (and the Meshcat)
+    del garbage
+    for _ in range(10):
+        out = np.empty_like(serial)
+        compiled.split_over_threads(chunk, qd.shape[0], minimum=0, step=kernel.BLOCK)
+        assert np.array_equal(out, serial)
+print(sorted(native.native_modules()), native.concurrent())
+"""
+
+
+@pytest.mark.slow
+def test_cyclic_garbage_dies_on_its_own_thread_while_the_kernel_runs_on_threads():
+    """Drake's Meshcat must be destroyed on the thread that made it (its destructor asserts it
+    and the process aborts): left as cyclic garbage while the kernel runs on several threads, it
+    is collected on the calling thread, never on a kernel thread (the abort of 2026-12-25:
+    without the collector's pause most such runs abort)."""
+    import subprocess
+    import sys
+    pytest.importorskip("pydrake.geometry")
+    run = subprocess.run([sys.executable, "-c", MESHCAT_GARBAGE], capture_output=True, text=True, timeout=300,
+                         cwd=native.Path(kernel.__file__).parents[1])
+    assert run.returncode == 0, run.stderr[-2000:]
+    assert "True" in run.stdout
 
 
 def test_argument_types_are_numbas():
