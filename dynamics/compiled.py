@@ -237,7 +237,9 @@ def _thread_work(n: int, order: int, Lmax: int, TLmax: int, B: int) -> tuple:
 def run(model: ChainModel, qd: np.ndarray, orders: _Orders, *, parallel: bool | None = None) -> np.ndarray:
     """The kernel on validated derivatives ``qd`` (T, >= order+1, N): (7, T, N) tau, theta,
     theta_dot, theta_ddot, u, deflection, motor_friction.  ``parallel``: spread the blocks over one thread per
-    core (None: when there are at least ``PARALLEL_MIN_BLOCKS`` blocks per core).  The threads
+    core (None: when there are at least ``PARALLEL_MIN_BLOCKS`` blocks per core and the model is
+    elastic: the rigid kernel, K = 2, takes about 1 ms for 2000 lbr2 samples, no more than waking
+    the helper threads on a loaded machine).  The threads
     take chunks of ``CHUNK_BLOCKS`` blocks in turn, so that a core busy with other work takes
     fewer; every block is computed alike wherever it runs, so the results do not depend on it."""
     cm = compiled_model(model)
@@ -251,7 +253,7 @@ def run(model: ChainModel, qd: np.ndarray, orders: _Orders, *, parallel: bool | 
     blocks = -(-split // BLOCK)
     threads = min(_threads(), blocks)
     if parallel is None:
-        parallel = threads > 1 and blocks >= PARALLEL_MIN_BLOCKS * threads
+        parallel = threads > 1 and blocks >= PARALLEL_MIN_BLOCKS * threads and not orders.rigid
     work1 = _thread_work(*sizes, 1)
     if not parallel or threads < 2:
         _serial(qd, 0, split, T, args, _thread_work(*sizes, BLOCK if split else 1), work1, out)
