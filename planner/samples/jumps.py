@@ -38,7 +38,9 @@ of q hides):
 * **order**: tau is located by the most flexible break (k = 0), then refined for each k; the
   order is the largest k whose break fits as well as the break of order 0 (chi^2 within the
   ORDER_QUANTILE quantile of chi^2 with k degrees of freedom): derivatives below it do not
-  jump, the k-th does;
+  jump, the k-th does -- unless that jump is significant but below RESOLVED: then the
+  derivatives up to k are continuous and the orders above are decided the same way, the break of
+  order k + 1 the reference;
 * **decision**: at the largest window where that break fits the samples to their noise
   (chi^2 per degree of freedom at most FIT), it must beat the smooth model by MARGIN in BIC,
   and its jump be SIGNIFICANCE standard errors from zero. Orders are tested TESTED_ABOVE beyond
@@ -76,6 +78,7 @@ TESTED_ABOVE = 2      # orders tested beyond the highest reported
 CANDIDATE = 12.0      # local mean of the standardized squared residual that makes a candidate
 WINDOWS = (16, 8, 4, 2, 0)  # window half-widths, in units of ``width`` samples (at least _MIN_HALF)
 _CANDIDATES = 3       # per joint
+_RETRIED = 2         # unresolved steps of q, q' (a peer's evaluation, sampled) leave the orders above to decide
 _MAX_DEGREE = 11      # of the local polynomials
 _MIN_HALF = 5         # samples: the smallest half-width tested
 _WINDOW = 400         # samples per window at most (every m-th sample beyond)
@@ -236,11 +239,15 @@ def _spline_bic(x, y, sigma, spacing: float, degree: int) -> tuple[float, float]
     return best
 
 
-def _test(x, y, sigma, max_order, spacing=None, degree=None):
+def _test(x, y, sigma, max_order, resolution, spacing=None, degree=None):
     """("jump", (order, tau [s], size [rad/s^k], z)), "smooth" (a break fits but does not win)
     or "unfit" (no break fits the samples at this scale) for one window (module docstring);
-    x (n,) [s], y (n, G+1), sigma (G+1,); ``spacing`` [s] and ``degree`` of the smooth spline
-    that competes too."""
+    x (n,) [s], y (n, G+1), sigma (G+1,); ``resolution()`` (max_order + 1,) the least jump of
+    each order that is one [rad/s^k] (called once a jump is significant); ``spacing`` [s] and ``degree`` of the smooth spline that
+    competes too. A significant jump of order k < _RETRIED below ``resolution`` makes the derivatives
+    up to k continuous: the orders above decide, the break of order k + 1 the reference
+    (Ruckig's own evaluation steps q' by ~2e-6 rad/s, significant at 9 digits but below RESOLVED,
+    where its jerk steps: that is no velocity jump, and the jerk step is the order)."""
     window = _Window(x, y, sigma)
     top = window.top
     if top < 1:
@@ -262,30 +269,43 @@ def _test(x, y, sigma, max_order, spacing=None, degree=None):
         i = int(np.argmin(free[:, d]))
         scores.append((float(free[i, d]) + 2 * (d + 1) * math.log(y.size), d, float(free[i, d]), float(near[i])))
     _, degree, chi0, tau0 = min(scores)
-    best, taus = (0, chi0, tau0), np.union1d(near, [tau0])
-    for k in range(1, min(max_order, degree) + 1):
-        if _locate(window, degree, k, taus, refine=False)[0] - chi0 <= _order_limit(k):
+    reference, taus = (0, chi0, tau0), np.union1d(near, [tau0])
+    while True:
+        k, chi_k, tau = _order(window, degree, reference, taus, max_order)
+        params = degree + 1 + (degree + 1 - k)
+        if chi_k / max(y.size - params, 1) > FIT:  # no single break fits at this scale
+            return ("smooth" if smooth_fit <= FIT else "unfit"), None
+        if chi_k + params * math.log(y.size) >= smooth_bic - MARGIN:
+            return "smooth", None
+        size, se = window.jump(degree, k, tau)
+        if abs(size) > SIGNIFICANCE * se and abs(size) / window.half ** k >= resolution()[k]:
+            return "jump", (k, float(window.centre + tau * window.half), float(size / window.half ** k),
+                            float(abs(size) / se), degree)
+        if k >= _RETRIED or k + 1 > min(max_order - TESTED_ABOVE, degree) or abs(size) <= SIGNIFICANCE * se:
+            return "smooth", None
+        reference = (k + 1, *_locate(window, degree, k + 1, taus))
+
+
+def _order(window: _Window, degree: int, reference: tuple[int, float, float], taus: np.ndarray,
+           max_order: int) -> tuple[int, float, float]:
+    """(k, chi^2, tau): the largest order k whose break fits as well as the ``reference`` break
+    (its order l, chi^2, tau): chi^2 within the ORDER_QUANTILE quantile of chi^2 with k - l
+    degrees of freedom (the parameters it has fewer), each order above l in turn."""
+    lowest, chi0, _ = reference
+    best = reference
+    for k in range(lowest + 1, min(max_order, degree) + 1):
+        if _locate(window, degree, k, taus, refine=False)[0] - chi0 <= _order_limit(k - lowest):
             best = (k, None, None)  # fits before the refinement, so after it: refined if it is the order
             continue
         chi_k, tau_k = _locate(window, degree, k, taus)
-        if chi_k - chi0 <= _order_limit(k):
+        if chi_k - chi0 <= _order_limit(k - lowest):
             best = (k, chi_k, tau_k)
         else:
             break
     k, chi_k, tau = best
     if chi_k is None:
         chi_k, tau = _locate(window, degree, k, taus)
-    params = degree + 1 + (degree + 1 - k)
-    if chi_k / max(y.size - params, 1) > FIT:  # no single break fits at this scale
-        return ("smooth" if smooth_fit <= FIT else "unfit"), None
-    if chi_k + params * math.log(y.size) >= smooth_bic - MARGIN:
-        return "smooth", None
-    size, se = window.jump(degree, k, tau)
-    if abs(size) <= SIGNIFICANCE * se:
-        return "smooth", None
-
-    return "jump", (k, float(window.centre + tau * window.half), float(size / window.half ** k),
-                    float(abs(size) / se), degree)
+    return k, chi_k, tau
 
 
 def _agrees(x, y, sigma, k: int, tau: float, size: float) -> bool:
@@ -303,13 +323,14 @@ def _agrees(x, y, sigma, k: int, tau: float, size: float) -> bool:
 
 
 def _candidates(energy: np.ndarray, width: int) -> list[int]:
-    """Indices of the prominent local maxima of the local residual ``energy``, most first."""
-    background = float(np.median(energy))
-    threshold = max(CANDIDATE, 10.0 * background)
-    order = np.argsort(energy)[::-1]
+    """Indices of the prominent local maxima of the local residual ``energy``, most first:
+    above max(CANDIDATE, 10 x its median), each at least 2 ``width`` from a more prominent one,
+    at most 4 _CANDIDATES (only the samples above the threshold are sorted)."""
+    threshold = max(CANDIDATE, 10.0 * float(np.median(energy)))
+    above = np.flatnonzero(energy >= threshold)
     taken: list[int] = []
-    for i in order:
-        if energy[i] < threshold or len(taken) >= 4 * _CANDIDATES:
+    for i in above[np.argsort(energy[above])[::-1]]:
+        if len(taken) >= 4 * _CANDIDATES:
             break
         if any(abs(int(i) - c) < 2 * width for c in taken):
             continue
@@ -361,12 +382,11 @@ def find_jumps(t: np.ndarray, columns: np.ndarray, fits, sigma: np.ndarray, spac
                     continue
                 every = max(int(np.ceil((b - a + 1) / _WINDOW)), 1)
                 x, y = t[a:b + 1:every], columns[a:b + 1:every, :, j]
-                outcome, found = _test(x, y, sigma[:, j], tested, spacing, degree)
+                outcome, found = _test(x, y, sigma[:, j], tested, lambda: RESOLVED * derivative_scales()[:, j],
+                                       spacing, degree)
                 if outcome == "jump" and found[0] >= 1 and \
                         abs(found[2]) * (x[-1] - x[0]) > PLAUSIBLE * 2.0 * derivative_scales()[found[0] - 1, j]:
                     outcome = "unfit"  # would move the derivative below more than it ever moves: several jumps seen as one
-                if outcome == "jump" and abs(found[2]) < RESOLVED * derivative_scales()[found[0], j]:
-                    outcome = "smooth"  # a step below the resolution of the derivative's own size
                 if outcome == "jump" and local is not None and found[0] < local[0] and found[4] < local[4]:
                     break  # a lower order closer in, whose polynomial cannot hold the far one's break
                 if outcome == "jump":

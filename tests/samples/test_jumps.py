@@ -155,8 +155,7 @@ def test_false_alarms_at_most_one_percent_over_seeds():
 
 DETECTABLE = 1e4  # the detectability of a true jump (below): reported when above this
 MISSED = {("toppra ConstAccel", False, 12): "j1, j2: none of their q'' jumps (up to 1e8 noise stds) reported",
-          ("toppra spline", False, 9): "j3: 1 of its 10 detectable q''' jumps reported",
-          ("ruckig", True, 9): "j1: 2 of its 6 jerk steps reported"}
+          ("toppra spline", False, 9): "j3: 1 of its 10 detectable q''' jumps reported"}
 
 
 def detectability(jump, sigma) -> float:
