@@ -76,7 +76,7 @@ PLAUSIBLE = 4.0       # J_k L at most this many times twice the largest |q^(k-1)
 RESOLVED = 1e-3       # a jump below this share of its derivative's largest smooth value is not one
 TESTED_ABOVE = 2      # orders tested beyond the highest reported
 CANDIDATE = 12.0      # local mean of the standardized squared residual that makes a candidate
-WINDOWS = (16, 8, 4, 2, 0)  # window half-widths, in units of ``width`` samples (at least _MIN_HALF)
+WINDOWS = (16, 8, 4, 3, 2, 0)  # window half-widths, in units of ``width`` samples (at least _MIN_HALF)
 _CANDIDATES = 3       # per joint
 _RETRIED = 2         # unresolved steps of q, q' (a peer's evaluation, sampled) leave the orders above to decide
 _MAX_DEGREE = 11      # of the local polynomials
@@ -243,8 +243,8 @@ def _test(x, y, sigma, max_order, resolution, spacing=None, degree=None):
     """("jump", (order, tau [s], size [rad/s^k], z)), "smooth" (a break fits but does not win)
     or "unfit" (no break fits the samples at this scale) for one window (module docstring);
     x (n,) [s], y (n, G+1), sigma (G+1,); ``resolution()`` (max_order + 1,) the least jump of
-    each order that is one [rad/s^k] (called once a jump is significant); ``spacing`` [s] and ``degree`` of the smooth spline that
-    competes too. A significant jump of order k < _RETRIED below ``resolution`` makes the derivatives
+    each order that is one [rad/s^k] (called once a jump is significant); ``spacing`` [s] and
+    ``degree`` of the smooth spline that competes too (fitted only where a decision needs it). A significant jump of order k < _RETRIED below ``resolution`` makes the derivatives
     up to k continuous: the orders above decide, the break of order k + 1 the reference
     (Ruckig's own evaluation steps q' by ~2e-6 rad/s, significant at 9 digits but below RESOLVED,
     where its jerk steps: that is no velocity jump, and the jerk step is the order)."""
@@ -252,9 +252,17 @@ def _test(x, y, sigma, max_order, resolution, spacing=None, degree=None):
     top = window.top
     if top < 1:
         return "unfit", None
-    smooth_bic, smooth_fit = _smooth(window, top)
-    if spacing is not None:
-        smooth_bic, smooth_fit = min((smooth_bic, smooth_fit), _spline_bic(x, y, sigma, spacing, degree))
+    polynomial = _smooth(window, top)
+    spline_degree = degree
+
+    @functools.lru_cache(maxsize=None)
+    def smooth() -> tuple[float, float]:  # (BIC, chi^2 per dof) of the best smooth model
+        if spacing is None:
+            return polynomial
+        return min(polynomial, _spline_bic(x, y, sigma, spacing, spline_degree))
+
+    def no_break_fits():
+        return ("smooth" if polynomial[1] <= FIT or smooth()[1] <= FIT else "unfit"), None
     u = window.u
     inside = u[(u > -0.5) & (u < 0.5)]
     if inside.size < 2:
@@ -270,12 +278,18 @@ def _test(x, y, sigma, max_order, resolution, spacing=None, degree=None):
         scores.append((float(free[i, d]) + 2 * (d + 1) * math.log(y.size), d, float(free[i, d]), float(near[i])))
     _, degree, chi0, tau0 = min(scores)
     reference, taus = (0, chi0, tau0), np.union1d(near, [tau0])
+    # no break of any order fits where the freest one, with the fewest parameters any has,
+    # does not (over every split the refinement reaches: one sample interval beyond ``near``)
+    reach = np.r_[near[0] - window.spacing, near, near[-1] + window.spacing]
+    if window.free_breaks(reach)[:, degree].min() / max(y.size - (degree + 1 - min(max_order, degree)) - degree - 1, 1) > FIT:
+        return no_break_fits()
     while True:
         k, chi_k, tau = _order(window, degree, reference, taus, max_order)
         params = degree + 1 + (degree + 1 - k)
         if chi_k / max(y.size - params, 1) > FIT:  # no single break fits at this scale
-            return ("smooth" if smooth_fit <= FIT else "unfit"), None
-        if chi_k + params * math.log(y.size) >= smooth_bic - MARGIN:
+            return no_break_fits()
+        bic = chi_k + params * math.log(y.size)
+        if bic >= polynomial[0] - MARGIN or bic >= smooth()[0] - MARGIN:
             return "smooth", None
         size, se = window.jump(degree, k, tau)
         if abs(size) > SIGNIFICANCE * se and abs(size) / window.half ** k >= resolution()[k]:

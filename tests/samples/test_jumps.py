@@ -154,8 +154,6 @@ def test_false_alarms_at_most_one_percent_over_seeds():
 
 
 DETECTABLE = 1e4  # the detectability of a true jump (below): reported when above this
-MISSED = {("toppra ConstAccel", False, 12): "j1, j2: none of their q'' jumps (up to 1e8 noise stds) reported",
-          ("toppra spline", False, 9): "j3: 1 of its 10 detectable q''' jumps reported"}
 
 
 def detectability(jump, sigma) -> float:
@@ -171,14 +169,12 @@ def detectability(jump, sigma) -> float:
 @pytest.mark.parametrize("name", ["toppra ConstAccel", "toppra spline", "ruckig", "cubic spline", "quintic spline"])
 @pytest.mark.parametrize("velocities", [False, True])
 @pytest.mark.parametrize("digits", [9, 12])
-def test_peers_every_detectable_jump_reported(tmp_path, name, velocities, digits, request):
+def test_peers_every_detectable_jump_reported(tmp_path, name, velocities, digits):
     """Recall: every true jump of the peer's own object (its knots, the size of the step in its
     own derivative, at least 10 samples from either end) whose detectability exceeds DETECTABLE
     is reported with its order, time within two samples and size within 10 % -- up to
     _CANDIDATES per joint (what find_jumps reports at most): a joint with more detectable jumps
     has that many reported, every one true."""
-    if (name, velocities, digits) in MISSED:
-        request.applymarker(pytest.mark.xfail(strict=True, reason=MISSED[(name, velocities, digits)]))
     motion = peer(name)
     t = np.arange(int(motion.duration / STEP) + 1) * STEP
     write_log(tmp_path / "peer.csv", t, motion.columns(t, velocities), digits)
