@@ -45,7 +45,8 @@ import numpy as np
 from .. import _validate
 from .._validate import InputError, is_number
 from .input_files import require_array_budget, require_input_file
-from .noise import noise_model
+from .defects import find_defects
+from .noise import noise_model, quantization
 from .sampled import SampledTrajectory, derivative_name, validate_samples as _validate_stamps
 from .bags import is_bag, read_bag
 from .csv_table import read_table
@@ -337,12 +338,28 @@ def load_trajectory(path: str | Path, robot: ElasticRobot, *, topic: str | None 
 def _sampled(path: Path, robot: ElasticRobot, t, qd, labels, notes, precision,
              jitter: float) -> SampledTrajectory:
     try:
+        t, qd, quanta, notes = _without_defects(path, t, qd, labels, notes, precision)
         _validate_stamps(t, qd, labels)
-        noise = noise_model(np.asarray(t, float), np.asarray(qd, float), time_jitter=jitter, **precision)
+        noise = noise_model(t, qd, time_jitter=jitter, quanta=quanta, **precision)
         return SampledTrajectory(t, qd, order=robot.required_order, joint_names=robot.joint_names,
                                  labels=labels, notes=notes, source=str(path), noise=noise)
     except ValueError as err:  # the samples' own validation (and scipy's, for odd data)
         raise InputError(f"{path}: {err}") from None
+
+
+def _without_defects(path: Path, t, qd, labels, notes, precision):
+    """The rows that are samples of the motion (the logger's defects left out, with a note:
+    :mod:`planner.samples.defects`, one rule for every reader), the quantization of their
+    columns, the notes."""
+    t, qd = np.asarray(t, float), np.asarray(qd, float)
+    quanta = None
+    if len(t) > 2 and np.all(np.isfinite(t)) and qd.ndim == 3 and qd.shape[0] == len(t):
+        quanta = quantization(qd, precision.get("printed"), precision.get("single", False))
+        defects = find_defects(t, qd, quanta[0][0], labels)
+        if len(defects.stale) or len(defects.twice):
+            keep = defects.kept
+            t, qd, notes = t[keep], qd[keep], [*notes, *defects.notes(str(path))]
+    return t, qd, quanta, notes
 
 
 def _rows_of_numbers(path: Path, kind: str) -> tuple[np.ndarray, list[str] | None]:

@@ -224,13 +224,15 @@ def largest_speed(t: np.ndarray, q: np.ndarray) -> np.ndarray:
 
 def noise_model(stamps: np.ndarray, qd: np.ndarray, *, printed: np.ndarray | None = None,
                 digits=None, single: bool = False, stamp_unit: float = 0.0,
-                time_jitter: float = 0.0) -> NoiseModel:
+                time_jitter: float = 0.0,
+                quanta: tuple[np.ndarray, tuple[str, ...]] | None = None) -> NoiseModel:
     """The noise model of samples ``qd`` (T, G+1, N) at ``stamps`` (T,) [s] (module docstring):
     ``printed`` (G+1, N) the print precision of a text log (None: binary floats, ``single``:
     float32), ``stamp_unit`` [s] the stamps' printed precision, ``time_jitter`` [s] a stated
-    std of the values' times."""
+    std of the values' times; ``quanta`` the :func:`quantization` of these columns where it is
+    known already."""
     stamps = np.asarray(stamps, dtype=float)
-    units, kinds = quantization(qd, printed, single)
+    units, kinds = quantization(qd, printed, single) if quanta is None else quanta
     stamp_unit = max(float(stamp_unit), float(np.spacing(np.abs(stamps).max())))
     times, clock, base = time_base(stamps, qd[:, 0], units[0], stamp_unit)
     epoch = float(stamps[0]) if stamps[0] > EPOCH else None
