@@ -8,8 +8,14 @@ driver, printed stamps are rounded, stamps since the epoch are float64-rounded).
 
 with (t_0, T) the least-squares line through the ticks and the stamps s_i (T_0 the median step).
 Its residual s_i - tau_i is the stamps' jitter. A clock exists when every step advances by a
-whole number of ticks and no stamp is more than MAX_OFFSET of a period from the line; whether
-the values follow it or their stamps is the data's to say (:mod:`planner.samples.noise`).
+whole number of ticks and no stamp is more than MAX_OFFSET of a period from the line -- but for
+a few **displaced** stamps (at most MAX_DISPLACED of them): a stamp late or early by up to most
+of a period (a logger thread that woke late), between neighbours on the clock, is given the
+tick its neighbours leave it (steps advancing by 2 then 0 ticks, or 0 then 2, are 1 and 1:
+it is not a dropped sample followed by a repeated one), and is left out of the line and the
+jitter (:attr:`Clock.displaced`). Whether the values follow the clock or their stamps is the
+data's to say (:mod:`planner.samples.noise`): a value latched on time with a late stamp follows
+the clock, one latched late follows its stamp.
 """
 
 from __future__ import annotations
@@ -18,9 +24,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["MAX_OFFSET", "Clock", "fit_clock"]
+__all__ = ["MAX_DISPLACED", "MAX_OFFSET", "Clock", "fit_clock"]
 
-MAX_OFFSET = 0.25  # periods: a stamp farther from the clock's line means there is no clock
+MAX_OFFSET = 0.25  # periods: a stamp farther from the clock's line is displaced (or there is no clock)
+MAX_DISPLACED = 0.01  # the share of the stamps that may be displaced: more, and there is no clock
 
 
 @dataclass(frozen=True)
@@ -29,7 +36,9 @@ class Clock:
     stamp); ``jitter`` [s] the std of the stamps about it, ``largest`` [s] their largest
     distance from it, ``dropped`` the ticks without a sample, ``period_std`` [s] the
     standard error of the period (jitter / sqrt(sum (n_i - mean n)^2)): the clock's times
-    are then off by a time scale of relative std period_std / period."""
+    are then off by a time scale of relative std period_std / period; ``displaced`` the
+    indices of the stamps more than MAX_OFFSET of a period off it (module docstring), left out
+    of ``jitter`` and ``largest``."""
 
     period: float
     start: float
@@ -38,6 +47,7 @@ class Clock:
     largest: float
     dropped: int
     period_std: float = 0.0
+    displaced: np.ndarray | None = None
 
     @property
     def exact(self) -> bool:
@@ -50,8 +60,20 @@ class Clock:
         tau = self.start + self.period * self.ticks
         return tau - tau[0]
 
+    def offsets(self, stamps: np.ndarray) -> np.ndarray:
+        """(displaced,) the displaced ``stamps``' (all T of them, [s]) distances from their ticks,
+        in periods (positive: late)."""
+        s = np.asarray(stamps, dtype=float) - float(stamps[0])
+        i = np.zeros(0, dtype=np.int64) if self.displaced is None else self.displaced
+        return (s[i] - self.start - self.period * self.ticks[i]) / self.period
+
     def describe(self) -> str:
         dropped = f", {self.dropped} dropped sample(s)" if self.dropped else ""
+        if self.displaced is not None and len(self.displaced):
+            dropped += (f", {len(self.displaced)} stamp(s) more than {MAX_OFFSET:g} of a period off "
+                        f"it (sample {', '.join(str(int(i)) for i in self.displaced[:4])}"
+                        f"{', ...' if len(self.displaced) > 4 else ''}; each between neighbours on "
+                        f"it, given the tick between theirs)")
         if self.exact:
             return f"a {_seconds(self.period)} clock (the stamps on it{dropped})"
         return (f"a {_seconds(self.period)} clock (stamps within {_seconds(self.largest)} of it, "
@@ -78,18 +100,29 @@ def fit_clock(stamps: np.ndarray) -> Clock | None:
     if not step > 0:
         return None
     advance = np.round(np.diff(s) / step).astype(np.int64)  # per step: no drift of T_0 accumulates
+    pair = np.flatnonzero(((advance[:-1] == 2) & (advance[1:] == 0)) | ((advance[:-1] == 0) & (advance[1:] == 2)))
+    advance[pair] = advance[pair + 1] = 1  # a stamp displaced by more than half a period
     if np.any(advance < 1):
         return None
     ticks = np.concatenate([[0], np.cumsum(advance)])
     n = ticks.astype(float)
-    a = np.vstack([np.ones_like(n), n - n.mean()]).T
-    (start, period), *_ = np.linalg.lstsq(a, s, rcond=None)
-    start -= period * n.mean()
-    residual = s - (start + period * n)
-    largest = float(np.abs(residual).max())
-    if largest > MAX_OFFSET * period:
-        return None
-    jitter = float(np.sqrt(np.sum(residual ** 2) / max(len(s) - 2, 1)))
+    inlier = np.ones(len(s), dtype=bool)
+    for _ in range(2):  # the line, then the line through the stamps on it
+        (start, period), *_ = np.linalg.lstsq(
+            np.vstack([np.ones(int(inlier.sum())), n[inlier] - n[inlier].mean()]).T, s[inlier], rcond=None)
+        start -= period * n[inlier].mean()
+        residual = s - (start + period * n)
+        inlier = np.abs(residual) <= MAX_OFFSET * period
+        if inlier.all():
+            break
+    displaced = np.flatnonzero(~inlier)
+    neighbours = np.concatenate([displaced - 1, displaced + 1])
+    if (len(displaced) > MAX_DISPLACED * len(s) or np.any(np.isin(neighbours, displaced))
+            or np.any(displaced == 0) or np.any(displaced == len(s) - 1)):
+        return None  # not a few displaced stamps between neighbours on the clock: no clock
+    largest = float(np.abs(residual[inlier]).max())
+    jitter = float(np.sqrt(np.sum(residual[inlier] ** 2) / max(int(inlier.sum()) - 2, 1)))
     return Clock(float(period), float(start), ticks, jitter, largest,
                  int(ticks[-1] - ticks[0] + 1 - len(ticks)),
-                 jitter / float(np.sqrt(np.sum((n - n.mean()) ** 2))))
+                 jitter / float(np.sqrt(np.sum((n[inlier] - n[inlier].mean()) ** 2))),
+                 displaced if len(displaced) else None)

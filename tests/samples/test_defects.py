@@ -171,3 +171,36 @@ def test_false_alarms_at_most_one_percent_and_recall_over_seeds():
     rates = _false_alarms_and_recall(200)
     assert all(rate <= 0.01 for rate in rates["alarms"].values()), rates
     assert rates["recall_moving"] == 1.0 and rates["recall"] >= 0.95, rates
+
+
+@pytest.mark.parametrize("offset", [0.7, -0.6, 0.4])
+def test_a_stamp_displaced_by_most_of_a_period_keeps_the_clock(tmp_path, offset):
+    """One stamp late (or early) by ``offset`` periods, its values latched on time (a logger
+    thread that woke late): the clock keeps the true ticks (no dropped sample, none repeated),
+    the values follow it, and the check is that of the clean log -- not a jump."""
+    from planner.samples.clock import fit_clock
+
+    clean = rows()
+    shifted = [list(r) for r in clean]
+    shifted[400][0] = f"{float(clean[400][0]) + offset * T:.6f}"
+    clock = fit_clock(np.array([float(r[0]) for r in shifted]))
+    assert clock is not None and np.array_equal(clock.ticks, np.arange(len(clean)))
+    assert list(clock.displaced) == [400] and clock.dropped == 0
+    path = write(tmp_path / "late.csv", shifted)
+    checked, expected = planner.check_file(ROBOT, path), planner.check_file(ROBOT, write(tmp_path / "clean.csv", clean))
+    assert not checked.jumps and checked.verdict == expected.verdict
+    assert "1 stamp(s) more than 0.25 of a period off it (sample 400" in checked.noise
+    for a, b in zip(checked.bands, expected.bands):
+        assert abs(a.hi - b.hi) <= 0.01 * (b.hi - b.lo) + 1e-12
+
+
+def test_stamps_that_follow_no_clock_still_have_none():
+    """Steps drawn uniformly in 0.5..1.5 ms (no clock), and a clock with 2 % of its stamps
+    displaced (more than MAX_DISPLACED): no clock."""
+    from planner.samples.clock import fit_clock
+
+    rng = np.random.default_rng(3)
+    assert fit_clock(np.cumsum(rng.uniform(0.5e-3, 1.5e-3, 2000))) is None
+    stamps = np.arange(2000) * T
+    stamps[rng.choice(np.arange(1, 1999, 2), 40, replace=False)] += 0.6 * T
+    assert fit_clock(stamps) is None
