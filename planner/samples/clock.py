@@ -38,7 +38,9 @@ class Clock:
     standard error of the period (jitter / sqrt(sum (n_i - mean n)^2)): the clock's times
     are then off by a time scale of relative std period_std / period; ``displaced`` the
     indices of the stamps more than MAX_OFFSET of a period off it (module docstring), left out
-    of ``jitter`` and ``largest``."""
+    of ``jitter`` and ``largest``, ``offset`` [s] their distances from their ticks (positive:
+    late), ``late_values`` (bool, per displaced stamp) whose values follow the stamp rather
+    than the tick (decided by the values: :func:`planner.samples.noise.time_base`)."""
 
     period: float
     start: float
@@ -48,6 +50,8 @@ class Clock:
     dropped: int
     period_std: float = 0.0
     displaced: np.ndarray | None = None
+    offset: np.ndarray | None = None
+    late_values: np.ndarray | None = None
 
     @property
     def exact(self) -> bool:
@@ -58,22 +62,31 @@ class Clock:
     def times(self) -> np.ndarray:
         """The clock's times of the samples [s], from the first sample's."""
         tau = self.start + self.period * self.ticks
+        if self.late_values is not None and self.late_values.any():
+            tau = tau.copy()
+            tau[self.displaced[self.late_values]] += self.offset[self.late_values]
         return tau - tau[0]
 
-    def offsets(self, stamps: np.ndarray) -> np.ndarray:
-        """(displaced,) the displaced ``stamps``' (all T of them, [s]) distances from their ticks,
-        in periods (positive: late)."""
-        s = np.asarray(stamps, dtype=float) - float(stamps[0])
-        i = np.zeros(0, dtype=np.int64) if self.displaced is None else self.displaced
-        return (s[i] - self.start - self.period * self.ticks[i]) / self.period
+    def stamped(self, stamps: np.ndarray) -> np.ndarray:
+        """The times [s] from the first of an exact clock's ``stamps`` (T,): the stamps as
+        given, but a displaced stamp whose values follow its tick at the tick's time."""
+        times = np.asarray(stamps, dtype=float) - float(stamps[0])
+        if self.displaced is not None:
+            on_tick = self.displaced if self.late_values is None else self.displaced[~self.late_values]
+            times = times.copy()
+            times[on_tick] = self.start + self.period * self.ticks[on_tick]  # (the fit's frame: from stamps[0])
+        return times
 
     def describe(self) -> str:
         dropped = f", {self.dropped} dropped sample(s)" if self.dropped else ""
         if self.displaced is not None and len(self.displaced):
+            late = 0 if self.late_values is None else int(self.late_values.sum())
+            values = (f"; the values of {late} follow their stamps, the others their ticks" if late
+                      else "; their values follow their ticks")
             dropped += (f", {len(self.displaced)} stamp(s) more than {MAX_OFFSET:g} of a period off "
                         f"it (sample {', '.join(str(int(i)) for i in self.displaced[:4])}"
-                        f"{', ...' if len(self.displaced) > 4 else ''}; each between neighbours on "
-                        f"it, given the tick between theirs)")
+                        f"{', ...' if len(self.displaced) > 4 else ''}: each between neighbours on "
+                        f"it, given the tick between theirs{values})")
         if self.exact:
             return f"a {_seconds(self.period)} clock (the stamps on it{dropped})"
         return (f"a {_seconds(self.period)} clock (stamps within {_seconds(self.largest)} of it, "
@@ -125,4 +138,5 @@ def fit_clock(stamps: np.ndarray) -> Clock | None:
     return Clock(float(period), float(start), ticks, jitter, largest,
                  int(ticks[-1] - ticks[0] + 1 - len(ticks)),
                  jitter / float(np.sqrt(np.sum((n[inlier] - n[inlier].mean()) ** 2))),
-                 displaced if len(displaced) else None)
+                 displaced if len(displaced) else None,
+                 residual[displaced] if len(displaced) else None)

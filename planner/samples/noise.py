@@ -89,8 +89,8 @@ class NoiseModel:
 
     def times_of(self, stamps: np.ndarray) -> np.ndarray:
         """The times [s] from 0 the values follow, for their ``stamps``."""
-        if self.time_base == "clock" and self.clock is not None and not self.clock.exact:
-            return self.clock.times
+        if self.time_base == "clock" and self.clock is not None:
+            return self.clock.stamped(stamps) if self.clock.exact else self.clock.times
         return np.asarray(stamps, dtype=float) - float(stamps[0])
 
     def with_excess(self, excess: np.ndarray) -> NoiseModel:
@@ -202,16 +202,39 @@ def time_base(stamps: np.ndarray, q: np.ndarray, units: np.ndarray, stamp_unit: 
     relative = stamps - stamps[0]
     if clock is None:
         return relative, None, "stamps"
-    if clock.exact:
-        return relative, clock, "clock"  # the stamps are the clock (kept as given: exact values)
+    sigma = np.maximum(units / np.sqrt(12.0), 1e-300)
+    if clock.displaced is not None:
+        clock = _displaced_values(clock, q, sigma)
+    if clock.exact:  # the stamps are the clock (kept as given: exact values)
+        return clock.stamped(stamps), clock, "clock"
     times = clock.times
     n = min(len(times), _BASE_SAMPLES)
-    sigma = np.maximum(units / np.sqrt(12.0), 1e-300)
     speed = np.abs(np.diff(q[:n], axis=0) / np.diff(relative[:n])[:, None]).max(axis=0)
     stamped = np.sqrt(sigma ** 2 + (speed * stamp_unit) ** 2 / 12.0)  # the stamps' rounding too
     on_clock = _deviance(times[:n], q[:n], sigma)
     on_stamps = _deviance(relative[:n], q[:n], stamped)
     return (times, clock, "clock") if on_clock <= on_stamps else (relative, clock, "stamps")
+
+
+def _displaced_values(clock: Clock, q: np.ndarray, sigma: np.ndarray) -> Clock:
+    """The clock with ``late_values``: for each displaced stamp (:mod:`planner.samples.clock`),
+    whether its values q_i (N,) are likelier at the stamp than at the tick -- the chi^2 (errors
+    of std ``sigma`` (N,)) of q_i against the cubic through the four nearest other samples on
+    the clock, at either time (where the stamp's time lies between its neighbours')."""
+    times = clock.times
+    late = np.zeros(len(clock.displaced), dtype=bool)
+    for k, (i, offset) in enumerate(zip(clock.displaced, clock.offset)):
+        near = [j for j in (i - 2, i - 1, i + 1, i + 2) if 0 <= j < len(times)]
+        stamp = times[i] + offset
+        if not times[i - 1] < stamp < times[i + 1]:
+            continue
+        x = times[near] - times[i]
+        basis = np.vander(x, min(len(near), 4))
+        coefficients = np.linalg.lstsq(basis, q[near], rcond=None)[0]
+        at = lambda dt: np.vander(np.array([dt]), basis.shape[1]) @ coefficients  # noqa: E731
+        late[k] = (np.sum(((q[i] - at(offset)[0]) / sigma) ** 2)
+                   < np.sum(((q[i] - at(0.0)[0]) / sigma) ** 2))
+    return dataclasses.replace(clock, late_values=late)
 
 
 def largest_speed(t: np.ndarray, q: np.ndarray) -> np.ndarray:

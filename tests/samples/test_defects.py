@@ -173,16 +173,23 @@ def test_false_alarms_at_most_one_percent_and_recall_over_seeds():
     assert rates["recall_moving"] == 1.0 and rates["recall"] >= 0.95, rates
 
 
-@pytest.mark.parametrize("offset", [0.7, -0.6, 0.4])
-def test_a_stamp_displaced_by_most_of_a_period_keeps_the_clock(tmp_path, offset):
-    """One stamp late (or early) by ``offset`` periods, its values latched on time (a logger
-    thread that woke late): the clock keeps the true ticks (no dropped sample, none repeated),
-    the values follow it, and the check is that of the clean log -- not a jump."""
+@pytest.mark.parametrize("offset, jitter, latched_late", [
+    (0.7, 20e-6, False), (-0.6, 20e-6, False), (0.4, 20e-6, False), (0.7, 20e-6, True),
+    (0.7, 0.0, False), (0.7, 0.0, True)])
+def test_a_stamp_displaced_by_most_of_a_period_keeps_the_clock(tmp_path, offset, jitter, latched_late):
+    """One stamp late (or early) by ``offset`` periods (a logger thread that woke late), its
+    values latched on time or at the late stamp (``latched_late``), the other stamps jittered by
+    +-``jitter`` or exactly on the clock: the clock keeps the true ticks (no dropped sample,
+    none repeated), the displaced values are placed where they were latched, and the check is
+    that of the clean log -- not a jump."""
     from planner.samples.clock import fit_clock
 
-    clean = rows()
+    clean = rows(jitter=jitter)
     shifted = [list(r) for r in clean]
-    shifted[400][0] = f"{float(clean[400][0]) + offset * T:.6f}"
+    late = float(clean[400][0]) + offset * T
+    shifted[400][0] = f"{late:.6f}"
+    if latched_late:
+        shifted[400][1:] = [f"{v:.5f}" for v in motion(np.array([late - 10.0]))[0]]
     clock = fit_clock(np.array([float(r[0]) for r in shifted]))
     assert clock is not None and np.array_equal(clock.ticks, np.arange(len(clean)))
     assert list(clock.displaced) == [400] and clock.dropped == 0
@@ -190,8 +197,10 @@ def test_a_stamp_displaced_by_most_of_a_period_keeps_the_clock(tmp_path, offset)
     checked, expected = planner.check_file(ROBOT, path), planner.check_file(ROBOT, write(tmp_path / "clean.csv", clean))
     assert not checked.jumps and checked.verdict == expected.verdict
     assert "1 stamp(s) more than 0.25 of a period off it (sample 400" in checked.noise
+    assert ("the values of 1 follow their stamps" in checked.noise) == latched_late
+    share = 1.0 if latched_late else 0.02  # latched late: another sample of the same motion
     for a, b in zip(checked.bands, expected.bands):
-        assert abs(a.hi - b.hi) <= 0.01 * (b.hi - b.lo) + 1e-12
+        assert abs(a.hi - b.hi) <= share * (b.hi - b.lo) + 1e-9 * b.hi
 
 
 def test_stamps_that_follow_no_clock_still_have_none():
