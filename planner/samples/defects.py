@@ -32,7 +32,9 @@ Handling (:func:`find_defects`, one rule for every reader: CSV, NPZ, ROS 2 bags)
 and rows written twice are left out (the clock behind the stamps then has a dropped sample
 there, :mod:`planner.samples.clock`) and the report says so in one line each
 (:meth:`LoggerDefects.notes`); a stamp repeated with other values is refused
-(:class:`~planner._validate.InputError` naming the rows, the stamp and what is expected).
+(:class:`~planner._validate.InputError` naming the rows, the stamp and what is expected), and
+so is a held run of more than MAX_HELD rows (the motion there is not in the file). A run that
+starts or ends the log is kept (nothing shows the joints moving on its other side).
 """
 
 from __future__ import annotations
@@ -43,9 +45,10 @@ import numpy as np
 
 from .._validate import InputError
 
-__all__ = ["STALE_QUANTA", "LoggerDefects", "find_defects"]
+__all__ = ["MAX_HELD", "STALE_QUANTA", "LoggerDefects", "find_defects"]
 
 STALE_QUANTA = 3.0  # a repeat is stale where some joint moves this many quanta per step
+MAX_HELD = 5  # the longest held run left out; a longer one is refused
 _SHOWN = 4  # stamps named in a note
 
 
@@ -76,10 +79,10 @@ class LoggerDefects:
                     if self.longest > 1 else "")
             lines.append(f"{source}: {len(self.stale)} stale sample(s) (each repeats the previous row "
                          f"while the joints move: the logger re-sent a measurement){runs} at t = "
-                         f"{_stamps(self.stamps[self.stale])} s: left out")
+                         f"{_stamps(self.stamps[self.stale])} s{_frame(self.stamps)}: left out")
         if len(self.twice):
             lines.append(f"{source}: {len(self.twice)} row(s) written twice (the stamp and the values "
-                         f"of the row before) at t = {_stamps(self.stamps[self.twice])} s: left out")
+                         f"of the row before) at t = {_stamps(self.stamps[self.twice])} s{_frame(self.stamps)}: left out")
         return lines
 
     def __repr__(self) -> str:
@@ -89,6 +92,11 @@ class LoggerDefects:
 def _stamps(s: np.ndarray) -> str:
     shown = ", ".join(f"{x:.10g}" for x in s[:_SHOWN])
     return shown + (", ..." if len(s) > _SHOWN else "")
+
+
+def _frame(stamps: np.ndarray) -> str:
+    """How the named stamps read where the report's times (from 0) differ from them."""
+    return " (the file's stamps)" if stamps[0] != 0 else ""
 
 
 def find_defects(stamps: np.ndarray, qd: np.ndarray, units: np.ndarray,
@@ -128,14 +136,14 @@ def _stale_rows(s: np.ndarray, q: np.ndarray, units: np.ndarray, repeat: np.ndar
     k = np.searchsorted(fresh, first - 1)  # fresh[k]: the row before the run (row 0 is fresh)
 
     def speed(m: np.ndarray) -> np.ndarray:
-        """(runs, N) |q'| [rad/s] from fresh row m to m + 1 (inf where there is none)."""
+        """(runs, N) |q'| [rad/s] from fresh row m to m + 1 (0 where there is none: a run that
+        starts or ends the log is at rest as far as anyone can tell)."""
         ok = (m >= 0) & (m + 1 < len(fresh))
         a, b = fresh[np.clip(m, 0, len(fresh) - 1)], fresh[np.clip(m + 1, 0, len(fresh) - 1)]
         v = np.abs(q[b] - q[a]) / np.maximum(s[b] - s[a], 1e-300)[:, None]
-        return np.where(ok[:, None], v, np.inf)
+        return np.where(ok[:, None], v, 0.0)
 
     v = np.min([speed(k - 1), speed(k), speed(k + 1)], axis=0)  # before, across, after the run
-    v = np.where(np.isfinite(v), v, 0.0)
     last = fresh[np.minimum(k + 1, len(fresh) - 1)]
     last = np.where(k + 1 < len(fresh), last, end - 1)  # a run that ends the log: its last row
     step = (s[last] - s[first - 1]) / np.maximum(last - first + 1, 1)  # the mean step there
@@ -143,5 +151,15 @@ def _stale_rows(s: np.ndarray, q: np.ndarray, units: np.ndarray, repeat: np.ndar
     if not moving.any():
         return np.zeros(0, dtype=np.int64), 0, 0
     length = end - first
+    held = np.flatnonzero(moving & (length > MAX_HELD))
+    if held.size:
+        r = int(held[0])
+        j = int(np.argmax(v[r] * step[r] / np.maximum(units, 1e-300)))
+        raise InputError(
+            f"rows {first[r] + 1}..{end[r]} (t = {s[first[r]]:.10g} .. {s[end[r] - 1]:.10g} s) repeat "
+            f"row {first[r]} in every column, {length[r]} times, while joint {j + 1} moves "
+            f"{v[r, j] * step[r] / units[j]:.3g} quanta a step around them: the logger held a "
+            f"measurement for {length[r]} samples, and the motion there is not in the file; expected "
+            f"at most {MAX_HELD} stale rows in a row (check that part of the log separately)")
     rows = np.concatenate([np.arange(a, e) for a, e in zip(first[moving], end[moving])])
     return rows.astype(np.int64), int(moving.sum()), int(length[moving].max())

@@ -354,7 +354,8 @@ def _without_defects(path: Path, t, qd, labels, notes, precision):
     t, qd = np.asarray(t, float), np.asarray(qd, float)
     quanta = None
     if (len(t) > 2 and qd.ndim == 3 and qd.shape[0] == len(t) and np.all(np.isfinite(t))
-            and np.all(np.isfinite(qd))):  # else the samples' validation names what is wrong
+            and np.all(np.diff(t) >= 0) and np.all(np.isfinite(qd))):  # else the samples'
+        # validation names what is wrong
         quanta = quantization(qd, precision.get("printed"), precision.get("single", False))
         defects = find_defects(t, qd, quanta[0][0], labels)
         if len(defects.stale) or len(defects.twice):

@@ -70,7 +70,7 @@ def test_stale_samples_are_left_out_with_one_note_and_check_as_the_log_without_t
     stamps = ", ".join(clean[i][0].rstrip("0") for i in STALE[:4])
     assert note == (f"{defective}: 5 stale sample(s) (each repeats the previous row while the joints "
                     f"move: the logger re-sent a measurement), in 3 held run(s) of up to 3 rows at "
-                    f"t = {stamps}, ... s: left out")
+                    f"t = {stamps}, ... s (the file's stamps): left out")
     assert log.noise.clock is not None and log.noise.clock.dropped == len(STALE)
     checked, expected = planner.check_file(ROBOT, defective), planner.check_file(ROBOT, without)
     assert not checked.jumps and checked.verdict == expected.verdict
@@ -109,7 +109,7 @@ def test_rows_written_twice_are_left_out_and_a_stamp_with_other_values_is_refuse
     log = load_trajectory(twice, ROBOT)
     assert np.array_equal(log.samples, load_trajectory(write(tmp_path / "clean.csv", clean), ROBOT).samples)
     assert f"{twice}: 1 row(s) written twice (the stamp and the values of the row before) at t = " \
-           f"{clean[199][0].rstrip('0')} s: left out" in log.notes
+           f"{clean[199][0].rstrip('0')} s (the file's stamps): left out" in log.notes
     clash = write(tmp_path / "clash.csv", clean[:200] + [[clean[199][0]] + clean[200][1:]] + clean[201:])
     assert main(["check", str(clash), "--robot", "iiwa14", "--json"]) == 2
     error = json.loads(capsys.readouterr().out)["error"]
@@ -213,3 +213,16 @@ def test_stamps_that_follow_no_clock_still_have_none():
     stamps = np.arange(2000) * T
     stamps[rng.choice(np.arange(1, 1999, 2), 40, replace=False)] += 0.6 * T
     assert fit_clock(stamps) is None
+
+
+def test_a_held_run_longer_than_max_held_is_refused(tmp_path, capsys):
+    from planner.samples.defects import MAX_HELD
+
+    clean = rows(span=1.0)
+    held = write(tmp_path / "held.csv", with_stale(clean, range(200, 201 + MAX_HELD)))
+    assert main(["check", str(held), "--robot", "iiwa14"]) == 2
+    error = capsys.readouterr().err
+    assert str(held) in error and f"rows 201..{201 + MAX_HELD}" in error and "repeat row 200" in error
+    assert f"expected at most {MAX_HELD} stale rows in a row" in error and "Traceback" not in error
+    kept = load_trajectory(write(tmp_path / "ok.csv", with_stale(clean, range(200, 200 + MAX_HELD))), ROBOT)
+    assert f"{MAX_HELD} stale sample(s)" in next(n for n in kept.notes if "stale" in n)
