@@ -150,12 +150,13 @@ def _engine() -> SimpleNamespace:
     from .executors import connect, in_order, local_cluster, run_tasks, tasks
     from .output import CsvRows, JsonRows, Progress, TableRows
     from .sizing import size_drives
-    from .spec import RobotSpec, load_checked
+    from .spec import RobotSpec, load_checked, require_motion_files
 
     return SimpleNamespace(connect=connect, in_order=in_order, local_cluster=local_cluster,
                            run_tasks=run_tasks, tasks=tasks, CsvRows=CsvRows, JsonRows=JsonRows,
                            Progress=Progress, TableRows=TableRows, size_drives=size_drives,
-                           RobotSpec=RobotSpec, load_checked=load_checked, Output=Output,
+                           RobotSpec=RobotSpec, load_checked=load_checked,
+                           require_motion_files=require_motion_files, Output=Output,
                            Outputs=Outputs, file_inputs=file_inputs, is_staging=is_staging)
 
 
@@ -286,6 +287,7 @@ def size_command(args: argparse.Namespace) -> int:
     spec, robot = _robot(engine, args.robot)
     outputs.refuse(engine.file_inputs(robot))
     catalogue = Catalogue.from_file(args.catalogue)
+    engine.require_motion_files(motions)  # a motion that cannot be read: before any cluster starts
     with executor_from_args(args, engine) as executor:
         if not args.quiet:
             print(f"limit-check size: {len(motions)} motion(s), {sum(len(c) for c in catalogue.joints.values())} "

@@ -46,7 +46,7 @@ from ..limits.ranges import QUANTITIES
 from .catalogue import OBJECTIVES, Candidate, Catalogue
 from .executors import NO_WORKER_PATIENCE, options, run_tasks
 from .rows import DRIVE_QUANTITIES, Row
-from .spec import RobotSpec, load_checked, motion_payloads
+from .spec import RobotSpec, load_checked, motion_payloads, require_motion_files
 
 __all__ = ["JointChoice", "SizingResult", "Trial", "size_drives"]
 
@@ -204,6 +204,7 @@ def size_drives(robot: Any, motions: Sequence[Any], catalogue: Catalogue | str |
     motions = list(motions)
     if not motions:
         raise InputError("size_drives needs at least one motion")
+    require_motion_files(motions)
     prepared = motion_payloads(motions, ship=executor is not None)
     labels = [label for _, label in prepared]
     margin, rate = options(margin, rate)

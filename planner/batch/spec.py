@@ -33,9 +33,11 @@ from dynamics.values import read_yaml
 
 from .._commandline import input_message
 from .._validate import InputError
+from ..samples.bags import is_bag
+from ..samples.input_files import require_input_file
 from ..trajectories.adapters import DrakeTrajectory, as_trajectory
 
-__all__ = ["RobotSpec", "load_checked", "load_robot", "motion_payloads"]
+__all__ = ["RobotSpec", "load_checked", "load_robot", "motion_payloads", "require_motion_files"]
 
 
 def _freeze(drives: dict | Iterable) -> tuple:
@@ -198,6 +200,19 @@ def _portable(trajectory: Any) -> Any:
         except Exception:
             delattr(clone, key)
     return clone
+
+
+def require_motion_files(motions: Iterable[Any]) -> None:
+    """Every motion given as a path names something that can be read: a ROS 2 bag, or a regular
+    file within the input budget (:func:`planner.samples.input_files.require_input_file`).
+    Raises ``InputError`` naming the first that cannot, before any engine starts: drive sizing
+    stops on a motion it cannot read, so it need not wait for a Dask cluster to say so."""
+    for m in motions:
+        if isinstance(m, (str, os.PathLike)) and not is_bag(m):
+            try:
+                require_input_file(m, "trajectory")
+            except (InputError, OSError) as err:
+                raise InputError(f"motion {os.fspath(m)}: {err}") from None
 
 
 def motion_payloads(motions: Iterable[Any], ship: bool) -> list[tuple[Any, str]]:

@@ -6,6 +6,7 @@ alone fails together with it."""
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 import pytest
@@ -161,6 +162,27 @@ def test_size_command(motions, tmp_path, capsys):
     err = capsys.readouterr().err.splitlines()
     assert err[-1].startswith("limit-check: error: motion ") and "not found" in err[-1]
     assert not any("Traceback" in line for line in err)
+
+
+def test_unreadable_motion_refused_before_any_cluster(tmp_path, capsys, monkeypatch):
+    """A motion that cannot be read stops the sizing (exit 2, one line naming it) before a
+    local Dask cluster is started for --workers 2 (which takes seconds), in the library too."""
+    def no_cluster(*args, **kwargs):
+        raise AssertionError("a cluster was started for a sizing whose motion cannot be read")
+
+    monkeypatch.setattr(batch.executors, "local_cluster", no_cluster)
+    catalogue = tmp_path / "catalogue.yaml"
+    catalogue.write_text(yaml.safe_dump({"joints": {"j1": [_drive("j1-slow")]}}))
+    os.mkfifo(tmp_path / "fifo.csv")  # reading it would block
+    for motion, message in (("none.csv", "not found"), ("fifo.csv", "not a regular file")):
+        path = str(tmp_path / motion)
+        assert cli.main(["size", "--robot", "planar2", "--motions", path, "--catalogue", str(catalogue),
+                         "--workers", "2"]) == 2
+        err = capsys.readouterr().err.splitlines()
+        assert err[-1].startswith(f"limit-check: error: motion {path}: ") and message in err[-1], err
+        assert not any("Traceback" in line for line in err)
+        with pytest.raises(planner.InputError, match=message):
+            planner.size_drives("planar2", [path], catalogue)
 
 
 def test_example_catalogue_fits_lbr2():
