@@ -228,3 +228,47 @@ def test_window_models_are_the_direct_least_squares():
     chi, tau = window.least_break(window.top, 3, (-0.1, 0.1))
     assert close(chi, direct(window.top, tuple(range(3, window.top + 1)), tau))
     assert all(direct(window.top, tuple(range(3, window.top + 1)), tau + h) >= chi - 1e-6 * chi for h in (-1e-4, 1e-4))  # a minimum
+
+
+def breakaway(period: float, decimals: int, ramp: float, accel: float = 2.8):
+    """A joint moving at -6.7 mrad/s whose q'' rises by ``accel`` [rad/s^2] at 0.9 s, at once
+    (``ramp`` 0: q'' jumps) or linearly over ``ramp`` [s] (q''' jumps by +-accel / ramp at both
+    ends) -- the breakaway the pour recording shows at 0.394 s -- and two smooth joints, sampled
+    every ``period`` and rounded to ``decimals``: (the jumps found, the true ones)."""
+    from .peers import TrueJump
+
+    t = np.arange(int(2.0 / period) + 1) * period
+    start = 0.9
+    if ramp:
+        rise = (np.maximum(t - start, 0) ** 3 - np.maximum(t - start - ramp, 0) ** 3) / (6 * ramp)
+        truth = [TrueJump(3, start, 0, accel / ramp), TrueJump(3, start + ramp, 0, -accel / ramp)]
+    else:
+        rise, truth = np.maximum(t - start, 0) ** 2 / 2, [TrueJump(2, start, 0, accel)]
+    x = np.round(np.stack([0.1 - 6.7e-3 * t + accel * rise, 0.2 + 0.1 * np.sin(t), 0.3 + 0.05 * np.cos(2 * t)],
+                          axis=1), decimals)
+    noise = samples.noise.noise_model(t, x[:, None, :], printed=np.full((1, 3), 10.0 ** -decimals), single=False,
+                                      stamp_unit=1e-9)
+    log = samples.SampledTrajectory(t, x[:, None, :], order=DEGREE - 1, noise=noise)
+    return fit_log(log.times, log.samples, log.noise, DEGREE, MAX_ORDER).jumps, truth
+
+
+@pytest.mark.parametrize("decimals", [4, 5])
+def test_a_breakaway_named_the_same_at_either_rounding(decimals):
+    """A q'' step from constant velocity at 3 ms (the recordings' breakaway) is reported as the
+    q'' jump it is, with its time and size, at 4 and at 5 decimals: a finer rounding does not
+    lose it."""
+    found, truth = breakaway(3e-3, decimals, 0.0)
+    assert found and all(matches(j, truth, 3e-3) for j in found), found
+
+
+@pytest.mark.parametrize("decimals", [pytest.param(4, marks=pytest.mark.xfail(strict=True, reason=(
+    "reported as one q'' jump of the full size at the ramp's middle: the order one too low"))), 5])
+def test_a_breakaway_ramp_of_five_samples(decimals):
+    """The same rise of q'' spread over 15 ms (5 samples): its two q''' steps (187 rad/s^3, 5
+    samples apart; detectability 29 at 4 decimals, 290 at 5: below DETECTABLE) -- what is
+    reported is true. Not at 4 decimals: the coarse samples cannot tell a rise over 5 samples
+    from a step, and the test names it a q'' jump (at 5 decimals the finer samples show it is no
+    step, and nothing is reported). The pour recording's breakaway at 0.394 s is such a rise
+    (its second differences grow over 2-3 samples): q'' at 4 decimals, nothing at 5."""
+    found, truth = breakaway(3e-3, decimals, 15e-3)
+    assert all(matches(j, truth, 3e-3) for j in found), found
