@@ -14,11 +14,14 @@ The model is constant, as Pinocchio's ``Model``: algorithms take it first
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-from pydrake.math import RigidTransform, RotationMatrix
-from pydrake.multibody.plant import MultibodyPlant
-from pydrake.multibody.tree import RevoluteJoint
+
+if TYPE_CHECKING:  # Drake is imported where the operators are read (a cached robot needs none)
+    from pydrake.math import RotationMatrix
+    from pydrake.multibody.plant import MultibodyPlant
+    from pydrake.multibody.tree import RevoluteJoint
 
 __all__ = ["ChainModel", "extract_chain"]
 
@@ -113,6 +116,8 @@ class ChainModel:
 
 def _frame_with_z_along(axis: np.ndarray) -> RotationMatrix:
     """A rotation whose third column is ``axis`` (unit), chosen deterministically."""
+    from pydrake.math import RotationMatrix
+
     z = axis / np.linalg.norm(axis)
     helper = np.eye(3)[np.argmin(np.abs(z))]
     x = np.cross(helper, z)
@@ -135,6 +140,8 @@ def extract_chain(
     ``rotor_axes[i]`` is the unit rotor axis in the frame of joint i's parent body;
     ``damping`` [Nm s/rad] defaults to zero.  The joint orders are left to ``structure``.
     """
+    from pydrake.math import RigidTransform
+
     ctx = plant.CreateDefaultContext()
     plant.SetPositions(ctx, np.zeros(plant.num_positions()))
     world = plant.world_frame()

@@ -11,18 +11,20 @@ from __future__ import annotations
 import dataclasses
 import math
 from pathlib import Path
-from typing import Sequence
+from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
-from pydrake.multibody.plant import MultibodyPlant
-from pydrake.multibody.tree import MultibodyForces_
 
-from .description import SUPPORTED_JOINTS, Description, VisualModel, frame_names, load_description
+from . import robot_cache
 from .errors import InputError
-from .model import ChainModel, extract_chain
+from .model import ChainModel
 from .payload import Payload, make_payload
-from .structure import analyse
 from .values import cubic_stiffness, drive_value, excerpt, number, read_yaml
+
+if TYPE_CHECKING:  # Drake is imported where a robot is read through it (a cached robot needs none)
+    from pydrake.multibody.plant import MultibodyPlant
+
+    from .description import Description, VisualModel
 
 __all__ = ["ElasticRobot", "parse_description", "parse_friction", "tip_links"]
 
@@ -205,6 +207,8 @@ def _drive_notes(robot: "ElasticRobot") -> list[str]:
 def parse_description(description: Path, gravity: np.ndarray) -> MultibodyPlant:
     """The description's plant as ``description.load_description`` builds it (transmissions
     neutralised, root welded, gravity set), not finalized."""
+    from .description import load_description
+
     return load_description(Path(description), np.asarray(gravity, dtype=float)).plant
 
 
@@ -243,6 +247,24 @@ class ElasticRobot:
         self.joint_names = [j["name"] for j in joints]
         if len(set(self.joint_names)) != len(self.joint_names):
             raise InputError(f"{source}: a joint is listed twice in {self.joint_names}")
+        self._plant = self._context = None
+        cache_key = robot_cache.key(self.description, (str(self.source), self.name, self.gravity, self._entries,
+                                                       tuple(payloads)))
+        state = robot_cache.load(cache_key) if cache_key else None
+        if state is not None:  # read through Drake by an earlier process: the plant is built on first use
+            vars(self).update(state)
+            return
+        self._read(joints, payloads)
+        if cache_key:
+            robot_cache.store(cache_key, {k: v for k, v in vars(self).items() if k not in ("_plant", "_context")})
+
+    def _read(self, joints: list[dict], payloads: tuple[Payload, ...]) -> None:
+        """Read the robot through Drake: the joints checked against the description, the drives
+        resolved, the limits, rotor axes and constant model read off the plant."""
+        from .description import load_description
+        from .model import extract_chain
+        from .structure import analyse
+
         read = load_description(self.description, self.gravity)
         probe = read.plant
         probe.Finalize()
@@ -270,10 +292,9 @@ class ElasticRobot:
                               + ": u = H^T f + d qdot in the elastic model, -d qdot on Drake's joints")
         self.notes += _drive_notes(self)
         if self.payloads or any(read.damping.get(n, 0.0) != d for n, d in zip(self.joint_names, self.damping)):
-            self.plant = self.build_plant()
-            self.plant.Finalize()
+            self._plant = self._finalized_plant()
         else:
-            self.plant = probe
+            self._plant = probe
         drake_joints = [self.plant.GetJointByName(n) for n in self.joint_names]
         self.joint_lower = np.array([j.position_lower_limits()[0] for j in drake_joints])
         self.joint_upper = np.array([j.position_upper_limits()[0] for j in drake_joints])
@@ -288,8 +309,26 @@ class ElasticRobot:
             self.plant, drake_joints, list(self.rotor_axis),
             self.reduction, self.stiffness, self.rotor_inertia, self.damping,
         ), **{field: getattr(self, field) for field in _DRIVE_TERMS}))
-        self.visual = VisualModel(self.description, tuple(self.joint_names))
-        self._context = self.plant.CreateDefaultContext()
+
+    @property
+    def plant(self) -> MultibodyPlant:
+        """The Drake plant of the rigid links with the payloads (finalized); built on first use
+        where the robot came from the model cache (``robot_cache.py``)."""
+        if self._plant is None:
+            self._plant = self._finalized_plant()
+        return self._plant
+
+    def _finalized_plant(self) -> MultibodyPlant:
+        plant = self.build_plant()
+        plant.Finalize()
+        return plant
+
+    @property
+    def visual(self) -> VisualModel:
+        """What draws the robot (``description.VisualModel``): the motion page's scene."""
+        from .description import VisualModel
+
+        return VisualModel(self.description, tuple(self.joint_names))
 
     @classmethod
     def from_file(cls, path: str | Path) -> "ElasticRobot":
@@ -306,6 +345,8 @@ class ElasticRobot:
         """A new, unfinalized plant of the description as this robot uses it: transmissions
         neutralised, the robot's joint damping, the payloads welded, the root welded, gravity
         (for plants that add bodies of their own, as the rotor plant does)."""
+        from .description import load_description
+
         return load_description(self.description, self.gravity, damping=dict(zip(self.joint_names, self.damping)),
                                 payloads=self.payloads).plant
 
@@ -329,6 +370,8 @@ class ElasticRobot:
 
     def _place(self, plant: MultibodyPlant, payload: Payload) -> Payload:
         """The payload with its frame checked, or the default tip frame filled in."""
+        from .description import frame_names
+
         if payload.frame is None:
             tips = tip_links(plant, self.joint_names)
             if len(tips) != 1:
@@ -347,6 +390,8 @@ class ElasticRobot:
         return [plant.get_joint(j) for j in plant.GetJointIndices() if plant.get_joint(j).num_positions() > 0]
 
     def _revolute(self, plant: MultibodyPlant, name: str):
+        from .description import SUPPORTED_JOINTS
+
         if not plant.HasJointNamed(name):
             known = [j.name() for j in self._movable(plant)]
             raise InputError(f"{self.source}: joint '{name}' is not in {self.description.name}; "
@@ -394,9 +439,13 @@ class ElasticRobot:
                              f"{', '.join(self.joint_names)}; got {', '.join(str(x.shape) for x in given)}")
         if given[0].ndim == 1:
             return self.rigid_joint_torque(*(x[None] for x in given))[0]
+        from pydrake.multibody.tree import MultibodyForces_
+
         q, qdot, qddot = given
         out = np.empty(q.shape)
         forces = MultibodyForces_[float](self.plant)
+        if self._context is None:
+            self._context = self.plant.CreateDefaultContext()
         for t in range(q.shape[0]):  # Drake's API is per state
             self.plant.SetPositions(self._context, self._to_plant(q[t]))
             self.plant.SetVelocities(self._context, self._to_plant(qdot[t]))
