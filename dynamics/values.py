@@ -117,23 +117,27 @@ def inertia_problem(J: np.ndarray) -> str | None:
     return None
 
 
-class _BoundedLoader(yaml.SafeLoader):
-    """PyYAML's safe loader, composing at most MAX_YAML_DEPTH levels deep."""
+#: PyYAML's safe loader on libyaml (its C parser and composer: 20 times faster) where PyYAML has it
+_FAST = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
-    def __init__(self, stream: str, where: str) -> None:
-        super().__init__(stream)
-        self.where, self.depth = where, 0
 
-    def compose_node(self, parent, index):  # noqa: ANN001 -- PyYAML's signature
-        self.depth += 1
-        if self.depth > MAX_YAML_DEPTH:
-            mark = self.peek_event().start_mark
-            raise InputError(f"{self.where}: nested more than {MAX_YAML_DEPTH} levels deep (line "
-                             f"{mark.line + 1}); a robot file needs a few")
-        try:
-            return super().compose_node(parent, index)
-        finally:
-            self.depth -= 1
+def _within_depth(text: str, where: str, loader: type) -> None:
+    """Refuse a document nested more than MAX_YAML_DEPTH levels deep, from its parse events
+    alone (the composer is recursive: 20,000 levels were a RecursionError)."""
+    events = loader(text)
+    try:
+        depth = 0
+        while events.check_event():
+            event = events.get_event()
+            if isinstance(event, (yaml.SequenceStartEvent, yaml.MappingStartEvent)):
+                depth += 1
+                if depth > MAX_YAML_DEPTH:
+                    raise InputError(f"{where}: nested more than {MAX_YAML_DEPTH} levels deep (line "
+                                     f"{event.start_mark.line + 1}); a robot file needs a few")
+            elif isinstance(event, (yaml.SequenceEndEvent, yaml.MappingEndEvent)):
+                depth -= 1
+    finally:
+        events.dispose()
 
 
 def _expanded(root: yaml.Node, where: str) -> None:
@@ -167,6 +171,21 @@ def _expanded(root: yaml.Node, where: str) -> None:
     size(root)
 
 
+def _document(text: str, where: str, loader: type) -> Any:
+    """The data of the YAML document ``text`` read by ``loader`` within the depth and expansion
+    bounds; yaml.YAMLError where it is not YAML."""
+    _within_depth(text, where, loader)
+    reader = loader(text)
+    try:
+        root = reader.get_single_node()
+        if root is None:
+            return None
+        _expanded(root, where)
+        return reader.construct_document(root)
+    finally:
+        reader.dispose()
+
+
 def read_yaml(path: str | os.PathLike, what: str) -> Any:
     """The data of the YAML file ``path`` (``what`` names it: "robot file", "catalogue file"),
     read within the bounds of the module docstring. A missing file is FileNotFoundError; a file
@@ -193,14 +212,10 @@ def read_yaml(path: str | os.PathLike, what: str) -> Any:
         raise InputError(f"{what} '{path}' is not UTF-8 text") from None
     if len(raw) > MAX_YAML_BYTES:
         raise InputError(f"{what} '{path}' has more than the {MAX_YAML_BYTES:,} bytes a YAML file may have")
-    loader = _BoundedLoader(text, str(path))
     try:
-        root = loader.get_single_node()
-        if root is None:
-            return None
-        _expanded(root, str(path))
-        return loader.construct_document(root)
+        try:
+            return _document(text, str(path), _FAST)
+        except yaml.YAMLError:  # refused by libyaml: PyYAML's own parser reads it again, for its messages
+            return _document(text, str(path), yaml.SafeLoader)
     except yaml.YAMLError as err:
         raise InputError(f"{path}: not valid YAML: {str(err).splitlines()[0][:200]}") from None
-    finally:
-        loader.dispose()

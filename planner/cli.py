@@ -155,6 +155,18 @@ examples:
 VECTOR_OPTIONS = ("--goal", "--start", "--pose")  # their values may start with a minus sign
 
 
+class _VersionAction(argparse.Action):
+    """``--version``: the installed distribution's version, read when asked (its metadata costs
+    every other command ~20 ms of importlib.metadata)."""
+
+    def __init__(self, option_strings: Sequence[str], dest: str = argparse.SUPPRESS, help: str | None = None):
+        super().__init__(option_strings, dest=dest, default=argparse.SUPPRESS, nargs=0, help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None):  # noqa: ANN001 -- argparse's signature
+        sys.stdout.write(f"{parser.prog} {version()}\n")
+        parser.exit()
+
+
 class _Parser(argparse.ArgumentParser):
     """argparse with the one-line error format of limit-check (exit status 2)."""
 
@@ -212,7 +224,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Check motions of elastic-joint robots against motor torque and velocity, "
                     "spring torque, deflection and joint limits with the elastic inverse "
                     "dynamics, or plan the fastest motion that keeps them.")
-    parser.add_argument("--version", action="version", version=f"%(prog)s {version()}",
+    parser.add_argument("--version", action=_VersionAction,
                         help="print the version (of the installed elastic-motion) and exit")
     sub = parser.add_subparsers(dest="command", required=True, metavar="{check,plan,batch,size,simulate}")
     check = sub.add_parser("check", help="check a trajectory file (CSV or NPZ)",
