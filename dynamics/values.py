@@ -4,7 +4,8 @@ rotational inertias, and short quotes of values for messages.
 
 A YAML file is read within bounds before anything is built from it: at most
 ``MAX_YAML_BYTES``, nested at most ``MAX_YAML_DEPTH`` levels (PyYAML composes recursively: 20,000
-levels were a RecursionError), and at most ``MAX_YAML_NODES`` values once its aliases are
+levels were a RecursionError; read by libyaml where PyYAML has it, by PyYAML's own parser where
+libyaml refuses the text, for its messages), and at most ``MAX_YAML_NODES`` values once its aliases are
 expanded (an alias is a reference, but every consumer of the data -- a loop, a message --
 expands it: nine aliases per level make a 1.3 KB file 4.3 MB of text in a repr). Messages quote
 values through :func:`excerpt`, which never expands more than a few items.

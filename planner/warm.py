@@ -15,7 +15,9 @@ It runs, in one process (through :func:`planner.cli.main`, output discarded):
 2. ``limit-check check log.csv --robot iiwa14``, the export's positions at 9 digits (a log:
    the least-squares spline kernels, the jump tests).
 
-Then the AOT build of the kernel files the commands used (:data:`KERNELS`); a failed build
+Then every bundled robot is loaded once, which stores it in the robot model cache
+(``dynamics/robot_cache.py``: a later command builds it without importing Drake), and the AOT
+build of the kernel files the commands used (:data:`KERNELS`); a failed build
 (no C compiler, a numba without ``numba.pycc``) is reported on stderr and leaves the JIT kernels
 in use. Exit status 0 when both commands ran (whatever their verdict), else the failing
 command's status (2 bad input, 3 an internal error).
@@ -31,6 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
+import models
 from dynamics import native
 
 from .cli import main as limit_check
@@ -58,7 +61,8 @@ def _positions_log(export: Path, log: Path) -> None:
 
 
 def warm(build: bool = True) -> int:
-    """Run :data:`COMMANDS` once with the JIT kernels (stdout discarded), then (``build``) build
+    """Run :data:`COMMANDS` once with the JIT kernels (stdout discarded), load every bundled
+    robot (the robot model cache), then (``build``) build
     :data:`KERNELS` ahead of time; 0 if each command ran to a verdict (exit 0, 1, 4)."""
     native.use_jit()  # the kernel files are imported by the commands: numba's kernels
     with tempfile.TemporaryDirectory(prefix="limit-check-warm-") as folder:
@@ -72,6 +76,8 @@ def warm(build: bool = True) -> int:
             if status not in (0, 1, 4):
                 print(f"planner.warm: limit-check {' '.join(argv)} exited {status}", file=sys.stderr)
                 return status
+    for name in models.names():  # into the robot model cache
+        models.load(name)
     if build:
         for line in native.build(tuple(module for module in KERNELS if module in sys.modules)):
             print(f"planner.warm: {line}", file=sys.stderr)
