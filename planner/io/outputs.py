@@ -37,7 +37,6 @@ import contextlib
 import errno
 import os
 import re
-import secrets
 import shutil
 import stat
 import sys
@@ -233,7 +232,7 @@ def _reserve(target: Path, tag: str) -> tuple[Path, int]:
     are swept; returns its path and an open descriptor (which holds the lock)."""
     _sweep(target)
     while True:
-        candidate = target.with_name(f".{target.name}.{secrets.token_hex(6)}{tag}")
+        candidate = target.with_name(f".{target.name}.{os.urandom(6).hex()}{tag}")
         try:
             descriptor = os.open(candidate, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
         except FileExistsError:
@@ -247,7 +246,7 @@ def _staging_folder(target: Path) -> tuple[Path, int]:
     returns its path and the descriptor that holds the lock."""
     _sweep(target)
     while True:
-        candidate = target.with_name(f".{target.name}.{secrets.token_hex(6)}{_PARTIAL}")
+        candidate = target.with_name(f".{target.name}.{os.urandom(6).hex()}{_PARTIAL}")
         try:
             os.mkdir(candidate)
         except FileExistsError:
@@ -440,7 +439,7 @@ def _keep(target: Path) -> tuple[Path | None, int | None]:
     if not target.exists():
         return None, None
     while True:
-        link = target.with_name(f".{target.name}.{secrets.token_hex(6)}{_PREVIOUS}")
+        link = target.with_name(f".{target.name}.{os.urandom(6).hex()}{_PREVIOUS}")
         try:
             os.link(target, link)
         except FileExistsError:
