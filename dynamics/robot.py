@@ -235,6 +235,10 @@ class ElasticRobot:
     read from the description); ``visual`` (``description.VisualModel``: what draws the robot, the
     motion page's scene); ``model`` (the constant operators), ``S_zero``/``C_zero`` (the
     permanent zeros of eq. 29/30), ``joint_orders`` and ``required_order`` (``structure.py``).
+
+    What the robot reads through Drake (all of the above but the plant) is stored in the robot
+    model cache after the first successful read (``robot_cache.py``); a robot built from it
+    imports no Drake until its ``plant`` is first used.
     """
 
     def __init__(self, source: Path, description: Path, gravity: np.ndarray, joints: list[dict], *,
