@@ -16,7 +16,8 @@ less sensitive to the load of other processes than the wall time), then one more
 with ``python -X importtime`` and ``NUMBA_DEBUG_CACHE=1``: the import time per top-level package
 (self times summed), the kernel files that ran their ahead-of-time build (``dynamics/native.py``,
 made by the warm step ``python -m planner.warm``), the numba kernels loaded from the cache and
-the ones compiled (both 0 when every kernel used is an AOT one). ``--base DIR`` also runs another checkout of the package
+the ones compiled (both 0 when every kernel used is an AOT one), and whether Drake was imported
+(not by a ``check`` whose robot the robot model cache holds: the warm step fills it). ``--base DIR`` also runs another checkout of the package
 (e.g. ``git worktree add /tmp/base main``) in the same rounds, with ``PYTHONPATH=DIR``, for an
 old-vs-new comparison under the same load.
 """
@@ -71,21 +72,22 @@ def run(argv: list[str], source: Path | None, *flags: str, env: dict | None = No
 
 #: printed at the exit of the breakdown's run: the kernel files that use their AOT build
 NATIVE = ("import atexit, sys; atexit.register(lambda: print('AOT', len(getattr(sys.modules.get("
-          "'dynamics.native'), 'native_modules', dict)())))")
+          "'dynamics.native'), 'native_modules', dict)()), 'DRAKE', int('pydrake' in sys.modules)))")
 
 
-def breakdown(argv: list[str], source: Path | None) -> tuple[dict[str, float], int, int, int]:
+def breakdown(argv: list[str], source: Path | None) -> tuple[dict[str, float], int, int, int, bool]:
     """Import self time [s] per top-level package, kernel files run AOT, numba kernels loaded
-    from the cache, compiled."""
+    from the cache, compiled, whether Drake was imported (not for a check whose robot is in the
+    robot model cache, ``dynamics/robot_cache.py``)."""
     env = {"NUMBA_DEBUG_CACHE": "1"}
     _, _, out = run(argv, source, "-X", "importtime", env=env, prelude=NATIVE)
     groups: dict[str, float] = collections.Counter()
     for self_us, name in re.findall(r"^import time:\s+(\d+) \|\s+\d+ \| *(\S+)", out, re.MULTILINE):
         top = name.split(".")[0]
         groups[top if top in GROUPS else "other"] += int(self_us) * 1e-6
-    aot = re.search(r"^AOT (\d+)$", out, re.MULTILINE)
+    aot = re.search(r"^AOT (\d+) DRAKE (\d)$", out, re.MULTILINE)
     return (dict(groups), int(aot.group(1)) if aot else 0, out.count("[cache] data loaded"),
-            out.count("[cache] data saved"))
+            out.count("[cache] data saved"), bool(aot and aot.group(2) == "1"))
 
 
 def main() -> int:
@@ -113,11 +115,11 @@ def main() -> int:
               f"{np.median(cpu):5.2f} s, min {cpu.min():5.2f} s   (limit-check {' '.join(argv[:1])} ...)")
     print("import time per package (self times, one run with -X importtime; s), numba kernels:")
     for case, (argv, source) in cases.items():
-        groups, aot, loaded, compiled = breakdown(argv, source)
+        groups, aot, loaded, compiled, drake = breakdown(argv, source)
         parts = ", ".join(f"{name} {seconds:.2f}" for name, seconds in
                           sorted(groups.items(), key=lambda item: -item[1]) if seconds >= 0.01)
         print(f"  {case:13s} total {sum(groups.values()):.2f}: {parts}; kernel files AOT: {aot}; numba: "
-              f"{loaded} loaded from the cache, {compiled} compiled")
+              f"{loaded} loaded from the cache, {compiled} compiled; Drake {'imported' if drake else 'not imported'}")
     return 0
 
 
