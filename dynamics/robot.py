@@ -252,8 +252,8 @@ class ElasticRobot:
         if len(set(self.joint_names)) != len(self.joint_names):
             raise InputError(f"{source}: a joint is listed twice in {self.joint_names}")
         self._plant = self._context = None
-        cache_key = robot_cache.key(self.description, (str(self.source), self.name, self.gravity, self._entries,
-                                                       tuple(payloads)))
+        cache_key = robot_cache.key(self.description, (str(self.source), str(self.description), self.name,
+                                                       self.gravity, self._entries, tuple(payloads)))
         state = robot_cache.load(cache_key) if cache_key else None
         if state is not None:  # read through Drake by an earlier process: the plant is built on first use
             vars(self).update(state)

@@ -115,6 +115,19 @@ def test_an_edited_description_is_read_again(cache, tmp_path, monkeypatch):
     assert not np.array_equal(after.model.inertia, before.model.inertia)
 
 
+def test_another_description_of_the_same_bytes_is_another_entry(cache, tmp_path):
+    """The same YAML naming a copy of its URDF elsewhere: a robot of that description."""
+    for f in models.path("planar2").parent.iterdir():
+        shutil.copy(f, tmp_path / f.name)
+    (tmp_path / "copy").mkdir()
+    shutil.copy(tmp_path / "planar2.urdf", tmp_path / "copy" / "planar2.urdf")
+    path = tmp_path / "planar2.yaml"
+    assert dynamics.ElasticRobot.from_file(path).description == tmp_path / "planar2.urdf"
+    path.write_text(path.read_text().replace("description: planar2.urdf", "description: copy/planar2.urdf"))
+    robot = dynamics.ElasticRobot.from_file(path)
+    assert robot.description == tmp_path / "copy" / "planar2.urdf" and robot._plant is not None
+
+
 def test_a_damaged_or_foreign_entry_is_ignored_and_rewritten(cache):
     path = models.path("planar2")
     dynamics.ElasticRobot.from_file(path)
