@@ -29,7 +29,6 @@ import json
 import os
 import pickle
 import platform
-import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -136,6 +135,8 @@ def load(cache_key: str) -> dict[str, Any] | None:
 def store(cache_key: str, state: dict[str, Any]) -> None:
     """Store ``state`` under ``cache_key`` atomically; a cache that cannot be written is left
     alone (the robot is read through Drake next time too)."""
+    import tempfile  # only where an entry is written
+
     folder = directory()
     try:
         folder.mkdir(parents=True, exist_ok=True)
