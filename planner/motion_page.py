@@ -11,6 +11,7 @@ network: the viewer's JavaScript, the meshes and the data are inlined.
 
 from __future__ import annotations
 
+import gc
 import html
 import json
 import logging
@@ -97,11 +98,19 @@ def write_motion_page(path: str | Path, robot: Any, report: LimitReport, *,
     shown, ghosted = (_motion_frames(name, value, robot, times)
                       for name, value in (("motion", motion), ("ghost", ghost)))
     scene = _Scene(robot, ghost=ghosted is not None)
-    static_html = scene.record(frame_positions(report, times) if shown is None else shown, frame_rate,
-                               ghost=ghosted)
+    try:
+        static_html = scene.record(frame_positions(report, times) if shown is None else shown, frame_rate,
+                                   ghost=ghosted)
+        links, ghost_path, notes = scene.links, scene.ghost_path, notes + scene.notes
+    finally:
+        del scene
+        gc.collect()  # pydrake ties a Diagram and its DiagramBuilder in a reference cycle, so the
+        # scene's Meshcat dies in a garbage collection; its destructor must run on the thread that
+        # made it (Drake asserts so, and the process aborts), so it dies here, not on any thread
+        # that happens to start a later collection (a kernel's helper thread, a user's)
     data = page_data(robot, report, title=title)
-    data.update(frame_rate=frame_rate, frames=len(times), scene=VISUALIZER_PATH, links=scene.links,
-                ghost=scene.ghost_path, notes=data["notes"] + notes + scene.notes)
+    data.update(frame_rate=frame_rate, frames=len(times), scene=VISUALIZER_PATH, links=links,
+                ghost=ghost_path, notes=data["notes"] + notes)
     _write_atomically(path, _inject(static_html, data))
     return path
 

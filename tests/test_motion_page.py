@@ -361,6 +361,31 @@ def test_the_file_appears_only_when_complete(robot, report, tmp_path, monkeypatc
     assert path.read_text() == "old" and [p.name for p in tmp_path.iterdir()] == ["motion.html"]
 
 
+def test_the_scene_dies_on_the_writing_thread(robot, report, tmp_path):
+    """pydrake ties a Diagram and its builder in a reference cycle, so the page's Meshcat dies in
+    a garbage collection, and Drake's Meshcat aborts the process when destroyed on another thread
+    than its own (a collection started on a kernel's helper thread did, in CI): after the page is
+    written, no Drake diagram is left for a later collection (on whatever thread) to destroy."""
+    import gc
+
+    from pydrake.systems.framework import Diagram, DiagramBuilder
+
+    enabled = gc.isenabled()
+    gc.collect()
+    gc.disable()  # nothing collected by chance: only what write_motion_page collects itself
+    try:
+        write_motion_page(tmp_path / "motion.html", robot, report)
+        gc.set_debug(gc.DEBUG_SAVEALL)
+        gc.collect()
+        left = [type(o).__name__ for o in gc.garbage if isinstance(o, (Diagram, DiagramBuilder))]
+    finally:
+        gc.set_debug(0)
+        gc.garbage.clear()
+        if enabled:
+            gc.enable()
+    assert not left, left
+
+
 def test_bad_input(robot, report, tmp_path):
     with pytest.raises(planner.InputError, match=r"\.html"):
         write_motion_page(tmp_path / "motion.png", robot, report)
