@@ -138,16 +138,15 @@ class _Helpers:
     it only while a job runs, and :func:`split_over_threads` pauses the collector then."""
 
     def __init__(self, count: int) -> None:
-        self.jobs: queue.SimpleQueue = queue.SimpleQueue()
-        self.done: queue.SimpleQueue = queue.SimpleQueue()
+        self.jobs: queue.SimpleQueue = queue.SimpleQueue()  # (job, the caller's own done queue)
         self.count = count
         for k in range(count):
             threading.Thread(target=self._serve, name=f"elastic-kernel-{k}", daemon=True).start()
 
     def _serve(self) -> None:
-        jobs, done = self.jobs, self.done
+        jobs = self.jobs
         while True:
-            job = jobs.get()
+            job, done = jobs.get()  # each caller waits on its own queue: two callers' signals never mix
             try:
                 job()
             except BaseException as error:  # handed to the caller, which raises it
@@ -209,15 +208,15 @@ def split_over_threads(work: Callable[[int, int], None], count: int, minimum: in
         while (c := next(counter)) < chunks:  # itertools.count is atomic under the GIL
             work(c * step, min(c * step + step, count))
 
-    helpers = _helpers()
+    helpers, done = _helpers(), queue.SimpleQueue()
     used = min(threads - 1, helpers.count)
     with _collector_paused():
         for _ in range(used):
-            helpers.jobs.put(worker)
+            helpers.jobs.put((worker, done))
         try:
             worker()
         finally:
-            errors = [error for error in (helpers.done.get() for _ in range(used)) if error is not None]
+            errors = [error for error in (done.get() for _ in range(used)) if error is not None]
     if errors:
         raise errors[0]
 

@@ -145,6 +145,44 @@ def test_the_collector_is_paused_while_the_helper_threads_run():
     gc.enable()
 
 
+def test_concurrent_callers_each_wait_for_their_own_chunks(monkeypatch):
+    """Two threads calling split_over_threads at once (a user's thread pool) share the helpers:
+    each call returns only when every chunk of its own is done, whatever the other's helpers
+    signal meanwhile (three cores here: two helpers, one busy with the first call's slow chunk
+    while the other serves the second call)."""
+    import threading
+    import time
+
+    monkeypatch.setattr(compiled, "_threads", lambda: 3)
+    monkeypatch.setattr(compiled, "_HELPERS", [compiled._Helpers(2)])
+    monkeypatch.setattr(native, "concurrent", lambda: True)
+    slow_started, first = threading.Event(), []
+
+    def slow(start, stop):
+        if threading.current_thread().name.startswith("elastic-kernel"):
+            slow_started.set()
+            time.sleep(0.3)
+        else:  # the caller's own chunk: until a helper has taken the other one
+            slow_started.wait(5)
+        first.append(start)
+
+    def call():
+        compiled.split_over_threads(slow, 2, minimum=0, step=1)
+        complete.append(len(first) == 2)
+
+    complete = []
+    caller = threading.Thread(target=call)
+    caller.start()
+    assert slow_started.wait(5)
+    # the second call's own chunk is slow, its helper's not: the helper's signal comes while
+    # only the first call waits
+    me = threading.current_thread()
+    compiled.split_over_threads(lambda a, b: time.sleep(0.1) if threading.current_thread() is me else None,
+                                2, minimum=0, step=1)
+    caller.join(5)
+    assert complete == [True], "the first call returned before its helper's chunk was done"
+
+
 MESHCAT_GARBAGE = """
 import numpy as np
 from pydrake.geometry import Meshcat, MeshcatParams
