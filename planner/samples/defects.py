@@ -120,15 +120,17 @@ def find_defects(stamps: np.ndarray, qd: np.ndarray, units: np.ndarray,
     twice = np.flatnonzero(same_stamp & same_values) + 1
     repeat = np.concatenate([[False], same_values & ~same_stamp])
     fresh = np.flatnonzero(~repeat & ~np.concatenate([[False], same_stamp]))
-    stale, runs, longest = _stale_rows(s, qd[:, 0], np.asarray(units, float), repeat, fresh)
+    names = labels[0] if labels else [f"joint {j + 1}" for j in range(qd.shape[2])]
+    stale, runs, longest = _stale_rows(s, qd[:, 0], np.asarray(units, float), repeat, fresh, names)
     return LoggerDefects(stale, twice, s, runs, longest)
 
 
 def _stale_rows(s: np.ndarray, q: np.ndarray, units: np.ndarray, repeat: np.ndarray,
-                fresh: np.ndarray) -> tuple[np.ndarray, int, int]:
+                fresh: np.ndarray, names: list[str]) -> tuple[np.ndarray, int, int]:
     """(indices of the stale rows, their runs, the longest run) among the ``repeat`` rows of
     q (T, N) at ``s`` (T,): the runs where some joint moves STALE_QUANTA quanta per step, its
-    speeds from the ``fresh`` rows (indices, increasing) around them."""
+    speeds from the ``fresh`` rows (indices, increasing) around them; ``names`` (N,) the
+    joints' q columns, for the message."""
     if not repeat.any():
         return np.zeros(0, dtype=np.int64), 0, 0
     edge = np.diff(np.concatenate([[0], repeat.astype(np.int8), [0]]))
@@ -157,7 +159,7 @@ def _stale_rows(s: np.ndarray, q: np.ndarray, units: np.ndarray, repeat: np.ndar
         j = int(np.argmax(v[r] * step[r] / np.maximum(units, 1e-300)))
         raise InputError(
             f"rows {first[r] + 1}..{end[r]} (t = {s[first[r]]:.10g} .. {s[end[r] - 1]:.10g} s) repeat "
-            f"row {first[r]} in every column, {length[r]} times, while joint {j + 1} moves "
+            f"row {first[r]} in every column, {length[r]} times, while {names[j]} moves "
             f"{v[r, j] * step[r] / units[j]:.3g} quanta a step around them: the logger held a "
             f"measurement for {length[r]} samples, and the motion there is not in the file; expected "
             f"at most {MAX_HELD} stale rows in a row (check that part of the log separately)")

@@ -7,6 +7,7 @@ refused; the same rule for bags; false alarms and recall measured over seeds."""
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -224,5 +225,6 @@ def test_a_held_run_longer_than_max_held_is_refused(tmp_path, capsys):
     error = capsys.readouterr().err
     assert str(held) in error and f"rows 201..{201 + MAX_HELD}" in error and "repeat row 200" in error
     assert f"expected at most {MAX_HELD} stale rows in a row" in error and "Traceback" not in error
+    assert re.search(r"while q of joint iiwa_joint_\d .*moves", error), error  # the joint by its column's name
     kept = load_trajectory(write(tmp_path / "ok.csv", with_stale(clean, range(200, 200 + MAX_HELD))), ROBOT)
     assert f"{MAX_HELD} stale sample(s)" in next(n for n in kept.notes if "stale" in n)
